@@ -1,0 +1,21 @@
+"""spso_jax: spherical-vector particle swarm UAV path planning in JAX."""
+
+from .cost import cost_terms as cost_terms
+from .cost import path_cost as path_cost
+from .cost import weighted_cost as weighted_cost
+from .paths import SearchBox as SearchBox
+from .paths import cartesian_search_box as cartesian_search_box
+from .paths import decode_spherical as decode_spherical
+from .paths import spherical_search_box as spherical_search_box
+from .scenario import WEIGHT_CASES as WEIGHT_CASES
+from .scenario import Scenario as Scenario
+from .scenario import make_scenario as make_scenario
+from .scenario import paper_scenario as paper_scenario
+from .scenario import validate_scenario as validate_scenario
+from .terrain import Terrain as Terrain
+from .terrain import fetch_christmas as fetch_christmas
+from .terrain import load_geotiff as load_geotiff
+from .terrain import synthetic_terrain as synthetic_terrain
+from .terrain import terrain_from_array as terrain_from_array
+
+__version__ = "0.1.0"

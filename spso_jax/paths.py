@@ -1,0 +1,125 @@
+"""Path encodings: spherical steps decoded into way-points, and the boxes the optimisers search."""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from .scenario import Scenario
+
+AZIMUTH_WINDOWS = ("bearing", "reference")
+
+
+class SearchBox(NamedTuple):
+    """Per-variable bounds of a search space.
+
+    Attributes:
+      lower: (N, 3) lower bound of each node's three variables.
+      upper: (N, 3) upper bound, >= lower.
+    """
+
+    lower: jax.Array
+    upper: jax.Array
+
+
+def spherical_search_box(
+    scenario: Scenario,
+    n_nodes: int,
+    *,
+    angle_range: float = math.pi / 4,
+    azimuth_window: str = "bearing",
+) -> SearchBox:
+    """The box of spherical steps (r, psi, phi) for ``n_nodes`` free nodes from the start.
+
+    r in [0, 2 |start - goal| / N] (3-D distance with z above ground), the elevation psi in
+    [-angle_range, angle_range] and the azimuth phi within ``angle_range`` of phi0, the direction
+    to the goal. With ``azimuth_window="bearing"`` phi0 = atan2(dx, dy), the bearing in the
+    decoder's convention (x uses sin(phi)); ``"reference"`` uses the MATLAB program's
+    atan2(dy, dx), which mixes the conventions.
+
+    Args:
+      scenario: the problem; its ``start`` is where the plan begins.
+      n_nodes: N >= 1, static.
+      angle_range: half-width of the psi and phi windows, radians.
+      azimuth_window: ``"bearing"`` or ``"reference"``, static.
+
+    Returns:
+      A :class:`SearchBox` with (N, 3) bounds in the order r (grid units), psi, phi (radians).
+    """
+    if azimuth_window not in AZIMUTH_WINDOWS:
+        raise ValueError(f"azimuth_window must be one of {AZIMUTH_WINDOWS}, got {azimuth_window!r}")
+    delta = scenario.goal - scenario.start
+    r_max = 2.0 * jnp.linalg.norm(delta) / n_nodes
+    if azimuth_window == "bearing":
+        phi0 = jnp.arctan2(delta[0], delta[1])
+    else:
+        phi0 = jnp.arctan2(delta[1], delta[0])
+    lower = jnp.stack([jnp.zeros_like(r_max), -angle_range + jnp.zeros_like(r_max), phi0 - angle_range])
+    upper = jnp.stack([r_max, angle_range + jnp.zeros_like(r_max), phi0 + angle_range])
+    shape = (n_nodes, 3)
+    return SearchBox(jnp.broadcast_to(lower, shape), jnp.broadcast_to(upper, shape))
+
+
+def cartesian_search_box(scenario: Scenario, n_nodes: int) -> SearchBox:
+    """The box of Cartesian nodes (x, y, z): the map and altitude bounds for each of N nodes."""
+    shape = (n_nodes, 3)
+    return SearchBox(jnp.broadcast_to(scenario.lower, shape), jnp.broadcast_to(scenario.upper, shape))
+
+
+def with_endpoints(nodes: jax.Array, scenario: Scenario) -> jax.Array:
+    """Adds the start and goal: (..., N, 3) free nodes to the (..., N + 2, 3) full path."""
+    batch = nodes.shape[:-2]
+    start = jnp.broadcast_to(scenario.start.astype(nodes.dtype), (*batch, 1, 3))
+    goal = jnp.broadcast_to(scenario.goal.astype(nodes.dtype), (*batch, 1, 3))
+    return jnp.concatenate([start, nodes, goal], axis=-2)
+
+
+@jax.jit
+def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
+    """Decodes spherical steps into a path, clamping each node before the next step is added.
+
+    x_i = clamp(x_{i-1} + r cos(psi) sin(phi)), y_i = clamp(y_{i-1} + r cos(psi) cos(phi)),
+    z_i = clamp(z_{i-1} + r sin(psi)), from x_0 = start, clamped to ``scenario.lower``/``upper``
+    (the reference's SphericalToCart).
+
+    Args:
+      omega: (..., N, 3) steps (r, psi, phi): length in grid units, elevation and azimuth in
+        radians.
+      scenario: the problem (start, goal and bounds are used).
+
+    Returns:
+      (..., N + 2, 3) way-points x, y, z (z above ground) from start to goal.
+    """
+    omega = jnp.asarray(omega)
+    r, psi, phi = omega[..., 0], omega[..., 1], omega[..., 2]
+    horizontal = r * jnp.cos(psi)
+    steps = jnp.stack([horizontal * jnp.sin(phi), horizontal * jnp.cos(phi), r * jnp.sin(psi)], axis=-1)
+    node_shape = steps[..., 0, :].shape
+    lower = jnp.broadcast_to(scenario.lower.astype(steps.dtype), node_shape)
+    upper = jnp.broadcast_to(scenario.upper.astype(steps.dtype), node_shape)
+    current = jnp.broadcast_to(scenario.start.astype(steps.dtype), node_shape)
+    nodes = []
+    for i in range(steps.shape[-2]):  # N is small and static: an unrolled chain of clamps
+        current = jnp.clip(current + steps[..., i, :], lower, upper)
+        nodes.append(current)
+    return with_endpoints(jnp.stack(nodes, axis=-2), scenario)
+
+
+def encode_spherical(points: jax.Array) -> jax.Array:
+    """The spherical steps between consecutive free nodes: the inverse of decoding without clamps.
+
+    Args:
+      points: (..., N + 2, 3) full path including start and goal.
+
+    Returns:
+      (..., N, 3) steps (r, psi, phi) from the start to each free node in turn.
+    """
+    steps = points[..., 1:-1, :] - points[..., :-2, :]
+    r = jnp.linalg.norm(steps, axis=-1)
+    horizontal = jnp.hypot(steps[..., 0], steps[..., 1])
+    psi = jnp.arctan2(steps[..., 2], horizontal)
+    phi = jnp.arctan2(steps[..., 0], steps[..., 1])
+    return jnp.stack([r, psi, phi], axis=-1)

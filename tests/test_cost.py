@@ -1,0 +1,164 @@
+"""The cost kernel against the reference program's own numbers and an independent loop port."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import reference_loop
+from spso_jax import cost_terms, decode_spherical, make_scenario, path_cost, paper_scenario, weighted_cost
+
+
+def _scenario(terrain, row):
+    return make_scenario(terrain, row["start"], row["goal"], row["threats"], weights=(5, 1, 10, 1))
+
+
+def _full_path(row):
+    return np.concatenate([row["start"][None], row["nodes"], row["goal"][None]])
+
+
+def _assert_terms_match(ours, reference, rtol):
+    ours, reference = np.asarray(ours, np.float64), np.asarray(reference, np.float64)
+    np.testing.assert_array_equal(np.isinf(ours), np.isinf(reference))
+    finite = np.isfinite(reference)
+    np.testing.assert_allclose(ours[finite], reference[finite], rtol=rtol, atol=rtol)
+
+
+@pytest.mark.parametrize("x64, rtol", [(False, 1e-4), (True, 1e-9)])
+def test_reference_rows_term_by_term(christmas, reference_rows, x64, rtol):
+    with jax.enable_x64(x64):
+        terrain = type(christmas)(jnp.asarray(christmas.heights))
+        for index, row in enumerate(reference_rows):
+            scenario = _scenario(terrain, row)
+            terms = jax.jit(cost_terms)(jnp.asarray(_full_path(row)), scenario)
+            assert terms.dtype == (jnp.float64 if x64 else jnp.float32)
+            try:
+                _assert_terms_match(terms, row["terms"], rtol)
+            except AssertionError as error:
+                raise AssertionError(f"row {index + 1} (n={row['n']}, kind={row['kind']})") from error
+
+
+@pytest.mark.parametrize("x64", [False, True])
+def test_reference_rows_decoding(christmas, reference_rows, x64):
+    with jax.enable_x64(x64):
+        terrain = type(christmas)(jnp.asarray(christmas.heights))
+        for row in reference_rows:
+            points = decode_spherical(jnp.asarray(row["omega"]), _scenario(terrain, row))
+            np.testing.assert_allclose(points[1:-1], row["nodes"], atol=1e-3, rtol=0)
+            np.testing.assert_allclose(points[0], row["start"], atol=1e-3, rtol=0)
+            np.testing.assert_allclose(points[-1], row["goal"], atol=1e-3, rtol=0)
+
+
+def test_reference_rows_decoded_then_costed(christmas, reference_rows):
+    """Decoding and costing in one float32 pass lands on the reference's weighted cost."""
+    for row in reference_rows:
+        scenario = _scenario(christmas, row)
+        cost = path_cost(decode_spherical(jnp.asarray(row["omega"]), scenario), scenario)
+        expected = reference_loop.weighted_cost(row["terms"]) if np.isfinite(row["terms"]).all() else np.inf
+        if np.isinf(expected):
+            assert np.isinf(cost)
+        else:
+            np.testing.assert_allclose(cost, expected, rtol=1e-3)
+
+
+def test_loop_port_reproduces_reference_rows(christmas_heights, reference_rows):
+    """The test oracle itself agrees with the reference program, so it can judge random paths."""
+    for row in reference_rows:
+        lower, upper = np.array([1, 1, 100.0]), np.array([1045, 879, 200.0])
+        np.testing.assert_allclose(reference_loop.decode(row["start"], row["omega"], lower, upper), row["nodes"], atol=1e-9)
+        terms = reference_loop.cost_terms(row["nodes"], row["start"], row["goal"], row["threats"], christmas_heights, 100.0, 200.0)
+        _assert_terms_match(terms, row["terms"], 1e-12)
+
+
+def _random_case(rng, heights):
+    """A random scenario and a batch of paths with zero steps, repeated nodes and wide turns."""
+    height, width = heights.shape
+    n = int(rng.choice([1, 3, 8]))  # few shapes, so that few programs compile
+    k = int(rng.choice([0, 3, 6]))
+    threats = np.column_stack(
+        [rng.uniform(1, width, k), rng.uniform(1, height, k), rng.uniform(50, 200, k), rng.uniform(10, 120, k)]
+    )
+    start = np.array([rng.uniform(1, width), rng.uniform(1, height), rng.uniform(100, 200)])
+    goal = np.array([rng.uniform(1, width), rng.uniform(1, height), rng.uniform(100, 200)])
+    paths = []
+    for _ in range(20):
+        nodes = np.column_stack([rng.uniform(1, width, n), rng.uniform(1, height, n), rng.uniform(100, 200, n)])
+        style = rng.integers(0, 4)
+        if style == 1:  # short steps around the start
+            nodes = start + np.cumsum(rng.normal(0, 15, (n, 3)), axis=0)
+            nodes = np.clip(nodes, [1, 1, 100], [width, height, 200])
+        elif style == 2:  # zero-length horizontal steps: repeated x, y
+            repeat = rng.random(n) < 0.5
+            for i in np.nonzero(repeat)[0]:
+                nodes[i, :2] = nodes[i - 1, :2] if i else start[:2]
+            if rng.random() < 0.3:
+                nodes[-1, :2] = goal[:2]
+        elif style == 3:  # integer grid nodes: exact .5 roundings and shared cells
+            nodes = np.round(nodes * 2) / 2
+        paths.append(np.concatenate([start[None], nodes, goal[None]]))
+    return n, threats, start, goal, np.stack(paths)
+
+
+def test_kernel_matches_loop_port_on_random_paths(christmas):
+    """Thousands of random paths and scenarios, float64, against the loop port."""
+    rng = np.random.default_rng(1234)
+    heights = np.asarray(christmas.heights)
+    checked = 0
+    with jax.enable_x64(True):
+        terrain = type(christmas)(jnp.asarray(heights))
+        kernel = cost_terms
+        for _ in range(100):
+            n, threats, start, goal, paths = _random_case(rng, heights)
+            scenario = make_scenario(terrain, start, goal, threats, validate=False)
+            ours = np.asarray(kernel(jnp.asarray(paths), scenario))
+            for path, terms in zip(paths, ours):
+                expected = reference_loop.cost_terms(path[1:-1], start, goal, threats, heights, 100.0, 200.0)
+                _assert_terms_match(terms, expected, 1e-9)
+                checked += 1
+    assert checked == 2000
+
+
+def test_float32_agrees_with_float64_on_random_paths(christmas):
+    rng = np.random.default_rng(7)
+    heights = np.asarray(christmas.heights)
+    for _ in range(20):
+        n, threats, start, goal, paths = _random_case(rng, heights)
+        paths = paths.astype(np.float32).astype(np.float64)  # same inputs in both precisions
+        scenario = make_scenario(christmas, start, goal, threats, validate=False)
+        low = np.asarray(cost_terms(jnp.asarray(paths, jnp.float32), scenario), np.float64)
+        with jax.enable_x64(True):
+            high = np.asarray(cost_terms(jnp.asarray(paths), make_scenario(christmas, start, goal, threats, validate=False)))
+        # a float32 rounding can tip a distance across the collision edge or an angle across 45
+        # degrees; such flips are rare, and the continuous terms agree closely
+        assert (np.isinf(low) == np.isinf(high)).mean() > 0.99
+        for term, (rtol, atol) in enumerate([(1e-5, 0), (1e-4, 1e-2), (1e-5, 1e-3)]):
+            both = np.isfinite(low[:, term]) & np.isfinite(high[:, term])
+            np.testing.assert_allclose(low[both, term], high[both, term], rtol=rtol, atol=atol)
+
+
+def test_batched_over_leading_dimensions(christmas):
+    scenario = paper_scenario(christmas)
+    rng = np.random.default_rng(0)
+    omega = jnp.asarray(rng.uniform([0, -0.7, 0], [150, 0.7, 1.5], (2, 3, 5, 10, 3)), jnp.float32)
+    points = decode_spherical(omega, scenario)
+    assert points.shape == (2, 3, 5, 12, 3)
+    terms = cost_terms(points, scenario)
+    assert terms.shape == (2, 3, 5, 4)
+    flat = jax.vmap(cost_terms, in_axes=(0, None))(points.reshape(-1, 12, 3), scenario)
+    np.testing.assert_allclose(terms.reshape(-1, 4), flat, rtol=1e-6)  # layouts sum in other orders
+    np.testing.assert_array_equal(path_cost(points, scenario), weighted_cost(terms, scenario.weights))
+
+
+def test_weighted_cost_is_inf_not_nan_for_zero_weight():
+    terms = jnp.array([[10.0, jnp.inf, 1.0, 2.0], [10.0, 3.0, 1.0, 2.0]])
+    cost = weighted_cost(terms, jnp.array([1.0, 0.0, 10.0, 1.0]))
+    assert np.isinf(cost[0]) and not np.isnan(cost).any()
+    assert float(cost[1]) == pytest.approx(10 + 10 + 2)
+
+
+def test_gradient_is_finite_on_feasible_paths(christmas):
+    scenario = paper_scenario(christmas, threats=np.zeros((0, 4)))
+    omega = jnp.asarray(np.random.default_rng(3).uniform([20, -0.5, 0.3], [120, 0.5, 1.1], (8, 3)), jnp.float32)
+    grad = jax.grad(lambda o: path_cost(decode_spherical(o, scenario), scenario))(omega)
+    assert grad.shape == omega.shape and np.isfinite(np.asarray(grad)).all()
+    assert np.abs(np.asarray(grad)).max() > 0
