@@ -7,11 +7,13 @@ from .paths import SearchBox as SearchBox
 from .paths import cartesian_search_box as cartesian_search_box
 from .paths import decode_spherical as decode_spherical
 from .paths import spherical_search_box as spherical_search_box
+from .result import PlanResult as PlanResult
 from .scenario import WEIGHT_CASES as WEIGHT_CASES
 from .scenario import Scenario as Scenario
 from .scenario import make_scenario as make_scenario
 from .scenario import paper_scenario as paper_scenario
 from .scenario import validate_scenario as validate_scenario
+from .spso import spso as spso
 from .terrain import Terrain as Terrain
 from .terrain import fetch_christmas as fetch_christmas
 from .terrain import load_geotiff as load_geotiff

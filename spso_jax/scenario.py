@@ -95,7 +95,7 @@ def make_scenario(
       validate: check the values (see :func:`validate_scenario`).
     """
     height, width = terrain.heights.shape
-    threats = np.asarray(threats, dtype=np.float64).reshape(-1, 4) if np.size(threats) else np.zeros((0, 4))
+    threats = np.asarray(threats, dtype=np.float64) if np.size(threats) else np.zeros((0, 4))
     scenario = Scenario(
         terrain=terrain,
         start=_floats(start, 3, "start"),

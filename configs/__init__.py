@@ -1,0 +1,1 @@
+"""Hydra configuration files of the spso-jax command line (installed as spso_jax.configs)."""

@@ -1,0 +1,5 @@
+"""``python -m spso_jax``: the spso-jax command line."""
+
+from .cli import main
+
+main()

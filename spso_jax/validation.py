@@ -1,0 +1,32 @@
+"""Eager checks of optimiser settings, run in plain Python before any tracing."""
+
+from __future__ import annotations
+
+
+def check_int(name: str, value, minimum: int) -> int:
+    """Returns ``value`` as an int, or raises ``ValueError`` naming the setting and its range."""
+    if isinstance(value, bool) or not isinstance(value, int) and not (hasattr(value, "__index__")):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    value = int(value)
+    if value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {value}")
+    return value
+
+
+def check_range(name: str, value, low: float, high: float, *, low_open: bool = False) -> None:
+    """Raises ``ValueError`` unless ``low <= value <= high`` (``low < value`` when open).
+
+    Traced values are not checked (they have no value yet).
+    """
+    import jax
+
+    if isinstance(value, jax.core.Tracer):
+        return
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    inside = (low < number if low_open else low <= number) and number <= high
+    if not inside:
+        bracket = "(" if low_open else "["
+        raise ValueError(f"{name} must be in {bracket}{low:g}, {high:g}], got {number:g}")
