@@ -8,4 +8,4 @@ seed: 0            # PRNG seed of the optimiser
 n_nodes: 10        # free nodes N between start and goal
 population: 500    # particles
 iterations: 200
-update_groups: 50  # global best updated after each of these groups of particles
+update_groups: null  # global best updated after each of these groups of particles (null: groups of ~10)

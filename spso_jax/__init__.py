@@ -3,10 +3,13 @@
 from .cost import cost_terms as cost_terms
 from .cost import path_cost as path_cost
 from .cost import weighted_cost as weighted_cost
+from .ga import ga as ga
+from .optimizers import OPTIMIZERS as OPTIMIZERS
 from .paths import SearchBox as SearchBox
 from .paths import cartesian_search_box as cartesian_search_box
 from .paths import decode_spherical as decode_spherical
 from .paths import spherical_search_box as spherical_search_box
+from .pso import pso as pso
 from .result import PlanResult as PlanResult
 from .scenario import WEIGHT_CASES as WEIGHT_CASES
 from .scenario import Scenario as Scenario

@@ -1,14 +1,31 @@
-"""The particle swarm engine shared by SPSO and the Cartesian PSO: one search box, one cost."""
+"""The particle swarm shared by SPSO and the Cartesian PSO: the engine and the planner on it."""
 
 from __future__ import annotations
 
 import functools
+import math
 from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import optax
 
-from .paths import SearchBox
+from .cost import cost_terms, path_cost
+from .paths import (
+    AZIMUTH_WINDOWS,
+    SearchBox,
+    cartesian_search_box,
+    decode_spherical,
+    encode_spherical,
+    spherical_search_box,
+    with_endpoints,
+)
+from .population import finite_or_inf, initial_population
+from .result import PlanResult
+from .scenario import Scenario, validate_scenario
+from .validation import check_int, check_range
+
+ENCODINGS = ("spherical", "cartesian")
 
 
 class SwarmState(NamedTuple):
@@ -29,34 +46,6 @@ class SwarmOutcome(NamedTuple):
     best_cost: jax.Array  # ()
     history: jax.Array  # (iterations,) best cost after each iteration
     evaluations: jax.Array  # () int32
-
-
-def finite_or_inf(costs: jax.Array) -> jax.Array:
-    """NaN costs mapped to +inf, so that they can never become a best."""
-    return jnp.where(jnp.isnan(costs), jnp.inf, costs)
-
-
-def _initial_positions(key, box: SearchBox, population: int, evaluate, max_draws: int):
-    """Uniform positions in the box, redrawn (at most ``max_draws`` times in all) while every
-    particle is infeasible, as the reference loops until one is feasible."""
-    shape = (population,) + box.lower.shape
-
-    def draw(draw_key):
-        position = jax.random.uniform(draw_key, shape, box.lower.dtype, box.lower[None], box.upper[None])
-        return position, finite_or_inf(evaluate(position))
-
-    def needs_redraw(carry):
-        draws, _, _, costs = carry
-        return (draws < max_draws) & ~jnp.any(jnp.isfinite(costs))
-
-    def redraw(carry):
-        draws, draw_key, _, _ = carry
-        draw_key, sub = jax.random.split(draw_key)
-        return (draws + 1, draw_key, *draw(sub))
-
-    key, sub = jax.random.split(key)
-    draws, _, position, costs = jax.lax.while_loop(needs_redraw, redraw, (jnp.int32(1), key, *draw(sub)))
-    return position, costs, draws
 
 
 def run_swarm(
@@ -98,7 +87,7 @@ def run_swarm(
     lower, upper = box.lower[None], box.upper[None]
     velocity_limit = jnp.asarray(velocity_fraction, dtype) * (upper - lower)
     init_key, loop_key = jax.random.split(key)
-    position, costs, draws = _initial_positions(init_key, box, population, evaluate, max_init_draws)
+    position, costs, draws = initial_population(init_key, box, population, evaluate, max_init_draws)
     best = jnp.argmin(costs)
     state = SwarmState(position, jnp.zeros_like(position), position, costs, position[best], costs[best])
 
@@ -149,3 +138,121 @@ def run_swarm(
     state, history = jax.lax.scan(step, state, steps)
     evaluations = (draws + iterations) * population
     return SwarmOutcome(state.global_best, state.global_best_cost, history, evaluations.astype(jnp.int32))
+
+
+GROUP_SIZE = 10
+
+
+def default_update_groups(population: int) -> int:
+    """The number of groups whose size is the divisor of ``population`` closest to 10.
+
+    500 particles give 50 groups of 10, 24 give 2 groups of 12, 23 give 23 groups of 1.
+    """
+    divisors = [d for d in range(1, population + 1) if population % d == 0]
+    return min(divisors, key=lambda groups: (abs(population / groups - GROUP_SIZE), groups))
+
+
+def plan_with_swarm(
+    key: jax.Array,
+    scenario: Scenario,
+    *,
+    encoding: str,
+    n_nodes: int,
+    population: int,
+    iterations: int,
+    inertia: float,
+    inertia_damping: float,
+    inertia_schedule: Callable | None,
+    cognitive: float,
+    social: float,
+    velocity_fraction: float,
+    max_init_draws: int,
+    update_groups: int | None,
+    angle_range: float = math.pi / 4,
+    azimuth_window: str = "bearing",
+) -> PlanResult:
+    """Checks the settings eagerly, then plans with the jit-compiled swarm.
+
+    ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
+    nodes (PSO). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
+    ``angle_range`` and ``azimuth_window``.
+    """
+    if encoding not in ENCODINGS:
+        raise ValueError(f"encoding must be one of {', '.join(ENCODINGS)}, got {encoding!r}")
+    check_int("n_nodes", n_nodes, 1)
+    check_int("population", population, 2)
+    check_int("iterations", iterations, 1)
+    check_int("max_init_draws", max_init_draws, 1)
+    if update_groups is None:
+        update_groups = default_update_groups(population)
+    check_int("update_groups", update_groups, 1)
+    if population % update_groups:
+        raise ValueError(f"update_groups must divide population ({population}), got {update_groups}")
+    check_range("inertia", inertia, 0.0, math.inf)
+    check_range("inertia_damping", inertia_damping, 0.0, 1.0, low_open=True)
+    check_range("cognitive", cognitive, 0.0, math.inf)
+    check_range("social", social, 0.0, math.inf)
+    check_range("velocity_fraction", velocity_fraction, 0.0, 1.0, low_open=True)
+    check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
+    if azimuth_window not in AZIMUTH_WINDOWS:
+        raise ValueError(f"azimuth_window must be one of {', '.join(AZIMUTH_WINDOWS)}, got {azimuth_window!r}")
+    validate_scenario(scenario)
+    dtype = jnp.result_type(float)
+    coefficients = tuple(jnp.asarray(v, dtype) for v in (inertia, cognitive, social, velocity_fraction, angle_range))
+    return _plan_with_swarm(
+        key,
+        scenario,
+        *coefficients,
+        encoding=encoding,
+        n_nodes=int(n_nodes),
+        population=int(population),
+        iterations=int(iterations),
+        inertia_damping=float(inertia_damping),
+        inertia_schedule=inertia_schedule,
+        azimuth_window=azimuth_window if encoding == "spherical" else "bearing",
+        max_init_draws=int(max_init_draws),
+        update_groups=int(update_groups),
+    )
+
+
+@functools.partial(
+    jax.jit,
+    static_argnames=("encoding", "n_nodes", "population", "iterations", "inertia_damping", "inertia_schedule",
+                     "azimuth_window", "max_init_draws", "update_groups"),
+)
+def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fraction, angle_range, *, encoding,
+                     n_nodes, population, iterations, inertia_damping, inertia_schedule, azimuth_window,
+                     max_init_draws, update_groups):
+    if encoding == "spherical":
+        box = spherical_search_box(scenario, n_nodes, angle_range=angle_range, azimuth_window=azimuth_window)
+
+        def decode(omega):
+            return decode_spherical(omega, scenario)
+    else:
+        box = cartesian_search_box(scenario, n_nodes)
+
+        def decode(nodes):
+            return with_endpoints(nodes, scenario)
+
+    outcome = run_swarm(
+        key,
+        box,
+        lambda position: path_cost(decode(position), scenario),
+        population=population,
+        iterations=iterations,
+        inertia_schedule=inertia_schedule or optax.exponential_decay(inertia, 1, inertia_damping),
+        cognitive=cognitive,
+        social=social,
+        velocity_fraction=velocity_fraction,
+        max_init_draws=max_init_draws,
+        update_groups=update_groups,
+    )
+    points = decode(outcome.best_position)
+    return PlanResult(
+        best_omega=outcome.best_position if encoding == "spherical" else encode_spherical(points),
+        best_points=points,
+        best_cost=outcome.best_cost,
+        best_terms=cost_terms(points, scenario),
+        history=outcome.history,
+        evaluations=outcome.evaluations,
+    )

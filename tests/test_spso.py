@@ -1,13 +1,18 @@
-"""SPSO: invariants of a plan, jit/vmap behaviour, compile counts and the paper-map quality bar."""
+"""SPSO specifics: the search box, user jit, x64, redraws, settings and the paper-map quality bar.
+
+Properties shared with the other optimisers are in test_optimizers.py."""
+
+import re
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from spso_jax import paper_scenario, path_cost, spso, synthetic_terrain, weighted_cost
+from spso_jax import paper_scenario, spso, synthetic_terrain
 from spso_jax import spso as spso_module_function
-from spso_jax.spso import _spso
+from spso_jax.swarm import _plan_with_swarm as _spso
+from spso_jax.swarm import default_update_groups
 
 SMALL = dict(n_nodes=6, population=24, iterations=15)
 
@@ -15,26 +20,6 @@ SMALL = dict(n_nodes=6, population=24, iterations=15)
 @pytest.fixture(scope="module")
 def scenario():
     return paper_scenario(synthetic_terrain(), "base")
-
-
-def test_plan_invariants(scenario):
-    result = spso(jax.random.key(0), scenario, **SMALL)
-    history = np.asarray(result.history)
-    assert history.shape == (SMALL["iterations"],)
-    assert np.all(np.diff(history) <= 0), "best cost increased"
-    assert float(result.best_cost) == history[-1]
-    assert np.isfinite(float(result.best_cost))
-    points = np.asarray(result.best_points)
-    assert points.shape == (SMALL["n_nodes"] + 2, 3)
-    np.testing.assert_allclose(points[0], scenario.start)
-    np.testing.assert_allclose(points[-1], scenario.goal)
-    lower, upper = np.asarray(scenario.lower), np.asarray(scenario.upper)
-    assert np.all(points[1:-1] >= lower) and np.all(points[1:-1] <= upper)
-    np.testing.assert_allclose(weighted_cost(result.best_terms, scenario.weights), result.best_cost, rtol=1e-5)
-    np.testing.assert_allclose(path_cost(result.best_points, scenario), result.best_cost, rtol=1e-5)
-    assert result.best_omega.shape == (SMALL["n_nodes"], 3)
-    draws = int(result.evaluations) // SMALL["population"] - SMALL["iterations"]
-    assert draws >= 1 and int(result.evaluations) == SMALL["population"] * (SMALL["iterations"] + draws)
 
 
 def test_omega_stays_in_search_box(scenario):
@@ -52,48 +37,6 @@ def test_user_jit_with_static_shapes_matches_call(scenario):
     plain = spso(jax.random.key(5), scenario, **SMALL)
     np.testing.assert_allclose(ours.best_cost, plain.best_cost, rtol=1e-6)
     np.testing.assert_allclose(ours.best_points, plain.best_points, rtol=1e-5)
-
-
-def test_vmap_over_keys_member_equals_single_run(scenario):
-    keys = jax.random.split(jax.random.key(11), 4)
-    batched = jax.vmap(lambda k: spso(k, scenario, **SMALL))(keys)
-    assert batched.best_cost.shape == (4,)
-    for i in (0, 3):
-        single = spso(keys[i], scenario, **SMALL)
-        np.testing.assert_allclose(batched.best_cost[i], single.best_cost, rtol=1e-5)
-        np.testing.assert_allclose(batched.best_points[i], single.best_points, rtol=1e-4, atol=1e-3)
-        np.testing.assert_allclose(batched.history[i], single.history, rtol=1e-5)
-    assert len(set(np.asarray(batched.best_cost).tolist())) > 1, "runs are not independent"
-
-
-def test_vmap_over_weights_and_threats(scenario):
-    key = jax.random.key(2)
-    weights = jnp.asarray([[1.0, 5.0, 10.0, 1.0], [1.0, 500.0, 10.0, 1.0]])
-    by_weights = jax.vmap(lambda w: spso(key, scenario._replace(weights=w), **SMALL))(weights)
-    for i in range(2):
-        single = spso(key, scenario._replace(weights=weights[i]), **SMALL)
-        np.testing.assert_allclose(by_weights.best_cost[i], single.best_cost, rtol=1e-5)
-    shifted = scenario.threats.at[:, 0].add(15.0)
-    layouts = jnp.stack([scenario.threats, shifted])
-    by_threats = jax.vmap(lambda t: spso(key, scenario._replace(threats=t), **SMALL))(layouts)
-    single = spso(key, scenario._replace(threats=shifted), **SMALL)
-    np.testing.assert_allclose(by_threats.best_cost[1], single.best_cost, rtol=1e-5)
-
-
-def test_new_keys_weights_and_threats_do_not_retrace(scenario):
-    spso(jax.random.key(0), scenario, **SMALL)
-    compiled = _spso._cache_size()
-    spso(jax.random.key(1), scenario._replace(weights=jnp.asarray([2.0, 50.0, 5.0, 3.0])), **SMALL)
-    spso(jax.random.key(2), scenario._replace(threats=scenario.threats + 1.0), **SMALL, cognitive=1.2)
-    spso(jax.random.key(3), paper_scenario(synthetic_terrain(seed=4), "safest"), **SMALL)
-    assert _spso._cache_size() == compiled
-
-
-def test_same_key_is_bitwise_reproducible(scenario):
-    first = spso(jax.random.key(9), scenario, **SMALL)
-    second = spso(jax.random.key(9), scenario, **SMALL)
-    np.testing.assert_array_equal(first.best_points, second.best_points)
-    np.testing.assert_array_equal(first.history, second.history)
 
 
 def test_runs_under_x64(scenario):
@@ -114,6 +57,18 @@ def test_wholly_infeasible_start_is_redrawn_a_bounded_number_of_times(scenario):
     assert int(result.evaluations) == SMALL["population"] * (SMALL["iterations"] + 3)
 
 
+def test_default_update_groups_make_groups_of_about_ten():
+    assert [default_update_groups(p) for p in (500, 24, 23, 10, 2)] == [50, 2, 23, 1, 1]
+
+
+def test_update_groups_must_divide_the_population(scenario):
+    with pytest.raises(ValueError, match=r"update_groups must divide population \(24\), got 5"):
+        spso(jax.random.key(0), scenario, **SMALL, update_groups=5)
+    for groups in (1, 24):  # synchronous and particle by particle
+        result = spso(jax.random.key(0), scenario, **SMALL, update_groups=groups)
+        assert np.all(np.diff(np.asarray(result.history)) <= 0)
+
+
 @pytest.mark.parametrize(
     "setting, value, message",
     [
@@ -128,7 +83,7 @@ def test_wholly_infeasible_start_is_redrawn_a_bounded_number_of_times(scenario):
 )
 def test_bad_settings_raise_before_tracing(scenario, setting, value, message):
     compiled = _spso._cache_size()
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         spso(jax.random.key(0), scenario, **{**SMALL, setting: value})
     assert _spso._cache_size() == compiled
 
@@ -136,7 +91,7 @@ def test_bad_settings_raise_before_tracing(scenario, setting, value, message):
 def test_christmas_reference_weights_reach_the_reference_program(christmas):
     """10 seeds of the paper-size plan in one vmapped call: mean best cost <= 4800 (reference 4755)."""
     scenario = paper_scenario(christmas, "reference")
-    keys = jax.random.split(jax.random.key(2026), 10)
+    keys = jax.random.split(jax.random.key(0), 10)
     results = jax.vmap(lambda k: spso(k, scenario, n_nodes=10, population=500, iterations=200))(keys)
     costs = np.asarray(results.best_cost)
     assert np.isfinite(costs).all()

@@ -1,0 +1,177 @@
+"""GA: a real-coded genetic algorithm on the free nodes' Cartesian coordinates (baseline)."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import jax
+import jax.numpy as jnp
+
+from .cost import cost_terms, path_cost
+from .paths import cartesian_search_box, encode_spherical, with_endpoints
+from .population import finite_or_inf, initial_population
+from .result import PlanResult
+from .scenario import Scenario, validate_scenario
+from .validation import check_int, check_range
+
+
+def ga(
+    key: jax.Array,
+    scenario: Scenario,
+    *,
+    n_nodes: int = 10,
+    population: int = 500,
+    generations: int | None = None,
+    iterations: int | None = None,
+    tournament_size: int = 2,
+    crossover_rate: float = 0.9,
+    crossover_eta: float = 15.0,
+    mutation_rate: float | None = None,
+    mutation_eta: float = 20.0,
+    elites: int = 2,
+    max_init_draws: int = 20,
+) -> PlanResult:
+    """Plans a path with a real-coded GA searching the free nodes' (x, y, z) in the bounds.
+
+    Operators (the usual real-coded set, as in NSGA-II, Deb et al. 2002):
+      - selection: tournaments of ``tournament_size`` drawn with replacement (Goldberg & Deb
+        1991); the cheaper member wins.
+      - crossover: simulated binary crossover, SBX (Deb & Agrawal 1995), applied to a pair with
+        probability ``crossover_rate`` and then to each variable with probability 0.5,
+        distribution index ``crossover_eta``.
+      - mutation: polynomial mutation (Deb & Goyal 1996) of each variable with probability
+        ``mutation_rate`` (default 1 / (3 N), one variable per genome on average), distribution
+        index ``mutation_eta``, scaled by the variable's range.
+      - clamping of every child to the map and altitude bounds.
+      - elitism: the ``elites`` best of a generation replace the worst offspring of the next.
+    The initial population is uniform in the bounds (redrawn while wholly infeasible, like the
+    swarms). Each generation evaluates P offspring, so the budget, P x (generations + initial
+    draws) evaluations, equals the swarms' for the same population and iteration count.
+
+    Args:
+      key: PRNG key.
+      scenario: the problem.
+      n_nodes: N free nodes, >= 1.
+      population: P, >= 2.
+      generations: G >= 1 (default 200); ``iterations`` is accepted as its synonym so that all
+        optimisers share one signature.
+      tournament_size: in [1, P].
+      crossover_rate, mutation_rate: probabilities in [0, 1].
+      crossover_eta, mutation_eta: distribution indices >= 0 (larger: children nearer parents).
+      elites: in [0, P - 1].
+      max_init_draws: bound on draws of the initial population while it is wholly infeasible.
+
+    Returns:
+      A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
+      best path's nodes; ``history`` the best cost after each generation.
+    """
+    if generations is not None and iterations is not None and generations != iterations:
+        raise ValueError(f"give generations or iterations, not both ({generations} != {iterations})")
+    given = "iterations" if generations is None and iterations is not None else "generations"
+    generations = generations if generations is not None else (iterations if iterations is not None else 200)
+    check_int("n_nodes", n_nodes, 1)
+    check_int("population", population, 2)
+    check_int(given, generations, 1)
+    check_int("tournament_size", tournament_size, 1)
+    if tournament_size > population:
+        raise ValueError(f"tournament_size must be in [1, population={population}], got {tournament_size}")
+    check_int("elites", elites, 0)
+    if elites >= population:
+        raise ValueError(f"elites must be in [0, population - 1 = {population - 1}], got {elites}")
+    check_int("max_init_draws", max_init_draws, 1)
+    if mutation_rate is None:
+        mutation_rate = 1.0 / (3 * n_nodes)
+    check_range("crossover_rate", crossover_rate, 0.0, 1.0)
+    check_range("mutation_rate", mutation_rate, 0.0, 1.0)
+    check_range("crossover_eta", crossover_eta, 0.0, math.inf)
+    check_range("mutation_eta", mutation_eta, 0.0, math.inf)
+    validate_scenario(scenario)
+    dtype = jnp.result_type(float)
+    return _ga(
+        key,
+        scenario,
+        *(jnp.asarray(v, dtype) for v in (crossover_rate, crossover_eta, mutation_rate, mutation_eta)),
+        n_nodes=int(n_nodes),
+        population=int(population),
+        generations=int(generations),
+        tournament_size=int(tournament_size),
+        elites=int(elites),
+        max_init_draws=int(max_init_draws),
+    )
+
+
+def _sbx(key, first, second, rate, eta):
+    """Simulated binary crossover of paired parents (pairs, N, 3), children unclamped."""
+    pair_key, variable_key, spread_key = jax.random.split(key, 3)
+    u = jax.random.uniform(spread_key, first.shape, first.dtype)
+    exponent = 1.0 / (eta + 1.0)
+    beta = jnp.where(u <= 0.5, (2.0 * u) ** exponent, (0.5 / (1.0 - u)) ** exponent)
+    crossed = jax.random.bernoulli(pair_key, rate, first.shape[:1])[:, None, None] & jax.random.bernoulli(
+        variable_key, 0.5, first.shape
+    )
+    beta = jnp.where(crossed, beta, 1.0)  # beta = 1 leaves both parents as they are
+    mean, half_gap = 0.5 * (first + second), 0.5 * (second - first)
+    return mean - beta * half_gap, mean + beta * half_gap
+
+
+def _polynomial_mutation(key, genomes, lower, upper, rate, eta):
+    """Polynomial mutation of each variable with probability ``rate``, children unclamped."""
+    mask_key, spread_key = jax.random.split(key)
+    u = jax.random.uniform(spread_key, genomes.shape, genomes.dtype)
+    exponent = 1.0 / (eta + 1.0)
+    delta = jnp.where(u < 0.5, (2.0 * u) ** exponent - 1.0, 1.0 - (2.0 * (1.0 - u)) ** exponent)
+    mutate = jax.random.bernoulli(mask_key, rate, genomes.shape)
+    return jnp.where(mutate, genomes + delta * (upper - lower), genomes)
+
+
+@functools.partial(
+    jax.jit, static_argnames=("n_nodes", "population", "generations", "tournament_size", "elites", "max_init_draws")
+)
+def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_eta, *, n_nodes, population,
+        generations, tournament_size, elites, max_init_draws):
+    box = cartesian_search_box(scenario, n_nodes)
+    lower, upper = box.lower[None], box.upper[None]
+
+    def evaluate(nodes):
+        return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
+
+    init_key, loop_key = jax.random.split(key)
+    genomes, costs, draws = initial_population(init_key, box, population, evaluate, max_init_draws)
+    pairs = (population + 1) // 2
+
+    def generation(carry, generation_key):
+        genomes, costs, best_genome, best_cost = carry
+        select_key, cross_key, mutate_key = jax.random.split(generation_key, 3)
+        entrants = jax.random.randint(select_key, (2 * pairs, tournament_size), 0, population)
+        winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
+        parents = genomes[winners]
+        first, second = _sbx(cross_key, parents[:pairs], parents[pairs:], crossover_rate, crossover_eta)
+        children = jnp.concatenate([first, second])[:population]
+        children = _polynomial_mutation(mutate_key, children, lower, upper, mutation_rate, mutation_eta)
+        children = jnp.clip(children, lower, upper)
+        child_costs = evaluate(children)
+        if elites:
+            elite = jnp.argsort(costs)[:elites]
+            worst = jnp.argsort(child_costs)[population - elites:]
+            children = children.at[worst].set(genomes[elite])
+            child_costs = child_costs.at[worst].set(costs[elite])
+        champion = jnp.argmin(child_costs)
+        better = child_costs[champion] < best_cost  # the best ever, kept even without elites
+        best_genome = jnp.where(better, children[champion], best_genome)
+        best_cost = jnp.where(better, child_costs[champion], best_cost)
+        return (children, child_costs, best_genome, best_cost), best_cost
+
+    first = jnp.argmin(costs)
+    (_, _, best_genome, best_cost), history = jax.lax.scan(
+        generation, (genomes, costs, genomes[first], costs[first]), jax.random.split(loop_key, generations)
+    )
+    points = with_endpoints(best_genome, scenario)
+    return PlanResult(
+        best_omega=encode_spherical(points),
+        best_points=points,
+        best_cost=best_cost,
+        best_terms=cost_terms(points, scenario),
+        history=history,
+        evaluations=((draws + generations) * population).astype(jnp.int32),
+    )

@@ -1,0 +1,55 @@
+"""GA specifics: operator properties, the generations/iterations synonym and its settings."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from spso_jax import ga, paper_scenario, synthetic_terrain
+from spso_jax.ga import _polynomial_mutation, _sbx
+
+
+def test_sbx_keeps_each_pair_mean_and_is_identity_without_crossover():
+    key = jax.random.key(0)
+    first = jax.random.uniform(key, (64, 4, 3)) * 100
+    second = jax.random.uniform(jax.random.key(1), (64, 4, 3)) * 100
+    child_a, child_b = _sbx(key, first, second, jnp.float32(1.0), jnp.float32(15.0))
+    np.testing.assert_allclose(child_a + child_b, first + second, rtol=1e-5)
+    assert not np.allclose(child_a, first)
+    same_a, same_b = _sbx(key, first, second, jnp.float32(0.0), jnp.float32(15.0))
+    np.testing.assert_allclose(same_a, first, atol=1e-4)
+    np.testing.assert_allclose(same_b, second, atol=1e-4)
+
+
+def test_polynomial_mutation_rate_and_reach():
+    genomes = jnp.full((2000, 5, 3), 50.0)
+    lower, upper = jnp.zeros((1, 5, 3)), jnp.full((1, 5, 3), 100.0)
+    mutated = _polynomial_mutation(jax.random.key(3), genomes, lower, upper, jnp.float32(0.1), jnp.float32(20.0))
+    changed = np.asarray(mutated != genomes)
+    assert abs(changed.mean() - 0.1) < 0.01
+    delta = np.abs(np.asarray(mutated - genomes))[changed]
+    assert delta.max() <= 100.0 and np.median(delta) < 10.0  # eta = 20 keeps most steps small
+
+
+def test_generations_and_iterations_are_synonyms():
+    scenario = paper_scenario(synthetic_terrain(), threats=np.zeros((0, 4)))
+    by_generations = ga(jax.random.key(0), scenario, n_nodes=3, population=10, generations=4)
+    by_iterations = ga(jax.random.key(0), scenario, n_nodes=3, population=10, iterations=4)
+    np.testing.assert_array_equal(by_generations.history, by_iterations.history)
+    with pytest.raises(ValueError, match="give generations or iterations, not both"):
+        ga(jax.random.key(0), scenario, generations=4, iterations=5)
+
+
+@pytest.mark.parametrize(
+    "setting, value, message",
+    [
+        ("tournament_size", 11, r"tournament_size must be in \[1, population=10\], got 11"),
+        ("elites", 10, r"elites must be in \[0, population - 1 = 9\], got 10"),
+        ("crossover_rate", 1.5, r"crossover_rate must be in \[0, 1\], got 1.5"),
+        ("mutation_eta", -1.0, r"mutation_eta must be in \[0, inf\], got -1"),
+    ],
+)
+def test_bad_ga_settings(setting, value, message):
+    scenario = paper_scenario(synthetic_terrain(), threats=np.zeros((0, 4)))
+    with pytest.raises(ValueError, match=message):
+        ga(jax.random.key(0), scenario, n_nodes=3, population=10, generations=2, **{setting: value})

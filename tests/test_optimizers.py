@@ -1,0 +1,99 @@
+"""Properties every optimiser of the registry shares: monotone history, bounds, batching, budgets."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from spso_jax import OPTIMIZERS, paper_scenario, path_cost, synthetic_terrain, weighted_cost
+from spso_jax.ga import _ga
+from spso_jax.swarm import _plan_with_swarm
+
+SMALL = dict(n_nodes=5, population=20, iterations=12)
+COMPILED = {"spso": _plan_with_swarm, "pso": _plan_with_swarm, "ga": _ga}
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    # two threats only, so that uniform Cartesian draws are feasible and budgets are nominal
+    return paper_scenario(synthetic_terrain(), "base", threats=[(400, 500, 100, 80), (650, 750, 150, 80)])
+
+
+@pytest.fixture(scope="module", params=sorted(OPTIMIZERS))
+def name(request):
+    return request.param
+
+
+def test_registry_names():
+    assert set(OPTIMIZERS) == {"spso", "pso", "ga"}
+
+
+def test_history_bounds_and_consistency(scenario, name):
+    result = OPTIMIZERS[name](jax.random.key(0), scenario, **SMALL)
+    history = np.asarray(result.history)
+    assert history.shape == (SMALL["iterations"],)
+    assert np.all(np.diff(history) <= 0), "best cost increased"
+    assert float(result.best_cost) == history[-1] and np.isfinite(history[-1])
+    points = np.asarray(result.best_points)
+    assert points.shape == (SMALL["n_nodes"] + 2, 3)
+    np.testing.assert_allclose(points[[0, -1]], np.stack([scenario.start, scenario.goal]))
+    assert np.all(points[1:-1] >= np.asarray(scenario.lower)) and np.all(points[1:-1] <= np.asarray(scenario.upper))
+    np.testing.assert_allclose(path_cost(result.best_points, scenario), result.best_cost, rtol=1e-5)
+    np.testing.assert_allclose(weighted_cost(result.best_terms, scenario.weights), result.best_cost, rtol=1e-5)
+    assert result.best_omega.shape == (SMALL["n_nodes"], 3)
+
+
+def test_equal_settings_give_equal_budgets(scenario):
+    budgets = {n: int(f(jax.random.key(1), scenario, **SMALL).evaluations) for n, f in OPTIMIZERS.items()}
+    assert set(budgets.values()) == {SMALL["population"] * (SMALL["iterations"] + 1)}, budgets
+
+
+def test_batched_member_equals_single_run(scenario, name):
+    optimizer = OPTIMIZERS[name]
+    keys = jax.random.split(jax.random.key(4), 3)
+    batched = jax.vmap(lambda k: optimizer(k, scenario, **SMALL))(keys)
+    assert len(set(np.asarray(batched.best_cost).tolist())) > 1, "runs are not independent"
+    for i in (0, 2):
+        single = optimizer(keys[i], scenario, **SMALL)
+        np.testing.assert_allclose(batched.best_cost[i], single.best_cost, rtol=1e-5)
+        np.testing.assert_allclose(batched.history[i], single.history, rtol=1e-5)
+        np.testing.assert_allclose(batched.best_points[i], single.best_points, rtol=1e-4, atol=1e-3)
+
+
+def test_vmap_over_weights_and_threat_positions(scenario, name):
+    optimizer = OPTIMIZERS[name]
+    key = jax.random.key(2)
+    weights = jnp.asarray([[1.0, 5.0, 10.0, 1.0], [1.0, 500.0, 10.0, 1.0]])
+    by_weights = jax.vmap(lambda w: optimizer(key, scenario._replace(weights=w), **SMALL))(weights)
+    shifted = scenario.threats.at[:, 1].add(-25.0)
+    by_threats = jax.vmap(lambda t: optimizer(key, scenario._replace(threats=t), **SMALL))(
+        jnp.stack([scenario.threats, shifted])
+    )
+    np.testing.assert_allclose(
+        by_weights.best_cost[1], optimizer(key, scenario._replace(weights=weights[1]), **SMALL).best_cost, rtol=1e-5
+    )
+    np.testing.assert_allclose(
+        by_threats.best_cost[1], optimizer(key, scenario._replace(threats=shifted), **SMALL).best_cost, rtol=1e-5
+    )
+
+
+def test_new_keys_weights_and_threats_do_not_retrace(scenario, name):
+    optimizer, compiled = OPTIMIZERS[name], COMPILED[name]
+    optimizer(jax.random.key(0), scenario, **SMALL)
+    count = compiled._cache_size()
+    optimizer(jax.random.key(1), scenario._replace(weights=jnp.asarray([2.0, 50.0, 5.0, 3.0])), **SMALL)
+    optimizer(jax.random.key(2), scenario._replace(threats=scenario.threats + 1.0), **SMALL)
+    assert compiled._cache_size() == count
+
+
+def test_same_key_is_bitwise_reproducible(scenario, name):
+    first = OPTIMIZERS[name](jax.random.key(9), scenario, **SMALL)
+    second = OPTIMIZERS[name](jax.random.key(9), scenario, **SMALL)
+    np.testing.assert_array_equal(first.best_points, second.best_points)
+    np.testing.assert_array_equal(first.history, second.history)
+
+
+@pytest.mark.parametrize("setting, value", [("population", 1), ("iterations", 0), ("n_nodes", 0)])
+def test_shared_settings_are_checked(scenario, name, setting, value):
+    with pytest.raises(ValueError, match=f"{setting} must be >= "):
+        OPTIMIZERS[name](jax.random.key(0), scenario, **{**SMALL, setting: value})
