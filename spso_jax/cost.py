@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .scenario import Scenario
 from .terrain import ground_height
 
 TURNING_MAX_DEG = 45.0
 CLIMB_MAX_DEG = 45.0
-_DEGREES = 180.0 / jnp.pi
 
 
 def _safe_sqrt(squared: jax.Array) -> jax.Array:
@@ -19,22 +21,146 @@ def _safe_sqrt(squared: jax.Array) -> jax.Array:
     return jnp.where(positive, jnp.sqrt(jnp.where(positive, squared, 1.0)), 0.0)
 
 
-def _forward_fill(nonzero, dx, dy):
-    """Each segment replaced by the nearest non-zero one at or before it (else the first)."""
-    out_x, out_y = [dx[0]], [dy[0]]
-    for s in range(1, dx.shape[0]):
-        out_x.append(jnp.where(nonzero[s], dx[s], out_x[-1]))
-        out_y.append(jnp.where(nonzero[s], dy[s], out_y[-1]))
-    return jnp.stack(out_x), jnp.stack(out_y)
+def _sum_rows(values):
+    """Sum of a sequence of same-shape arrays, added pairwise (a tree: shorter rounding chains).
+
+    XLA fuses the additions with the elementwise work that produces the rows, so the whole kernel
+    becomes one loop over the batch; ``jnp.sum(axis=0)`` over a stacked array would be a separate
+    reduction (on CPU a library call) reading a materialised (rows, batch) intermediate, several
+    times slower here.
+    """
+    values = list(values)
+    while len(values) > 1:
+        values = [a + b for a, b in zip(values[::2], values[1::2])] + values[len(values) & ~1:]
+    return values[0]
 
 
-def _backward_fill(nonzero, dx, dy):
-    """Each segment replaced by the nearest non-zero one at or after it (else the last)."""
-    out_x, out_y = [dx[-1]], [dy[-1]]
-    for s in range(dx.shape[0] - 2, -1, -1):
-        out_x.append(jnp.where(nonzero[s], dx[s], out_x[-1]))
-        out_y.append(jnp.where(nonzero[s], dy[s], out_y[-1]))
-    return jnp.stack(out_x[::-1]), jnp.stack(out_y[::-1])
+def _atan_coefficients(degree: int) -> tuple[float, ...]:
+    """Coefficients of p with atan(t) ~ t p(t^2) degrees on [0, tan(pi/8)], lowest first.
+
+    p interpolates atan(sqrt(z)) / sqrt(z) at the Chebyshev points of z in [0, tan(pi/8)^2].
+    """
+    z_max = np.tan(np.pi / 8) ** 2
+    nodes = (np.polynomial.chebyshev.chebpts1(degree + 1) + 1) * z_max / 2
+    values = np.degrees(np.arctan(np.sqrt(nodes)) / np.sqrt(nodes))
+    fit = np.polynomial.Polynomial.fit(nodes, values, degree)
+    return tuple(float(c) for c in fit.convert().coef)
+
+
+# Degree 4 is accurate to 2e-8 relative (float32 rounding), degree 9 to 2e-15 (float64).
+_ATAN_COEFFICIENTS = {4: _atan_coefficients(4), 9: _atan_coefficients(9)}
+_TAN_PI_8 = float(np.tan(np.pi / 8))
+
+
+def _angle_deg(y: jax.Array, x: jax.Array) -> jax.Array:
+    """``atan2(y, x)`` in degrees for y >= 0, in plain arithmetic that vectorises.
+
+    XLA on CPU evaluates ``jnp.arctan2`` with a scalar library call per element (about 20 ns, most
+    of the kernel's time); this octant reduction and polynomial runs in the SIMD loop. Same
+    special values as atan2 for y >= 0, including atan2(0, -0.0) = 180 and atan2(0, 0) = 0, and
+    exactly 45 for y = |x| (the octant offsets are whole degrees).
+    """
+    coefficients = _ATAN_COEFFICIENTS[9 if x.dtype == jnp.float64 else 4]
+    abs_x = jnp.abs(x)
+    low, high = jnp.minimum(y, abs_x), jnp.maximum(y, abs_x)
+    # t = low / high in [0, 1]; above tan(pi/8) use atan(t) = 45 + atan((t - 1) / (t + 1)). The
+    # reciprocal keeps the division single-use, which lets XLA fuse it (a divide feeding two
+    # users is "too expensive to duplicate" and would be materialised); 0 / 0 becomes 0 / 1.
+    shifted = low > _TAN_PI_8 * high
+    denominator = jnp.where(shifted, low + high, jnp.where(high > 0, high, 1.0))
+    t = jnp.where(shifted, low - high, low) * (1.0 / denominator)
+    t_sq = t * t
+    series = jnp.full_like(t, coefficients[-1])
+    for c in coefficients[-2::-1]:
+        series = series * t_sq + c
+    angle = t * series + jnp.where(shifted, 45.0, 0.0)
+    angle = jnp.where(y > abs_x, 90.0 - angle, angle)
+    return jnp.where(jnp.signbit(x), 180.0 - angle, angle)
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _sum_blocks(block, stacked, shared):
+    """``sum_k block(stacked[k], shared)`` over the leading axis of the arrays in ``stacked``.
+
+    The value is unrolled in Python, so XLA fuses every block into the kernel's one loop over the
+    batch. Derivatives run the blocks in a ``lax.scan`` instead, so a gradient program holds one
+    block, not K: unrolled, the gradient of the 66 threat-segment pairs of the paper scenario took
+    XLA on CPU over two minutes to compile (its backward pass is hundreds of small fusions).
+    """
+    count = jax.tree.leaves(stacked)[0].shape[0]
+    return _sum_rows([block(jax.tree.map(lambda a: a[k], stacked), shared) for k in range(count)])
+
+
+@_sum_blocks.defjvp
+def _sum_blocks_jvp(block, primals, tangents):
+    """The unrolled value, and the tangent accumulated block by block in a scan."""
+    stacked, shared = primals
+    stacked_dot, shared_dot = tangents
+
+    def add_block(total_dot, item):
+        _, block_dot = jax.jvp(block, (item[0], shared), (item[1], shared_dot))
+        return total_dot + block_dot, None
+
+    value = _sum_blocks(block, stacked, shared)
+    total_dot, _ = jax.lax.scan(add_block, jnp.zeros_like(value), (stacked, stacked_dot))
+    return value, total_dot
+
+
+def _forward_fill(nonzero, rows):
+    """Each segment's rows replaced by the nearest non-zero one's at or before it, or the first."""
+    out = [rows[0]]
+    for s in range(1, len(rows)):
+        out.append(tuple(jnp.where(nonzero[s], r, o) for r, o in zip(rows[s], out[-1])))
+    return out
+
+
+def _backward_fill(nonzero, rows):
+    """Each segment's rows replaced by the nearest non-zero one's at or after it, or the last."""
+    out = [rows[-1]]
+    for s in range(len(rows) - 2, -1, -1):
+        out.append(tuple(jnp.where(nonzero[s], r, o) for r, o in zip(rows[s], out[-1])))
+    return out[::-1]
+
+
+def _threat_cost(threat, path):
+    """J2 of one threat: the banded cost of its 2-D distance to each segment (DistP2S), summed."""
+    (tx, ty, inner, outer), (xs, ys, dx, dy, length_sq) = threat, path
+    tiny = jnp.finfo(tx.dtype).tiny
+    ex, ey = [tx - a for a in xs], [ty - b for b in ys]  # threat - each point
+    to_point_sq = [a * a + b * b for a, b in zip(ex, ey)]
+    bands = []
+    for j in range(len(dx)):  # segment from point j (a) to point j + 1 (b)
+        along = dx[j] * ex[j] + dy[j] * ey[j]  # (b - a) . (x - a)
+        cross = dx[j] * ey[j] - dy[j] * ex[j]
+        # The reference's dot1 * dot2 >= 0, with dot1 = |b - a|^2 - dot2, is 0 <= dot2 <= |b - a|^2.
+        has_length = length_sq[j] > 0
+        inside = has_length & (along >= 0) & (along <= length_sq[j])
+        inverse_sq = 1.0 / jnp.where(has_length, length_sq[j], 1.0)  # shared by the threats (CSE)
+        # One square root per pair, of the squared perpendicular or nearer-end distance (sqrt is
+        # monotonic, so sqrt(min) = min(sqrt)); a zero-length segment has equal ends. Raising 0 to
+        # the smallest normal float keeps the gradient finite and changes no band: such a distance
+        # is below inner either way.
+        nearer_end_sq = jnp.minimum(to_point_sq[j], to_point_sq[j + 1])
+        distance_sq = jnp.where(inside, cross * cross * inverse_sq, nearer_end_sq)
+        distance = jnp.sqrt(jnp.maximum(distance_sq, tiny))
+        # outer - distance < 0 exactly when distance > outer, so the clamp is the reference's 0.
+        bands.append(jnp.where(distance < inner, jnp.inf, jnp.maximum(outer - distance, 0.0)))
+    return _sum_rows(bands)
+
+
+def _point_smoothness(point, _):
+    """J4 at one interior point: turning and climb-angle change, each counted above 45 degrees."""
+    bx, by, b_len, b_dz, ax, ay, a_len, a_dz = point  # horizontal segment before / after, its dz
+    turning = _angle_deg(jnp.abs(bx * ay - by * ax), bx * ax + by * ay)
+    # |climb_after - climb_before| is the angle between (b_len, b_dz) and (a_len, a_dz): both
+    # climbs lie in [-90, 90], so their difference is the angle between the vectors. A zero vector
+    # has climb atan2(0, 0) = 0, the climb of (1, 0).
+    b_len = jnp.where((b_len == 0) & (b_dz == 0), 1.0, b_len)
+    a_len = jnp.where((a_len == 0) & (a_dz == 0), 1.0, a_len)
+    climb_change = _angle_deg(jnp.abs(b_len * a_dz - b_dz * a_len), b_len * a_len + b_dz * a_dz)
+    return jnp.where(turning > TURNING_MAX_DEG, turning, 0.0) + jnp.where(
+        climb_change > CLIMB_MAX_DEG, climb_change, 0.0
+    )
 
 
 def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) -> jax.Array:
@@ -51,66 +177,62 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
       (4, ...) J1 (length), J2 (threats), J3 (altitude), J4 (smoothness, degrees). +inf marks a
       collision or a node below ground; never NaN for finite input.
     """
-    batch_ndim = x.ndim - 1
-
-    def per_point(v):  # scenario scalars broadcast against (...) batches
-        return jnp.asarray(v, x.dtype)
-
-    z_abs = z + ground_height(scenario.terrain, x, y).astype(x.dtype)
-    dx, dy, dz = x[1:] - x[:-1], y[1:] - y[:-1], z_abs[1:] - z_abs[:-1]  # (M - 1, ...)
-    horizontal_sq = dx * dx + dy * dy
+    # Everything below works on rows of the batch shape, one per point, segment or threat-segment
+    # pair. Same-shape elementwise work is what XLA fuses into a single loop over the batch; array
+    # slices, broadcasts and reductions over the small leading axes would each cut the loop and
+    # materialise (rows, batch) intermediates. Only the terrain gather stays a loop of its own
+    # (inside the main loop it would stop the vectorisation).
+    dtype = x.dtype
+    m = x.shape[0]
+    z_abs = z + ground_height(scenario.terrain, x, y).astype(dtype)
+    xs, ys, zs = [x[i] for i in range(m)], [y[i] for i in range(m)], [z_abs[i] for i in range(m)]
+    dx = [xs[j + 1] - xs[j] for j in range(m - 1)]
+    dy = [ys[j + 1] - ys[j] for j in range(m - 1)]
+    dz = [zs[j + 1] - zs[j] for j in range(m - 1)]
+    length_sq = [a * a + b * b for a, b in zip(dx, dy)]
 
     # J1: 3-D length with absolute altitudes.
-    j1 = jnp.sum(_safe_sqrt(horizontal_sq + dz * dz), axis=0)
+    j1 = _sum_rows([_safe_sqrt(h + c * c) for h, c in zip(length_sq, dz)])
 
-    # J2: 2-D distance from each threat centre to each segment (DistP2S), banded cost.
-    threats = scenario.threats.astype(x.dtype)
-    expand = (slice(None), None) + (None,) * batch_ndim  # (K, 1, 1...) against (M - 1, ...)
-    tx, ty, radius = threats[:, 0][expand], threats[:, 1][expand], threats[:, 3][expand]
-    ex, ey = tx - x[None, :-1], ty - y[None, :-1]  # threat - segment start, (K, M - 1, ...)
-    fx, fy = tx - x[None, 1:], ty - y[None, 1:]  # threat - segment end
-    sx, sy = dx[None], dy[None]
-    dot_start = sx * ex + sy * ey  # (b - a) . (x - a)
-    dot_end = -(sx * fx + sy * fy)  # (a - b) . (x - b)
-    has_length = horizontal_sq[None] > 0
-    segment_length = _safe_sqrt(horizontal_sq)[None]
-    perpendicular = jnp.abs(sx * ey - sy * ex) / jnp.where(has_length, segment_length, 1.0)
-    to_start, to_end = _safe_sqrt(ex * ex + ey * ey), _safe_sqrt(fx * fx + fy * fy)
-    distance = jnp.where(
-        has_length,
-        jnp.where(dot_end * dot_start >= 0, perpendicular, jnp.minimum(to_start, to_end)),
-        to_start,
-    )
-    inner = radius + per_point(scenario.drone_size)
-    outer = inner + per_point(scenario.danger_distance)
-    band = jnp.where(distance > outer, 0.0, jnp.where(distance < inner, jnp.inf, outer - distance))
-    j2 = jnp.sum(band, axis=(0, 1)) if threats.shape[0] else jnp.zeros_like(j1)
+    # J2: 2-D distance from each threat centre to each segment, banded cost.
+    threats = scenario.threats.astype(dtype)
+    if threats.shape[0]:
+        inner = threats[:, 3] + jnp.asarray(scenario.drone_size, dtype)
+        outer = inner + jnp.asarray(scenario.danger_distance, dtype)
+        per_threat = (threats[:, 0], threats[:, 1], inner, outer)
+        j2 = _sum_blocks(_threat_cost, per_threat, (xs, ys, dx, dy, length_sq))
+    else:
+        j2 = jnp.zeros_like(j1)
 
     # J3: deviation of the free nodes from mid-altitude; below ground is infinite.
-    free_z = z[1:-1]
-    mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(x.dtype)
-    j3 = jnp.sum(jnp.where(free_z < 0, jnp.inf, jnp.abs(free_z - mid)), axis=0)
+    mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
+    free = [jnp.where(z[i] < 0, jnp.inf, jnp.abs(z[i] - mid)) for i in range(1, m - 1)]
+    j3 = _sum_rows(free) if free else jnp.zeros_like(j1)
 
     # J4: turning and climb angles above 45 degrees at the interior points, skipping segments
-    # whose horizontal projection is exactly zero as the reference does.
-    if x.shape[0] > 2:
-        nonzero = (dx != 0) | (dy != 0)
-        before_x, before_y = _forward_fill(nonzero, dx, dy)
-        after_x, after_y = _backward_fill(nonzero, dx, dy)
-        bx, by = before_x[:-1], before_y[:-1]
-        ax, ay = after_x[1:], after_y[1:]
-        turning = _DEGREES * jnp.arctan2(jnp.abs(bx * ay - by * ax), bx * ax + by * ay)
-        climb_before = jnp.arctan2(dz[:-1], _safe_sqrt(bx * bx + by * by))
-        climb_after = jnp.arctan2(dz[1:], _safe_sqrt(ax * ax + ay * ay))
-        climb_change = jnp.abs(_DEGREES * climb_after - _DEGREES * climb_before)
-        j4 = jnp.sum(
-            jnp.where(turning > TURNING_MAX_DEG, turning, 0.0)
-            + jnp.where(climb_change > CLIMB_MAX_DEG, climb_change, 0.0),
-            axis=0,
-        )
+    # whose horizontal projection is exactly zero as the reference does: "before" is the nearest
+    # non-zero projection at or before the segment into the point, "after" at or after the one
+    # out of it; the climbs keep the point's own dz.
+    if m > 2:
+        nonzero = [(a != 0) | (b != 0) for a, b in zip(dx, dy)]
+        segments = list(zip(dx, dy, [_safe_sqrt(h) for h in length_sq]))
+        before, after = _forward_fill(nonzero, segments)[:-1], _backward_fill(nonzero, segments)[1:]
+        points = [(*b, b_dz, *a, a_dz) for b, a, b_dz, a_dz in zip(before, after, dz[:-1], dz[1:])]
+        j4 = _sum_blocks(_point_smoothness, tuple(jnp.stack(rows) for rows in zip(*points)), ())
     else:
         j4 = jnp.zeros_like(j1)
     return jnp.stack([j1, j2, j3, j4])
+
+
+def _terms_of_points(points: jax.Array, scenario: Scenario) -> jax.Array:
+    """Checks (..., M, 3) points and returns the (4, ...) terms of :func:`terms_by_axis`."""
+    points = jnp.asarray(points)
+    if points.shape[-1] != 3 or points.ndim < 2 or points.shape[-2] < 2:
+        raise ValueError(f"points must have shape (..., M, 3) with M >= 2, got {points.shape}")
+    if not jnp.issubdtype(points.dtype, jnp.floating):
+        points = points.astype(jnp.result_type(float))
+    by_axis = jnp.moveaxis(points, (-2, -1), (1, 0))  # (3, M, ...)
+    return terms_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario)
 
 
 @jax.jit
@@ -126,14 +248,18 @@ def cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
       (..., 4) J1 length (grid units and metres), J2 threat proximity, J3 altitude deviation
       (metres, free nodes only), J4 smoothness (degrees). Infeasible terms are +inf.
     """
-    points = jnp.asarray(points)
-    if points.shape[-1] != 3 or points.ndim < 2 or points.shape[-2] < 2:
-        raise ValueError(f"points must have shape (..., M, 3) with M >= 2, got {points.shape}")
-    if not jnp.issubdtype(points.dtype, jnp.floating):
-        points = points.astype(jnp.result_type(float))
-    by_axis = jnp.moveaxis(points, (-2, -1), (1, 0))  # (3, M, ...)
-    terms = terms_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario)
-    return jnp.moveaxis(terms, 0, -1)
+    return jnp.moveaxis(_terms_of_points(points, scenario), 0, -1)
+
+
+def _weighted_rows(terms, weights: jax.Array) -> jax.Array:
+    """F from the four terms given as a sequence of same-shape arrays (see :func:`weighted_cost`).
+
+    :func:`weighted_cost` and :func:`path_cost` share it, so that both add in the same order.
+    """
+    weights = weights.astype(terms[0].dtype)
+    finite = [jnp.isfinite(term) for term in terms]
+    total = _sum_rows([jnp.where(f, t, 0.0) * w for f, t, w in zip(finite, terms, weights)])
+    return jnp.where(finite[0] & finite[1] & finite[2] & finite[3], total, jnp.inf)
 
 
 def weighted_cost(terms: jax.Array, weights: jax.Array) -> jax.Array:
@@ -146,10 +272,7 @@ def weighted_cost(terms: jax.Array, weights: jax.Array) -> jax.Array:
     Returns:
       (...) total cost; +inf marks an infeasible path (never NaN, even for a zero weight).
     """
-    finite = jnp.isfinite(terms)
-    weights = jnp.reshape(weights.astype(terms.dtype), (1,) * (terms.ndim - 1) + (4,))
-    total = jnp.sum(jnp.where(finite, terms, 0.0) * weights, axis=-1)
-    return jnp.where(jnp.all(finite, axis=-1), total, jnp.inf)
+    return _weighted_rows([terms[..., k] for k in range(4)], weights)
 
 
 @jax.jit
@@ -163,4 +286,7 @@ def path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     Returns:
       (...) total cost; +inf for infeasible paths.
     """
-    return weighted_cost(cost_terms(points, scenario), scenario.weights)
+    # Straight from the (4, ...) rows: the same arithmetic as weighted_cost(cost_terms(...)),
+    # without moving the terms to the last axis (a fused transpose there costs more than the
+    # whole kernel on CPU: its loop would run over (..., 4) with one branch per element).
+    return _weighted_rows(list(_terms_of_points(points, scenario)), scenario.weights)

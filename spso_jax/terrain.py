@@ -45,10 +45,10 @@ def terrain_from_array(heights, *, name: str = "heights") -> Terrain:
       ValueError: the array is not 2-D, too small, or holds NaN or infinite values.
     """
     array = np.asarray(heights)
-    if array.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D (H, W) grid, got {array.ndim}-D shape {array.shape}")
-    if min(array.shape) < 2:
-        raise ValueError(f"{name} must be at least 2 x 2 cells, got shape {array.shape}")
+    if array.ndim != 2 or min(array.shape) < 2:
+        raise ValueError(
+            f"{name} must be a 2-D (H, W) grid of at least 2 x 2 cells, got {array.ndim}-D shape {array.shape}"
+        )
     if not np.issubdtype(array.dtype, np.number) or np.iscomplexobj(array):
         raise ValueError(f"{name} must hold real numbers, got dtype {array.dtype}")
     array = array.astype(np.float32)
