@@ -1,0 +1,60 @@
+"""SPSO against the Cartesian PSO and the GA: 10 seeds each on the paper's map, same budget.
+
+Christmas map, base weights (1, 5, 10, 1), 8 free nodes from the paper's start, population 500
+and 200 iterations (generations), each method's seeds run as one vmapped call.
+
+Run: python benchmarks/compare_optimizers.py [--terrain PATH] [--seeds 10] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from spso_jax import OPTIMIZERS, load_geotiff, paper_scenario
+
+SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--terrain", default=str(SHARED_MAP))
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--case", default="base")
+    parser.add_argument("--json", default=None)
+    args = parser.parse_args()
+    scenario = paper_scenario(load_geotiff(args.terrain), args.case)
+    keys = jax.random.split(jax.random.key(0), args.seeds)
+    settings = dict(n_nodes=8, population=500, iterations=200)
+    report = {}
+    print(f"{args.seeds} seeds (jax.random.split(jax.random.key(0), {args.seeds})), case {args.case}, "
+          f"8 free nodes, 500 x 200, jax {jax.__version__} on {jax.devices()[0].device_kind}\n")
+    print("| method | mean F | std | best | worst | feasible | evaluations per run | compile s | run s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, optimizer in OPTIMIZERS.items():
+        batched = jax.jit(jax.vmap(lambda k, optimizer=optimizer: optimizer(k, scenario, **settings)))
+        started = time.perf_counter()
+        compiled = batched.lower(keys).compile()
+        compile_s = time.perf_counter() - started
+        started = time.perf_counter()
+        result = jax.block_until_ready(compiled(keys))
+        run_s = time.perf_counter() - started
+        costs = np.asarray(result.best_cost, np.float64)
+        feasible = np.isfinite(costs)
+        evaluations = np.asarray(result.evaluations)
+        report[name] = dict(costs=costs.tolist(), terms=np.asarray(result.best_terms).tolist(),
+                            evaluations=evaluations.tolist(), compile_s=compile_s, run_s=run_s)
+        finite = costs[feasible]
+        print(f"| {name.upper()} | {finite.mean():.1f} | {finite.std():.1f} | {finite.min():.1f} | {finite.max():.1f} | "
+              f"{feasible.sum()}/{costs.size} | {evaluations.min():,}-{evaluations.max():,} | {compile_s:.1f} | {run_s:.2f} |")
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,66 @@
+"""Static SPSO plans on the paper's map: the 10-seed table of the README, and the global-best
+update compared over many seeds.
+
+Run: python benchmarks/static_plans.py [--terrain PATH] [--seeds 100] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from spso_jax import load_geotiff, paper_scenario, spso
+
+SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
+SETTINGS = dict(n_nodes=10, population=500, iterations=200)
+
+
+def plans(scenario, keys, **settings):
+    """Best costs and terms of one vmapped call over ``keys``, and its wall time (compile apart)."""
+    run = jax.jit(jax.vmap(lambda k: spso(k, scenario, **SETTINGS, **settings)))
+    compiled = run.lower(keys).compile()
+    started = time.perf_counter()
+    result = jax.block_until_ready(compiled(keys))
+    return np.asarray(result.best_cost), np.asarray(result.best_terms), time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--terrain", default=str(SHARED_MAP))
+    parser.add_argument("--seeds", type=int, default=100, help="seeds of the update comparison")
+    parser.add_argument("--json", default=None)
+    args = parser.parse_args()
+    terrain = load_geotiff(args.terrain)
+    report = {}
+    print("10 seeds (jax.random.split(jax.random.key(0), 10)), 10 free nodes, 500 x 200, one vmapped call\n")
+    print("| weights | mean F | std | best | worst | mean J1 | mean J2 | mean J3 | mean J4 | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    keys = jax.random.split(jax.random.key(0), 10)
+    for case in ("reference", "base"):
+        costs, terms, wall = plans(paper_scenario(terrain, case), keys)
+        report[case] = dict(costs=costs.tolist(), terms=terms.tolist(), wall_s=wall)
+        means = terms.mean(axis=0)
+        print(f"| {case} | {costs.mean():.1f} | {costs.std():.1f} | {costs.min():.1f} | {costs.max():.1f} | "
+              + " | ".join(f"{m:.2f}" for m in means) + f" | {wall:.2f} |")
+    print(f"\nGlobal-best update, reference weights, {args.seeds} seeds (key 99) in groups of 10\n")
+    print("| update_groups | mean F | median F | share > 4800 | groups of 10 with mean <= 4800 |")
+    print("|---|---|---|---|---|")
+    keys = jax.random.split(jax.random.key(99), args.seeds)
+    scenario = paper_scenario(terrain, "reference")
+    for groups, label in ((1, "1 (synchronous)"), (50, "50 (default)"), (500, "500 (reference, particle by particle)")):
+        costs, _, _ = plans(scenario, keys, update_groups=groups)
+        of_ten = costs[: args.seeds // 10 * 10].reshape(-1, 10).mean(axis=1)
+        report[f"update_groups={groups}"] = costs.tolist()
+        print(f"| {label} | {costs.mean():.1f} | {np.median(costs):.1f} | {(costs > 4800).mean():.2f} | "
+              f"{(of_ten <= 4800).sum()} of {of_ten.size} |")
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()
