@@ -51,3 +51,14 @@ def test_config_groups_compose():
     assert config.population == 500 and config.iterations == 200 and config.n_nodes == 10
     configs = Path(__file__).resolve().parents[1] / "configs"
     assert {p.stem for p in (configs / "case").glob("*.yaml")} == {"base", "safer", "shorter", "safest", "reference"}
+
+
+def test_every_config_group_is_packaged():
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    setup = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    groups = {p.name for p in (root / "configs").iterdir() if p.is_dir() and not p.name.startswith("__")}
+    for group in groups:
+        assert f"spso_jax.configs.{group}" in setup["packages"], group
+        assert setup["package-data"][f"spso_jax.configs.{group}"] == ["*.yaml"], group
