@@ -1,0 +1,79 @@
+"""Threat motion: its invariants over thousands of random steps, determinism and batching."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from spso_jax import paper_scenario, synthetic_terrain
+from spso_jax.motion import move_threats
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return paper_scenario(synthetic_terrain())
+
+
+def _walk(scenario, key, radius, steps):
+    """A random walk of the UAV and the threats: (steps + 1, K, 4) layouts and (steps, 2) UAVs."""
+
+    def step(threats, inputs):
+        step_key, uav = inputs
+        moved = move_threats(step_key, scenario._replace(threats=threats), uav, radius)
+        return moved, moved
+
+    uav_key, motion_key = jax.random.split(key)
+    uavs = jax.random.uniform(uav_key, (steps, 2), minval=jnp.array([1.0, 1.0]), maxval=jnp.array([1045.0, 879.0]))
+    _, layouts = jax.lax.scan(step, scenario.threats, (jax.random.split(motion_key, steps), uavs))
+    return np.concatenate([np.asarray(scenario.threats)[None], np.asarray(layouts)]), np.asarray(uavs)
+
+
+@pytest.mark.parametrize("radius", [50.0, 100.0, 200.0])
+def test_invariants_over_thousands_of_steps(scenario, radius):
+    layouts, uavs = _walk(scenario, jax.random.key(int(radius)), radius, 2000)
+    before, after = layouts[:-1], layouts[1:]
+    step = np.hypot(*(after[..., :2] - before[..., :2]).transpose(2, 0, 1))
+    assert np.all(step <= radius * (1 + 1e-5) + 1e-3)
+    np.testing.assert_array_equal(after[..., 2:], before[..., 2:])  # heights and radii kept
+    moved = step > 0
+    assert moved.mean() > 0.9, "threats hardly ever found a valid place"
+    # every pair apart, always (a threat that stays was respected by the others' moves)
+    gaps = np.hypot(after[:, :, None, 0] - after[:, None, :, 0], after[:, :, None, 1] - after[:, None, :, 1])
+    sizes = after[:, :, None, 3] + after[:, None, :, 3]
+    off_diagonal = ~np.eye(after.shape[1], dtype=bool)[None]
+    assert np.all((gaps >= sizes - 1e-3) | ~off_diagonal)
+    # a threat that moved is inside the map and clear of the UAV and of the goal
+    x, y, r = after[..., 0], after[..., 1], after[..., 3]
+    assert np.all(((x >= 1) & (x <= 1045) & (y >= 1) & (y <= 879))[moved])
+    assert np.all((np.hypot(x - uavs[:, None, 0], y - uavs[:, None, 1]) > r + 1 - 1e-3)[moved])
+    goal = np.asarray(scenario.goal)
+    assert np.all((np.hypot(x - goal[0], y - goal[1]) > r + 1 - 1e-3)[moved])
+
+
+def test_candidates_are_uniform_in_the_disc():
+    # one small threat alone in the middle of the map: every candidate is valid, so the first is taken
+    scenario = paper_scenario(synthetic_terrain(), threats=[(500.0, 450.0, 100.0, 5.0)])
+    uav = jnp.array([100.0, 100.0])
+    keys = jax.random.split(jax.random.key(0), 4000)
+    moved = jax.vmap(lambda k: move_threats(k, scenario, uav, 80.0))(keys)
+    distance = np.hypot(moved[:, 0, 0] - 500.0, moved[:, 0, 1] - 450.0)
+    assert abs(distance.mean() - 2 / 3 * 80.0) < 1.5  # E|d| = 2R/3 for a uniform disc
+    assert abs((distance < 40.0).mean() - 0.25) < 0.03  # area fraction of the inner half-radius disc
+
+
+def test_same_key_same_motion_and_none_without_threats(scenario):
+    uav = jnp.array([200.0, 100.0])
+    first = move_threats(jax.random.key(5), scenario, uav, 50.0)
+    np.testing.assert_array_equal(first, move_threats(jax.random.key(5), scenario, uav, 50.0))
+    assert not np.array_equal(first, move_threats(jax.random.key(6), scenario, uav, 50.0))
+    empty = scenario._replace(threats=jnp.zeros((0, 4)))
+    assert move_threats(jax.random.key(5), empty, uav, 50.0).shape == (0, 4)
+
+
+def test_vmap_over_radii(scenario):
+    uav = jnp.array([200.0, 100.0])
+    radii = jnp.array([0.0, 50.0, 200.0])
+    batched = jax.vmap(lambda r: move_threats(jax.random.key(1), scenario, uav, r))(radii)
+    np.testing.assert_array_equal(batched[0], scenario.threats)  # radius 0 keeps every threat
+    for i in (1, 2):
+        np.testing.assert_allclose(batched[i], move_threats(jax.random.key(1), scenario, uav, radii[i]), rtol=1e-6)
