@@ -3,7 +3,10 @@
 from .cost import cost_terms as cost_terms
 from .cost import path_cost as path_cost
 from .cost import weighted_cost as weighted_cost
+from .dynamic import DynamicResult as DynamicResult
+from .dynamic import plan_dynamic as plan_dynamic
 from .ga import ga as ga
+from .motion import move_threats as move_threats
 from .optimizers import OPTIMIZERS as OPTIMIZERS
 from .paths import SearchBox as SearchBox
 from .paths import cartesian_search_box as cartesian_search_box

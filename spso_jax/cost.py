@@ -123,8 +123,9 @@ def _backward_fill(nonzero, rows):
 
 
 def _threat_cost(threat, path):
-    """J2 of one threat: the banded cost of its 2-D distance to each segment (DistP2S), summed."""
-    (tx, ty, inner, outer), (xs, ys, dx, dy, length_sq) = threat, path
+    """J2 of one threat: the banded cost of its 2-D distance to each segment (DistP2S), summed
+    over the segments that are costed (``costed[j]``: not a pinned node's)."""
+    (tx, ty, inner, outer), (xs, ys, dx, dy, length_sq, costed) = threat, path
     tiny = jnp.finfo(tx.dtype).tiny
     ex, ey = [tx - a for a in xs], [ty - b for b in ys]  # threat - each point
     to_point_sq = [a * a + b * b for a, b in zip(ex, ey)]
@@ -144,7 +145,8 @@ def _threat_cost(threat, path):
         distance_sq = jnp.where(inside, cross * cross * inverse_sq, nearer_end_sq)
         distance = jnp.sqrt(jnp.maximum(distance_sq, tiny))
         # outer - distance < 0 exactly when distance > outer, so the clamp is the reference's 0.
-        bands.append(jnp.where(distance < inner, jnp.inf, jnp.maximum(outer - distance, 0.0)))
+        band = jnp.where(distance < inner, jnp.inf, jnp.maximum(outer - distance, 0.0))
+        bands.append(jnp.where(costed[j], band, 0.0))
     return _sum_rows(bands)
 
 
@@ -184,6 +186,10 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
     # (inside the main loop it would stop the vectorisation).
     dtype = x.dtype
     m = x.shape[0]
+    # Pinned nodes (points 1..p, on the start) are skipped: segment j and point i count when
+    # j >= p and i > p.
+    pinned = jnp.asarray(scenario.pinned_nodes, jnp.int32)
+    costed_segment = [j >= pinned for j in range(m - 1)]
     z_abs = z + ground_height(scenario.terrain, x, y).astype(dtype)
     xs, ys, zs = [x[i] for i in range(m)], [y[i] for i in range(m)], [z_abs[i] for i in range(m)]
     dx = [xs[j + 1] - xs[j] for j in range(m - 1)]
@@ -200,13 +206,13 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
         inner = threats[:, 3] + jnp.asarray(scenario.drone_size, dtype)
         outer = inner + jnp.asarray(scenario.danger_distance, dtype)
         per_threat = (threats[:, 0], threats[:, 1], inner, outer)
-        j2 = _sum_blocks(_threat_cost, per_threat, (xs, ys, dx, dy, length_sq))
+        j2 = _sum_blocks(_threat_cost, per_threat, (xs, ys, dx, dy, length_sq, costed_segment))
     else:
         j2 = jnp.zeros_like(j1)
 
     # J3: deviation of the free nodes from mid-altitude; below ground is infinite.
     mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
-    free = [jnp.where(z[i] < 0, jnp.inf, jnp.abs(z[i] - mid)) for i in range(1, m - 1)]
+    free = [jnp.where(i > pinned, jnp.where(z[i] < 0, jnp.inf, jnp.abs(z[i] - mid)), 0.0) for i in range(1, m - 1)]
     j3 = _sum_rows(free) if free else jnp.zeros_like(j1)
 
     # J4: turning and climb angles above 45 degrees at the interior points, skipping segments
@@ -217,7 +223,12 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
         nonzero = [(a != 0) | (b != 0) for a, b in zip(dx, dy)]
         segments = list(zip(dx, dy, [_safe_sqrt(h) for h in length_sq]))
         before, after = _forward_fill(nonzero, segments)[:-1], _backward_fill(nonzero, segments)[1:]
-        points = [(*b, b_dz, *a, a_dz) for b, a, b_dz, a_dz in zip(before, after, dz[:-1], dz[1:])]
+        # a pinned point gets straight, level neighbours: no turn, no climb change, no cost
+        neutral = (1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0)
+        points = [
+            tuple(jnp.where(i + 1 > pinned, value, fill) for value, fill in zip((*b, b_dz, *a, a_dz), neutral))
+            for i, (b, a, b_dz, a_dz) in enumerate(zip(before, after, dz[:-1], dz[1:]))
+        ]
         j4 = _sum_blocks(_point_smoothness, tuple(jnp.stack(rows) for rows in zip(*points)), ())
     else:
         j4 = jnp.zeros_like(j1)

@@ -38,7 +38,8 @@ def spherical_search_box(
     [-angle_range, angle_range] and the azimuth phi within ``angle_range`` of phi0, the direction
     to the goal. With ``azimuth_window="bearing"`` phi0 = atan2(dx, dy), the bearing in the
     decoder's convention (x uses sin(phi)); ``"reference"`` uses the MATLAB program's
-    atan2(dy, dx), which mixes the conventions.
+    atan2(dy, dx), which mixes the conventions. With ``scenario.pinned_nodes`` = p the first p
+    steps are fixed at r = 0 (the nodes stay on the start) and r_max uses the N - p free nodes.
 
     Args:
       scenario: the problem; its ``start`` is where the plan begins.
@@ -52,21 +53,32 @@ def spherical_search_box(
     if azimuth_window not in AZIMUTH_WINDOWS:
         raise ValueError(f"azimuth_window must be one of {AZIMUTH_WINDOWS}, got {azimuth_window!r}")
     delta = scenario.goal - scenario.start
-    r_max = 2.0 * jnp.linalg.norm(delta) / n_nodes
+    free = jnp.maximum(n_nodes - jnp.asarray(scenario.pinned_nodes), 1).astype(delta.dtype)
+    r_max = 2.0 * jnp.linalg.norm(delta) / free
     if azimuth_window == "bearing":
         phi0 = jnp.arctan2(delta[0], delta[1])
     else:
         phi0 = jnp.arctan2(delta[1], delta[0])
     lower = jnp.stack([jnp.zeros_like(r_max), -angle_range + jnp.zeros_like(r_max), phi0 - angle_range])
     upper = jnp.stack([r_max, angle_range + jnp.zeros_like(r_max), phi0 + angle_range])
+    pinned_step = jnp.stack([jnp.zeros_like(r_max), jnp.zeros_like(r_max), phi0])  # r = 0: stays put
+    return _pin(lower, upper, pinned_step, scenario.pinned_nodes, n_nodes)
+
+
+def _pin(lower, upper, pinned_value, pinned_nodes, n_nodes: int) -> SearchBox:
+    """(N, 3) bounds from per-node (3,) bounds, the first ``pinned_nodes`` fixed at one value."""
+    pinned = (jnp.arange(n_nodes) < pinned_nodes)[:, None]
     shape = (n_nodes, 3)
-    return SearchBox(jnp.broadcast_to(lower, shape), jnp.broadcast_to(upper, shape))
+    lower, upper, value = (jnp.broadcast_to(v, shape) for v in (lower, upper, pinned_value))
+    return SearchBox(jnp.where(pinned, value, lower), jnp.where(pinned, value, upper))
 
 
 def cartesian_search_box(scenario: Scenario, n_nodes: int) -> SearchBox:
-    """The box of Cartesian nodes (x, y, z): the map and altitude bounds for each of N nodes."""
-    shape = (n_nodes, 3)
-    return SearchBox(jnp.broadcast_to(scenario.lower, shape), jnp.broadcast_to(scenario.upper, shape))
+    """The box of Cartesian nodes (x, y, z): the map and altitude bounds for each of N nodes.
+
+    The first ``scenario.pinned_nodes`` nodes are fixed at the start.
+    """
+    return _pin(scenario.lower, scenario.upper, scenario.start, scenario.pinned_nodes, n_nodes)
 
 
 def with_endpoints(nodes: jax.Array, scenario: Scenario) -> jax.Array:

@@ -49,6 +49,10 @@ class Scenario(NamedTuple):
       drone_size: () UAV size D.
       danger_distance: () width S of the danger band around each collision zone.
       weights: (4,) b1..b4 of F = b1 J1 + b2 J2 + b3 J3 + b4 J4.
+      pinned_nodes: () int, the number of leading free nodes pinned to the start (default 0).
+        A re-plan from a checkpoint with fewer nodes left keeps the path's shape: its first
+        ``pinned_nodes`` nodes sit on the start, and the cost skips their segments, nodes and
+        angles, so it equals the cost of the shorter path.
     """
 
     terrain: Terrain
@@ -60,6 +64,7 @@ class Scenario(NamedTuple):
     drone_size: jax.Array
     danger_distance: jax.Array
     weights: jax.Array
+    pinned_nodes: jax.Array | int = 0
 
 
 def _floats(values, width: int, name: str) -> jax.Array:
@@ -106,6 +111,7 @@ def make_scenario(
         drone_size=jnp.asarray(float(drone_size)),
         danger_distance=jnp.asarray(float(danger_distance)),
         weights=_floats(weights, 4, "weights"),
+        pinned_nodes=jnp.asarray(0, jnp.int32),
     )
     if validate:
         validate_scenario(scenario)

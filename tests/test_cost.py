@@ -162,3 +162,24 @@ def test_gradient_is_finite_on_feasible_paths(christmas):
     grad = jax.grad(lambda o: path_cost(decode_spherical(o, scenario), scenario))(omega)
     assert grad.shape == omega.shape and np.isfinite(np.asarray(grad)).all()
     assert np.abs(np.asarray(grad)).max() > 0
+
+
+@pytest.mark.parametrize("pinned", [1, 4, 7])
+def test_pinned_nodes_cost_as_the_shorter_path(christmas, pinned):
+    """Pinned leading nodes (on the start) are skipped: the cost is the shorter path's."""
+    rng = np.random.default_rng(pinned)
+    heights = np.asarray(christmas.heights)
+    with jax.enable_x64(True):
+        terrain = type(christmas)(jnp.asarray(heights))
+        for _ in range(10):
+            _, threats, start, goal, _ = _random_case(rng, heights)
+            nodes = np.column_stack([rng.uniform(1, 1045, 8), rng.uniform(1, 879, 8), rng.uniform(100, 200, 8)])
+            nodes[pinned] = start if rng.random() < 0.3 else nodes[pinned]  # a zero step after the pins
+            nodes[:pinned] = start
+            scenario = make_scenario(terrain, start, goal, threats, validate=False)
+            padded = np.concatenate([start[None], nodes, goal[None]])
+            shorter = np.concatenate([start[None], nodes[pinned:], goal[None]])
+            ours = cost_terms(jnp.asarray(padded), scenario._replace(pinned_nodes=jnp.int32(pinned)))
+            _assert_terms_match(ours, cost_terms(jnp.asarray(shorter), scenario), 1e-9)
+            expected = reference_loop.cost_terms(nodes[pinned:], start, goal, threats, heights, 100.0, 200.0)
+            _assert_terms_match(ours, expected, 1e-9)

@@ -1,0 +1,150 @@
+"""SPSO-DPP: dynamic planning, re-planning at every way-point while the threats move."""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from .cost import cost_terms
+from .motion import move_threats
+from .optimizers import OPTIMIZERS
+from .scenario import Scenario, validate_scenario
+from .validation import check_int, check_range
+
+
+class DynamicResult(NamedTuple):
+    """One dynamic flight of W way-points (C = W - 2 checkpoints, K threats, T iterations).
+
+    Attributes:
+      checkpoint_costs: (C,) cost of the plan made at checkpoint k, from way-point k to the goal,
+        against the threats as they stood then (the paper's "cost k"); +inf if infeasible.
+      checkpoint_terms: (C, 4) J1..J4 of those plans.
+      waypoints: (W, 3) the flown way-points, start first and goal last.
+      plans: (C, W, 3) each checkpoint's view: the way-points flown so far, then its plan.
+      threat_layouts: (C + 1, K, 4) the threats during the flight of each segment: at
+        checkpoint k for segment k, and after the last move for the final segment.
+      histories: (C, T) each plan's best cost per iteration.
+      feasible: () every plan finite and no flown segment inside a collision zone.
+      flown_length: () 3-D length of the flown path (absolute altitudes).
+      min_clearance: () smallest horizontal distance from a flown segment to a collision zone
+        (R + D around a threat), threats as they stood while it was flown; < 0 is a collision,
+        +inf without threats.
+      evaluations: () int32 cost evaluations of all plans.
+    """
+
+    checkpoint_costs: jax.Array
+    checkpoint_terms: jax.Array
+    waypoints: jax.Array
+    plans: jax.Array
+    threat_layouts: jax.Array
+    histories: jax.Array
+    feasible: jax.Array
+    flown_length: jax.Array
+    min_clearance: jax.Array
+    evaluations: jax.Array
+
+
+def segment_clearance(waypoints: jax.Array, layouts: jax.Array, drone_size: jax.Array) -> jax.Array:
+    """Horizontal clearance of each flown segment from each threat's collision zone.
+
+    Args:
+      waypoints: (W, 3) flown path.
+      layouts: (W - 1, K, 4) threats while each segment was flown.
+      drone_size: () D.
+
+    Returns:
+      (W - 1, K) point-to-segment distance minus (R + D); negative inside a collision zone.
+    """
+    a, b = waypoints[:-1, None, :2], waypoints[1:, None, :2]  # (W - 1, 1, 2)
+    centre, radius = layouts[..., :2], layouts[..., 3]
+    along = b - a
+    length_sq = jnp.sum(along * along, axis=-1)
+    t = jnp.clip(jnp.sum((centre - a) * along, axis=-1) / jnp.where(length_sq > 0, length_sq, 1.0), 0.0, 1.0)
+    nearest = a + t[..., None] * along
+    return jnp.linalg.norm(centre - nearest, axis=-1) - (radius + drone_size)
+
+
+def plan_dynamic(
+    key: jax.Array,
+    scenario: Scenario,
+    *,
+    optimizer: str | Callable = "spso",
+    motion_radius: float = 50.0,
+    n_waypoints: int = 10,
+    motion_key: jax.Array | None = None,
+    motion_candidates: int = 64,
+    **optimizer_settings,
+) -> DynamicResult:
+    """Flies from start to goal, re-planning at each of the W - 2 checkpoints (SPSO-DPP).
+
+    At checkpoint k (1-based) the UAV is at way-point k and the optimiser plans the remaining
+    W - 1 - k free nodes to the goal, against the threats as they stand; the first planned node
+    becomes way-point k + 1 and is flown; then every threat moves once (:func:`move_threats`).
+    The segment from way-point W - 1 to the goal is flown without planning. The plan at
+    checkpoint 1 sees the scenario's threats unmoved. Shapes are fixed: every plan has W - 2
+    nodes, of which the first k - 1 are pinned on the UAV (``Scenario.pinned_nodes``), so the
+    flight is one ``lax.scan`` and vmaps over keys, motion radii and scenario leaves.
+
+    Args:
+      key: PRNG key of the optimiser.
+      scenario: the problem; its start is way-point 1.
+      optimizer: a name of :data:`~spso_jax.OPTIMIZERS` or an optimiser with that signature.
+      motion_radius: radius of each threat's random move, grid units, >= 0 (traced).
+      n_waypoints: W >= 3, start and goal included, static.
+      motion_key: PRNG key of the threat motion (the same key gives the same motion whatever the
+        optimiser); default: derived from ``key``.
+      motion_candidates: draws per threat move, static.
+      **optimizer_settings: passed to the optimiser (``population``, ``iterations``, ...).
+
+    Returns:
+      A :class:`DynamicResult`.
+    """
+    check_int("n_waypoints", n_waypoints, 3)
+    check_int("motion_candidates", motion_candidates, 1)
+    check_range("motion_radius", motion_radius, 0.0, float("inf"))
+    if isinstance(optimizer, str):
+        if optimizer not in OPTIMIZERS:
+            raise ValueError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
+        optimizer = OPTIMIZERS[optimizer]
+    if "n_nodes" in optimizer_settings:
+        raise ValueError("n_nodes is set by n_waypoints (n_nodes = n_waypoints - 2)")
+    validate_scenario(scenario)
+    if motion_key is None:
+        key, motion_key = jax.random.split(key)
+    checkpoints = n_waypoints - 2
+    dtype = scenario.start.dtype
+    waypoints = jnp.zeros((n_waypoints, 3), dtype).at[0].set(scenario.start).at[-1].set(scenario.goal)
+    index = jnp.arange(n_waypoints)[:, None]
+
+    def checkpoint(carry, inputs):
+        waypoints, threats = carry
+        k, plan_key, move_key = inputs  # k: 0-based checkpoint, the UAV is at waypoints[k]
+        here = scenario._replace(start=waypoints[k], threats=threats, pinned_nodes=k)
+        result = optimizer(plan_key, here, n_nodes=checkpoints, **optimizer_settings)
+        plan = jnp.where(index <= k, waypoints, result.best_points.astype(dtype))
+        waypoints = waypoints.at[k + 1].set(plan[k + 1])
+        moved = move_threats(move_key, here, plan[k + 1], motion_radius, candidates=motion_candidates)
+        outputs = (result.best_cost, result.best_terms, plan, threats, result.history, result.evaluations)
+        return (waypoints, moved), outputs
+
+    steps = (jnp.arange(checkpoints), jax.random.split(key, checkpoints), jax.random.split(motion_key, checkpoints))
+    (waypoints, last_layout), (costs, terms, plans, layouts, histories, evaluations) = jax.lax.scan(
+        checkpoint, (waypoints, scenario.threats), steps
+    )
+    layouts = jnp.concatenate([layouts, last_layout[None]])
+    clearance = segment_clearance(waypoints, layouts, jnp.asarray(scenario.drone_size, dtype))
+    min_clearance = jnp.min(clearance, initial=jnp.inf)
+    return DynamicResult(
+        checkpoint_costs=costs,
+        checkpoint_terms=terms,
+        waypoints=waypoints,
+        plans=plans,
+        threat_layouts=layouts,
+        histories=histories,
+        feasible=jnp.all(jnp.isfinite(costs)) & (min_clearance >= 0),
+        flown_length=cost_terms(waypoints, scenario)[0],
+        min_clearance=min_clearance,
+        evaluations=jnp.sum(evaluations).astype(jnp.int32),
+    )
