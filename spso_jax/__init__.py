@@ -20,6 +20,8 @@ from .scenario import make_scenario as make_scenario
 from .scenario import paper_scenario as paper_scenario
 from .scenario import validate_scenario as validate_scenario
 from .spso import spso as spso
+from .study import PAPER_TESTS as PAPER_TESTS
+from .study import run_study as run_study
 from .terrain import Terrain as Terrain
 from .terrain import fetch_christmas as fetch_christmas
 from .terrain import load_geotiff as load_geotiff
