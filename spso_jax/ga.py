@@ -13,7 +13,7 @@ from .paths import cartesian_search_box, encode_spherical, with_endpoints
 from .population import finite_or_inf, initial_population
 from .result import PlanResult
 from .scenario import Scenario, validate_scenario
-from .validation import check_int, check_range
+from .validation import check_int, check_plan_sizes, check_range
 
 
 def ga(
@@ -70,16 +70,13 @@ def ga(
         raise ValueError(f"give generations or iterations, not both ({generations} != {iterations})")
     given = "iterations" if generations is None and iterations is not None else "generations"
     generations = generations if generations is not None else (iterations if iterations is not None else 200)
-    check_int("n_nodes", n_nodes, 1)
-    check_int("population", population, 2)
-    check_int(given, generations, 1)
+    check_plan_sizes(n_nodes, population, generations, max_init_draws, iterations_name=given)
     check_int("tournament_size", tournament_size, 1)
     if tournament_size > population:
         raise ValueError(f"tournament_size must be in [1, population={population}], got {tournament_size}")
     check_int("elites", elites, 0)
     if elites >= population:
         raise ValueError(f"elites must be in [0, population - 1 = {population - 1}], got {elites}")
-    check_int("max_init_draws", max_init_draws, 1)
     if mutation_rate is None:
         mutation_rate = 1.0 / (3 * n_nodes)
     check_range("crossover_rate", crossover_rate, 0.0, 1.0)

@@ -23,7 +23,7 @@ from .paths import (
 from .population import finite_or_inf, initial_population
 from .result import PlanResult
 from .scenario import Scenario, validate_scenario
-from .validation import check_int, check_range
+from .validation import check_int, check_plan_sizes, check_range
 
 ENCODINGS = ("spherical", "cartesian")
 
@@ -62,7 +62,7 @@ def run_swarm(
     max_init_draws: int,
     update_groups: int = 1,
 ) -> SwarmOutcome:
-    """Runs the reference PSO loop (SPSO_MAIN.m) with synchronous best updates.
+    """Runs the reference PSO loop (SPSO_MAIN.m), updating the global best group by group.
 
     Velocities start at zero and are limited to ``velocity_fraction`` of the box width per
     variable; a variable that leaves the box has its velocity mirrored and its position clamped.
@@ -179,10 +179,7 @@ def plan_with_swarm(
     """
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding must be one of {', '.join(ENCODINGS)}, got {encoding!r}")
-    check_int("n_nodes", n_nodes, 1)
-    check_int("population", population, 2)
-    check_int("iterations", iterations, 1)
-    check_int("max_init_draws", max_init_draws, 1)
+    check_plan_sizes(n_nodes, population, iterations, max_init_draws)
     if update_groups is None:
         update_groups = default_update_groups(population)
     check_int("update_groups", update_groups, 1)
