@@ -1,11 +1,23 @@
-# spso-jax: one static SPSO plan on the chosen terrain, printing its cost terms.
+# spso-jax: the seed paper's experiments (SPSO-DPP against PSO and GA) on a chosen terrain.
+# A bare `spso-jax` runs `experiment=paper`; see configs/experiment/ for the others.
 defaults:
   - terrain: synthetic
   - case: base
+  - algorithm: spso
   - _self_
+  - experiment: paper
 
-seed: 0            # PRNG seed of the optimiser
-n_nodes: 10        # free nodes N between start and goal
-population: 500    # particles
-iterations: 200
-update_groups: null  # global best updated after each of these groups of particles (null: groups of ~10)
+seed: 0               # optimiser seed of run 0; run r uses seed + r
+motion_seed: null     # threat-motion seed of run 0 (null: seed + 100000); run r uses motion_seed + r
+runs: 10              # runs per case and motion radius
+population: 500       # particles (GA: individuals) per plan
+iterations: 200       # iterations (GA: generations) per plan
+n_nodes: 10           # free nodes of a static plan (experiment=plan)
+n_waypoints: 10       # way-points of a dynamic flight, start and goal included
+motion_radius: [50.0] # threat-motion radii, grid units (a list sweeps them)
+scenario:             # null: the paper's geometry
+  start: null         # [x, y, z]
+  goal: null          # [x, y, z]
+  threats: null       # [[x, y, z, R], ...]
+progress: true        # one line per phase while running
+compilation_cache: true  # keep compiled programs in the user cache folder for later runs

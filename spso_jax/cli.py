@@ -1,58 +1,158 @@
-"""The spso-jax command line (Hydra): plans a path and prints its cost terms."""
+"""The spso-jax command line (Hydra): runs an experiment and writes results.json and tables.md."""
 
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import hydra
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
+
+from .experiment import Test, run_experiment
 
 
 def load_terrain(terrain_config):
-    """The terrain a config names: ``synthetic`` (seeded), ``christmas`` or ``file`` (path)."""
-    from .terrain import fetch_christmas, load_geotiff, synthetic_terrain
+    """The terrain a config names and where it came from.
+
+    Returns:
+      ``(terrain, path)``: the :class:`~spso_jax.Terrain` and the file it was read from (None for
+      the synthetic map).
+    """
+    from .terrain import CHRISTMAS_FILE, default_cache_dir, fetch_christmas, load_geotiff, synthetic_terrain
 
     source = terrain_config.source
     if source == "synthetic":
-        return synthetic_terrain(seed=int(terrain_config.seed or 0))
+        return synthetic_terrain(seed=int(terrain_config.seed or 0)), None
     if source == "christmas":
-        return fetch_christmas()
+        return fetch_christmas(), str(default_cache_dir() / CHRISTMAS_FILE)
     if source == "file":
-        return load_geotiff(hydra.utils.to_absolute_path(str(terrain_config.path)))
+        path = hydra.utils.to_absolute_path(str(terrain_config.path))
+        return load_geotiff(path), path
     raise ValueError(f"terrain.source must be synthetic, christmas or file, got {source!r}")
 
 
-def run_plan(config: DictConfig) -> str:
-    """Runs one static SPSO plan as configured and returns the printed summary."""
+def build_scenario(config: DictConfig, terrain):
+    """The paper's scenario on ``terrain`` with the config's case and ``scenario`` replacements."""
+    from .scenario import paper_scenario
+
+    geometry = {name: OmegaConf.to_object(config.scenario[name]) if config.scenario[name] is not None else None
+                for name in ("start", "goal", "threats")}
+    return paper_scenario(terrain, "base", weights=list(config.case.weights), **geometry)
+
+
+def experiment_tests(config: DictConfig) -> list[Test]:
+    """The experiment's tests; ``cases: null`` means the ``case`` group's case."""
+    from .scenario import WEIGHT_CASES
+
+    def weights_of(name):
+        if name == config.case.name:
+            return tuple(float(w) for w in config.case.weights)
+        if name not in WEIGHT_CASES:
+            raise ValueError(f"experiment case must be one of {', '.join(WEIGHT_CASES)}, got {name!r}")
+        return WEIGHT_CASES[name]
+
+    tests = []
+    for name, spec in config.experiment.tests.items():
+        cases = [config.case.name] if spec.cases is None else list(spec.cases)
+        radii = spec.get("motion_radius")
+        radii = [] if radii is None else list(radii) if OmegaConf.is_list(radii) else [radii]
+        tests.append(Test(name=str(name), kind=str(spec.kind), cases=tuple((c, weights_of(c)) for c in cases),
+                          motion_radii=tuple(float(r) for r in radii), runs=int(spec.runs)))
+    return tests
+
+
+def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
+    """Algorithm name -> settings: the experiment's list, or the ``algorithm`` group's choice.
+
+    Every algorithm gets the top-level ``population`` and ``iterations``; the one chosen in the
+    ``algorithm`` group also gets its ``algorithm.settings``, the others their defaults.
+    """
+    names = [config.algorithm.name] if config.experiment.algorithms is None else list(config.experiment.algorithms)
+    algorithms = {}
+    for name in names:
+        settings = dict(population=int(config.population), iterations=int(config.iterations))
+        if name == config.algorithm.name:
+            settings.update(OmegaConf.to_container(config.algorithm.settings))
+        algorithms[str(name)] = settings
+    return algorithms
+
+
+def summary(document: dict, files: list[Path]) -> str:
+    """The one-screen summary printed at the end of a run."""
+    from .tables import METHOD_NAMES, summarize_costs
+    import numpy as np
+
+    terrain, timing = document["terrain"], document["timing"]
+    lines = [
+        f"spso-jax {document['experiment']}: {len(document['runs'])} runs on {terrain['source']} terrain "
+        f"{tuple(terrain['shape'])}",
+        f"  {timing['evaluations']:,} evaluations: compile {timing['compile_s']:.1f} s, run {timing['run_s']:.1f} s "
+        f"({timing['evaluations_per_s'] / 1e6:.2f}M/s), wall {timing['wall_s']:.1f} s on "
+        f"{document['environment']['backend']}",
+    ]
+    groups = {}
+    for record in document["runs"]:
+        groups.setdefault((record["test"], record["case"], record["motion_radius"], record["algorithm"]), []).append(record)
+    for (test, case, radius, algorithm), runs in groups.items():
+        costs = summarize_costs(np.asarray([r["checkpoint_costs"] for r in runs], float))
+        feasible = sum(r["feasible"] for r in runs)
+        where = f"{test} {case}" + ("" if radius is None else f" R={radius:g}")
+        trend = " -> ".join(f"{mean:.1f}" for mean, _, _ in (costs if len(costs) <= 2 else (costs[0], costs[-1])))
+        note = "  ALL INFEASIBLE" if feasible == 0 else ""
+        lines.append(f"  {where:<28} {METHOD_NAMES.get(algorithm, algorithm):<5} cost {trend:<22} "
+                     f"feasible {feasible}/{len(runs)}{note}")
+    lines += [f"  wrote {path}" for path in files]
+    return "\n".join(lines)
+
+
+def run(config: DictConfig, output_dir: Path) -> str:
+    """Runs the configured experiment, writes its outputs into ``output_dir``; returns the summary."""
     import jax
 
-    from .scenario import paper_scenario
-    from .spso import spso
+    from .results import SCHEMA, environment, write_results
+    from .tables import render_tables
+    from .terrain import default_cache_dir, heights_sha256
 
-    terrain = load_terrain(config.terrain)
-    scenario = paper_scenario(terrain, config.case.name, weights=list(config.case.weights))
-    settings = dict(n_nodes=config.n_nodes, population=config.population, iterations=config.iterations,
-                    update_groups=config.update_groups)
     started = time.perf_counter()
-    result = spso(jax.random.key(config.seed), scenario, **settings)
-    cost = float(result.best_cost)
-    elapsed = time.perf_counter() - started
-    j1, j2, j3, j4 = (float(v) for v in result.best_terms)
-    lines = [
-        f"SPSO plan on {config.terrain.source} terrain {tuple(terrain.heights.shape)}, case {config.case.name} "
-        f"weights {list(config.case.weights)}, seed {config.seed}",
-        f"  {config.population} particles x {config.iterations} iterations, {config.n_nodes} free nodes: "
-        f"{int(result.evaluations)} evaluations in {elapsed:.2f} s (compile included)",
-        f"  cost F = {cost:.2f}   J1 length {j1:.2f}   J2 threats {j2:.2f}   J3 altitude {j3:.2f}   "
-        f"J4 smoothness {j4:.2f}",
-    ]
-    return "\n".join(lines)
+    if config.compilation_cache:
+        jax.config.update("jax_compilation_cache_dir", str(default_cache_dir() / "jax"))
+    terrain, terrain_path = load_terrain(config.terrain)
+    scenario = build_scenario(config, terrain)
+    tests = experiment_tests(config)
+    algorithms = experiment_algorithms(config)
+    say = (lambda line: print(line, flush=True)) if config.progress else None
+    records, timing = run_experiment(
+        scenario, tests, algorithms, seed=int(config.seed),
+        motion_seed=None if config.motion_seed is None else int(config.motion_seed),
+        n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), progress=say,
+    )
+    sha256 = heights_sha256(terrain)
+    document = dict(
+        schema=SCHEMA,
+        experiment=str(config.experiment.name),
+        config=OmegaConf.to_container(config, resolve=True),
+        terrain=dict(source=str(config.terrain.source), path=terrain_path, shape=list(terrain.heights.shape),
+                     sha256=sha256),
+        environment=environment(),
+        timing=dict(timing.as_dict(), wall_s=round(time.perf_counter() - started, 3)),
+        runs=records,
+    )
+    output_dir.mkdir(parents=True, exist_ok=True)
+    files = [write_results(output_dir / "results.json", document)]
+    header = (f"Experiment `{document['experiment']}` on the {config.terrain.source} terrain "
+              f"{tuple(terrain.heights.shape)}; {config.population} x {config.iterations} per plan.")
+    from .files import write_atomic
+
+    files.append(write_atomic(output_dir / "tables.md", render_tables(records, terrain_sha256=sha256, header=header)))
+    return summary(document, files)
 
 
 @hydra.main(version_base="1.3", config_path="pkg://spso_jax.configs", config_name="config")
 def main(config: DictConfig) -> None:
     """Entry point of the ``spso-jax`` console script."""
-    print(run_plan(config))
+    from hydra.core.hydra_config import HydraConfig
+
+    print(run(config, Path(HydraConfig.get().runtime.output_dir)))
 
 
 if __name__ == "__main__":

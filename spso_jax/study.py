@@ -1,4 +1,4 @@
-"""Batched studies: dynamic flights over runs x motion radii x weight cases in one computation."""
+"""Batched studies: many dynamic flights (or static plans) as one jit-compiled computation."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import jax.numpy as jnp
 
 from .dynamic import DynamicResult, plan_dynamic
 from .optimizers import OPTIMIZERS
+from .result import PlanResult
 from .scenario import WEIGHT_CASES, Scenario, validate_scenario
 from .validation import check_int, check_range
 
@@ -18,6 +19,146 @@ PAPER_TESTS = {
     "averaged": dict(cases=("base", "safer", "shorter"), motion_radii=(50.0,), runs=10),
     "radius_sweep": dict(cases=("base",), motion_radii=(50.0, 100.0, 200.0), runs=10),
 }
+
+
+def _check_optimizer(optimizer: str) -> None:
+    if optimizer not in OPTIMIZERS:
+        raise ValueError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
+
+
+def case_weights(cases) -> list[tuple[float, ...]]:
+    """Weight vectors of ``cases``: names of :data:`~spso_jax.WEIGHT_CASES` or 4-vectors."""
+    weights = []
+    for case in cases:
+        if isinstance(case, str):
+            if case not in WEIGHT_CASES:
+                raise ValueError(f"case must be one of {', '.join(WEIGHT_CASES)}; got {case!r}")
+            case = WEIGHT_CASES[case]
+        weights.append(tuple(float(w) for w in case))
+    return weights
+
+
+def _check_flights(scenario, weights, motion_radii, n_waypoints):
+    check_int("n_waypoints", n_waypoints, 3)
+    for radius in motion_radii:
+        check_range("motion_radius", radius, 0.0, float("inf"))
+    for row in weights:
+        validate_scenario(scenario._replace(weights=jnp.asarray(row, scenario.start.dtype)))
+
+
+def run_flights(
+    keys: jax.Array,
+    motion_keys: jax.Array,
+    motion_radii: jax.Array,
+    weights: jax.Array,
+    scenario: Scenario,
+    *,
+    optimizer: str = "spso",
+    n_waypoints: int = 10,
+    **optimizer_settings,
+) -> DynamicResult:
+    """Flies F independent dynamic flights as one jitted computation.
+
+    Flight f uses optimiser key ``keys[f]``, motion key ``motion_keys[f]``, motion radius
+    ``motion_radii[f]`` and weights ``weights[f]``. The computation is compiled once per
+    optimiser, settings and F; new keys, radii, weights or threat layouts reuse it.
+
+    Args:
+      keys, motion_keys: (F,) PRNG keys.
+      motion_radii: (F,) grid units, >= 0.
+      weights: (F, 4) b1..b4.
+      scenario: the problem; its weights are replaced by each flight's.
+      optimizer: a name of :data:`~spso_jax.OPTIMIZERS`, static.
+      n_waypoints: W, static.
+      **optimizer_settings: passed to the optimiser (hashable values), static.
+
+    Returns:
+      A :class:`~spso_jax.DynamicResult` whose fields lead with (F,).
+    """
+    arguments, static = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
+                                          n_waypoints, optimizer_settings)
+    return _flights(*arguments, **static)
+
+
+def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
+                    **optimizer_settings):
+    """Checks the inputs of :func:`run_flights` and compiles its program ahead of time.
+
+    Returns:
+      ``(compiled, arguments)``: ``compiled(*arguments)`` runs the flights, so that compiling
+      and running can be timed apart.
+    """
+    arguments, static = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
+                                          n_waypoints, optimizer_settings)
+    return _flights.lower(*arguments, **static).compile(), arguments
+
+
+def _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer, n_waypoints, settings):
+    _check_optimizer(optimizer)
+    _check_flights(scenario, weights, motion_radii, n_waypoints)
+    dtype = scenario.start.dtype
+    arguments = (keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype), scenario)
+    static = dict(optimizer=optimizer, n_waypoints=int(n_waypoints), settings=tuple(sorted(settings.items())))
+    return arguments, static
+
+
+@functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
+def _flights(keys, motion_keys, radii, weights, scenario, *, optimizer, n_waypoints, settings):
+    def flight(key, motion_key, radius, flight_weights):
+        return plan_dynamic(key, scenario._replace(weights=flight_weights), optimizer=optimizer,
+                            motion_radius=radius, motion_key=motion_key, n_waypoints=n_waypoints, **dict(settings))
+
+    return jax.vmap(flight)(keys, motion_keys, radii, weights)
+
+
+def run_plans(
+    keys: jax.Array,
+    weights: jax.Array,
+    scenario: Scenario,
+    *,
+    optimizer: str = "spso",
+    **optimizer_settings,
+) -> PlanResult:
+    """Runs F independent static plans as one jitted computation.
+
+    Args:
+      keys: (F,) PRNG keys.
+      weights: (F, 4) b1..b4 of each plan.
+      scenario: the problem; its weights are replaced by each plan's.
+      optimizer: a name of :data:`~spso_jax.OPTIMIZERS`, static.
+      **optimizer_settings: passed to the optimiser (``n_nodes``, ``population``, ...), static.
+
+    Returns:
+      A :class:`~spso_jax.PlanResult` whose fields lead with (F,).
+    """
+    arguments, static = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
+    return _plans(*arguments, **static)
+
+
+def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings):
+    """Checks the inputs of :func:`run_plans` and compiles its program ahead of time.
+
+    Returns:
+      ``(compiled, arguments)``: ``compiled(*arguments)`` runs the plans.
+    """
+    arguments, static = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
+    return _plans.lower(*arguments, **static).compile(), arguments
+
+
+def _plan_arguments(keys, weights, scenario, optimizer, settings):
+    _check_optimizer(optimizer)
+    for row in weights:
+        validate_scenario(scenario._replace(weights=jnp.asarray(row, scenario.start.dtype)))
+    arguments = (keys, jnp.asarray(weights, scenario.start.dtype), scenario)
+    return arguments, dict(optimizer=optimizer, settings=tuple(sorted(settings.items())))
+
+
+@functools.partial(jax.jit, static_argnames=("optimizer", "settings"))
+def _plans(keys, weights, scenario, *, optimizer, settings):
+    def plan(key, plan_weights):
+        return OPTIMIZERS[optimizer](key, scenario._replace(weights=plan_weights), **dict(settings))
+
+    return jax.vmap(plan)(keys, weights)
 
 
 def run_study(
@@ -36,8 +177,8 @@ def run_study(
 
     Run i uses the i-th optimiser key and the i-th motion key in every case and radius (common
     random numbers), and the same ``motion_key`` gives every optimiser the same motion keys (the
-    paper's fixed-motion test). The computation is compiled once per optimiser and settings; new
-    keys, radii, weights or threat layouts of the same shapes reuse it.
+    paper's fixed-motion test). The flights go to :func:`run_flights` as one flat batch, compiled
+    once per optimiser, settings and batch size.
 
     Args:
       key: PRNG key of the optimisers.
@@ -53,45 +194,25 @@ def run_study(
     Returns:
       A :class:`~spso_jax.DynamicResult` whose fields lead with (cases, radii, runs).
     """
-    if optimizer not in OPTIMIZERS:
-        raise ValueError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
+    _check_optimizer(optimizer)
     check_int("runs", runs, 1)
-    check_int("n_waypoints", n_waypoints, 3)
     if not len(cases) or not len(motion_radii):
         raise ValueError("cases and motion_radii must each name at least one value")
-    for radius in motion_radii:
-        check_range("motion_radius", radius, 0.0, float("inf"))
-    weights = []
-    for case in cases:
-        if isinstance(case, str):
-            if case not in WEIGHT_CASES:
-                raise ValueError(f"case must be one of {', '.join(WEIGHT_CASES)}; got {case!r}")
-            case = WEIGHT_CASES[case]
-        weights.append(case)
-    dtype = scenario.start.dtype
-    weights = jnp.asarray(weights, dtype)
-    for row in weights:
-        validate_scenario(scenario._replace(weights=row))
+    weights = case_weights(cases)
     if motion_key is None:
         key, motion_key = jax.random.split(key)
-    return _study(
-        jax.random.split(key, runs),
-        jax.random.split(motion_key, runs),
-        jnp.asarray(motion_radii, dtype),
-        weights,
+    n_cases, n_radii = len(weights), len(motion_radii)
+    shape = (n_cases, n_radii, runs)
+    case_index, radius_index, run_index = (index.ravel() for index in jnp.indices(shape))
+    dtype = scenario.start.dtype
+    flights = run_flights(
+        jax.random.split(key, runs)[run_index],
+        jax.random.split(motion_key, runs)[run_index],
+        jnp.asarray(motion_radii, dtype)[radius_index],
+        jnp.asarray(weights, dtype)[case_index],
         scenario,
         optimizer=optimizer,
-        n_waypoints=int(n_waypoints),
-        settings=tuple(sorted(optimizer_settings.items())),
+        n_waypoints=n_waypoints,
+        **optimizer_settings,
     )
-
-
-@functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
-def _study(keys, motion_keys, radii, weights, scenario, *, optimizer, n_waypoints, settings):
-    def flight(key, motion_key, radius, case_weights):
-        return plan_dynamic(key, scenario._replace(weights=case_weights), optimizer=optimizer,
-                            motion_radius=radius, motion_key=motion_key, n_waypoints=n_waypoints, **dict(settings))
-
-    over_runs = jax.vmap(flight, in_axes=(0, 0, None, None))
-    over_radii = jax.vmap(over_runs, in_axes=(None, None, 0, None))
-    return jax.vmap(over_radii, in_axes=(None, None, None, 0))(keys, motion_keys, radii, weights)
+    return jax.tree_util.tree_map(lambda leaf: leaf.reshape(shape + leaf.shape[1:]), flights)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 from pathlib import Path
@@ -12,8 +13,11 @@ import jax.numpy as jnp
 import numpy as np
 
 CHRISTMAS_URL = "https://raw.githubusercontent.com/duongpm/SPSO/main/ChrismasTerrain.tif"
+CHRISTMAS_FILE = "ChrismasTerrain.tif"
 CHRISTMAS_SHA256 = "481f16efbea8270a6d609ad5dc147063e8acbd88482ea0bc36d99b1e99bda197"
 CHRISTMAS_SHAPE = (879, 1045)
+# sha256 of the Christmas map's float32 heights array (C order), whatever file it was read from.
+CHRISTMAS_HEIGHTS_SHA256 = "355009b36b4d86aa91b07d8daff54d822e7e4e4c1bdc88aeed8e1a9699092936"
 # Height range of the Christmas map, metres; the synthetic default spans the same range.
 CHRISTMAS_HEIGHT_RANGE = (48.924694, 296.0362)
 
@@ -157,7 +161,7 @@ def fetch_christmas(
         path = pooch.retrieve(
             CHRISTMAS_URL,
             known_hash=f"sha256:{CHRISTMAS_SHA256}",
-            fname="ChrismasTerrain.tif",
+            fname=CHRISTMAS_FILE,
             path=folder,
             downloader=downloader,
             progressbar=False,
@@ -193,3 +197,8 @@ def ground_height(terrain: Terrain, x: jax.Array, y: jax.Array) -> jax.Array:
     flat = terrain.heights.reshape(-1)
     index = jnp.clip(rows, 0, height - 1) * width + jnp.clip(cols, 0, width - 1)
     return jnp.take(flat, index, mode="clip")
+
+
+def heights_sha256(terrain: Terrain) -> str:
+    """sha256 (hex) of the terrain's heights array bytes, C order: identifies the map of a result."""
+    return hashlib.sha256(np.ascontiguousarray(np.asarray(terrain.heights)).tobytes()).hexdigest()

@@ -1,64 +1,170 @@
-"""The spso-jax command line: a real subprocess run and config composition."""
+"""The spso-jax command line: real subprocess runs, results.json against the schema, multirun + report."""
 
+import inspect
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
 from hydra import compose, initialize_config_module
 
 from conftest import CHRISTMAS_PATH
+from spso_jax import OPTIMIZERS
+from spso_jax.results import RUN_KEYS, SCHEMA, read_results
+from spso_jax.scenario import PAPER_GOAL, PAPER_START, WEIGHT_CASES
+from spso_jax.study import PAPER_TESTS
+from spso_jax.terrain import CHRISTMAS_HEIGHTS_SHA256
+
+TINY = ("population=8", "iterations=2")
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(*overrides, cwd):
-    env = {**os.environ, "JAX_PLATFORMS": "cpu"}
+@pytest.fixture(scope="module")
+def environment(tmp_path_factory):
+    """Subprocess environment: CPU, and a compilation cache shared by this module's runs."""
+    return {**os.environ, "JAX_PLATFORMS": "cpu", "SPSO_JAX_CACHE": str(tmp_path_factory.mktemp("cache"))}
+
+
+def _spso_jax(*overrides, cwd, environment, multirun=False):
+    where = f"hydra.sweep.dir={cwd}" if multirun else f"hydra.run.dir={cwd}"
     return subprocess.run(
-        [sys.executable, "-m", "spso_jax", *overrides, f"hydra.run.dir={cwd}"],
-        capture_output=True, text=True, env=env, cwd=cwd, timeout=300,
+        [sys.executable, "-m", "spso_jax", *(["-m"] if multirun else []), *overrides, where],
+        capture_output=True, text=True, env=environment, cwd=cwd, timeout=900,
     )
 
 
-def test_plan_prints_its_cost_terms(tmp_path):
-    done = _run("population=20", "iterations=5", "n_nodes=4", "case=safer", cwd=tmp_path)
+def _check_flight(record, n_waypoints=10):
+    assert len(record["checkpoint_costs"]) == n_waypoints - 2
+    assert np.shape(record["checkpoint_terms"]) == (n_waypoints - 2, 4)
+    waypoints = np.asarray(record["waypoints"])
+    assert waypoints.shape == (n_waypoints, 3)
+    np.testing.assert_allclose(waypoints[0, :2], PAPER_START[:2])
+    np.testing.assert_allclose(waypoints[-1, :2], PAPER_GOAL[:2])
+    costs = np.asarray(record["checkpoint_costs"])
+    assert not np.isnan(costs).any() and (costs > 0).all()
+    terms = np.asarray(record["checkpoint_terms"])
+    finite = np.isfinite(costs)
+    np.testing.assert_allclose(costs[finite], terms[finite] @ np.asarray(record["weights"]), rtol=1e-4)
+    assert record["feasible"] == bool(finite.all() and record["min_clearance"] >= 0)
+    assert record["flown_length"] >= np.linalg.norm(waypoints[-1, :2] - waypoints[0, :2]) - 1e-3
+
+
+def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environment):
+    done = _spso_jax(*TINY, "runs=2", cwd=tmp_path, environment=environment)
     assert done.returncode == 0, done.stderr
-    assert "case safer weights [1, 100, 10, 1]" in done.stdout
-    match = re.search(r"cost F = ([\d.]+) +J1 length ([\d.]+) +J2 threats ([\d.]+) +J3 altitude ([\d.]+) +J4 "
-                      r"smoothness ([\d.]+)", done.stdout)
-    assert match, done.stdout
-    cost, *terms = (float(v) for v in match.groups())
-    weights = (1, 100, 10, 1)
-    assert abs(cost - sum(w * t for w, t in zip(weights, terms))) <= 0.05 + 1e-4 * cost
-    evaluations = int(re.search(r"(\d+) evaluations", done.stdout).group(1))
-    assert evaluations >= 120 and evaluations % 20 == 0  # 20 x (5 iterations + initial draws)
+    document = read_results(tmp_path / "results.json")  # raises unless it matches the schema
+    assert document["schema"] == SCHEMA and document["experiment"] == "paper"
+    assert document["terrain"]["source"] == "synthetic" and document["terrain"]["path"] is None
+    assert document["terrain"]["shape"] == [879, 1045] and len(document["terrain"]["sha256"]) == 64
+    assert document["environment"]["backend"] == "cpu" and document["environment"]["x64"] is False
+    runs = document["runs"]
+    # per algorithm: Test 1 3 cases x 1 run, Test 2 3 cases x 2 runs, Test 3 3 radii x 2 runs
+    assert len(runs) == 3 * (3 + 6 + 6)
+    assert {(r["algorithm"], r["test"]) for r in runs} == {(a, t) for a in OPTIMIZERS for t in PAPER_TESTS}
+    for record in runs:
+        assert set(RUN_KEYS) <= set(record)
+        assert record["weights"] == list(WEIGHT_CASES[record["case"]])
+        assert record["seed"] == record["run"] and record["motion_seed"] == 100_000 + record["run"]
+        _check_flight(record)
+    # a flight that two tests share is computed once and reported identically
+    by_key = {(r["test"], r["algorithm"], r["case"], r["motion_radius"], r["run"]): r for r in runs}
+    assert by_key[("fixed_motion", "ga", "safer", 50.0, 0)] == {**by_key[("averaged", "ga", "safer", 50.0, 0)],
+                                                                "test": "fixed_motion"}
+    timing = document["timing"]
+    assert timing["evaluations"] > 0 and timing["compile_s"] > 0 and timing["run_s"] > 0
+    # every plan costs P x (T + initial draws) evaluations; 10 unique flights x 8 plans per algorithm
+    assert timing["evaluations"] >= 3 * 10 * 8 * 8 * 3 and timing["evaluations"] % 8 == 0
+    tables = (tmp_path / "tables.md").read_text()
+    for test in PAPER_TESTS:
+        assert f"## {test}" in tables
+    assert tables.count("| base | 50 | SPSO | 2 |") == 2  # averaged and radius_sweep
+    assert "(paper)" not in tables  # the synthetic map is not the paper's
+    assert "radius_sweep base R=200" in done.stdout and "wrote" in done.stdout
+    assert "spso: compiling 10 flights" in done.stdout  # progress by phase
 
 
-def test_file_terrain_relative_path(tmp_path):
+def test_static_plan_on_the_paper_map_with_scenario_overrides(tmp_path, environment):
     if not CHRISTMAS_PATH.is_file():
-        import pytest
-
         pytest.skip("the shared Christmas map is absent")
-    done = _run("terrain=file", f"terrain.path={CHRISTMAS_PATH}", "population=10", "iterations=2", cwd=tmp_path)
+    done = _spso_jax("experiment=plan", "case=safer", "n_nodes=4", "population=20", "iterations=5", "terrain=file",
+                     f"terrain.path={CHRISTMAS_PATH}", "scenario.start=[150,120,150]",
+                     "scenario.threats=[[500,400,150,60]]", cwd=tmp_path, environment=environment)
     assert done.returncode == 0, done.stderr
-    assert "file terrain (879, 1045)" in done.stdout
+    document = read_results(tmp_path / "results.json")
+    assert document["terrain"]["sha256"] == CHRISTMAS_HEIGHTS_SHA256
+    assert Path(document["terrain"]["path"]).is_absolute()
+    (record,) = document["runs"]
+    assert record["test"] == "plan" and record["motion_radius"] is None and record["motion_seed"] is None
+    assert len(record["checkpoint_costs"]) == 1 and record["weights"] == [1.0, 100.0, 10.0, 1.0]
+    waypoints = np.asarray(record["waypoints"])
+    assert waypoints.shape == (6, 3) and waypoints[0, :2].tolist() == [150.0, 120.0]
+    cost, terms = record["checkpoint_costs"][0], np.asarray(record["checkpoint_terms"][0])
+    assert cost == pytest.approx(terms @ np.asarray([1, 100, 10, 1]), rel=1e-4)
+    assert record["flown_length"] == pytest.approx(terms[0])
+    # 20 x (5 iterations + initial draws)
+    assert document["timing"]["evaluations"] >= 120 and document["timing"]["evaluations"] % 20 == 0
+
+
+def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, environment):
+    done = _spso_jax(*TINY, "algorithm=spso,ga", "experiment=radius_sweep", "runs=1", "motion_radius=[50,100]",
+                     cwd=tmp_path, environment=environment, multirun=True)
+    assert done.returncode == 0, done.stderr
+    jobs = sorted(tmp_path.glob("*/results.json"))
+    assert len(jobs) == 2
+    algorithms = [{r["algorithm"] for r in read_results(path)["runs"]} for path in jobs]
+    assert sorted(map(sorted, algorithms)) == [["ga"], ["spso"]]
+    broken = tmp_path / "2" / "results.json"  # an interrupted job
+    broken.parent.mkdir()
+    broken.write_text(jobs[0].read_text()[:200])
+    report = subprocess.run([sys.executable, "-m", "spso_jax.report", str(tmp_path)], capture_output=True, text=True,
+                            env=environment, timeout=300)
+    assert report.returncode == 0, report.stderr
+    assert f"skipped incomplete {broken}" in report.stderr
+    tables = (tmp_path / "tables.md").read_text()
+    for radius in (50, 100):
+        for method in ("SPSO", "GA"):
+            assert f"| base | {radius} | {method} | 1 | " in tables
+    assert "Merged from 2 jobs" in tables
+    missing = subprocess.run([sys.executable, "-m", "spso_jax.report", str(tmp_path / "nothing")], capture_output=True,
+                             text=True, env=environment, timeout=300)
+    assert missing.returncode == 2 and "no such directory" in missing.stderr
 
 
 def test_config_groups_compose():
     with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
-        config = compose(config_name="config", overrides=["case=reference", "terrain=christmas"])
+        config = compose(config_name="config", overrides=["case=reference", "terrain=christmas", "runs=3"])
+        sweep = compose(config_name="config", overrides=["experiment=radius_sweep", "algorithm=pso"])
     assert list(config.case.weights) == [5, 1, 10, 1]
-    assert config.terrain.source == "christmas"
-    assert config.population == 500 and config.iterations == 200 and config.n_nodes == 10
-    configs = Path(__file__).resolve().parents[1] / "configs"
-    assert {p.stem for p in (configs / "case").glob("*.yaml")} == {"base", "safer", "shorter", "safest", "reference"}
+    assert config.terrain.source == "christmas" and config.experiment.name == "paper"
+    assert config.population == 500 and config.iterations == 200
+    tests = config.experiment.tests
+    for name, preset in PAPER_TESTS.items():  # the paper experiment is the library's presets
+        assert list(tests[name].cases) == list(preset["cases"]) and list(tests[name].motion_radius) == list(
+            preset["motion_radii"])
+    assert tests.fixed_motion.runs == 1 and tests.averaged.runs == 3 and tests.radius_sweep.runs == 3
+    assert list(sweep.experiment.tests.radius_sweep.motion_radius) == [50.0, 100.0, 200.0]
+    assert sweep.experiment.tests.radius_sweep.runs == 10 and sweep.algorithm.name == "pso"
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_algorithm_configs_hold_the_library_defaults(name):
+    with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
+        config = compose(config_name="config", overrides=[f"algorithm={name}"])
+    defaults = {p.name: p.default for p in inspect.signature(OPTIMIZERS[name]).parameters.values()}
+    for setting, value in config.algorithm.settings.items():
+        assert defaults[setting] == pytest.approx(value) if isinstance(value, float) else defaults[setting] == value
 
 
 def test_every_config_group_is_packaged():
     import tomllib
 
-    root = Path(__file__).resolve().parents[1]
-    setup = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
-    groups = {p.name for p in (root / "configs").iterdir() if p.is_dir() and not p.name.startswith("__")}
+    setup = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    groups = {p.name for p in (ROOT / "configs").iterdir() if p.is_dir() and not p.name.startswith("__")}
+    assert groups == {"algorithm", "case", "experiment", "terrain"}
     for group in groups:
         assert f"spso_jax.configs.{group}" in setup["packages"], group
         assert setup["package-data"][f"spso_jax.configs.{group}"] == ["*.yaml"], group
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts == {"spso-jax": "spso_jax.cli:main", "spso-jax-report": "spso_jax.report:main"}

@@ -6,7 +6,7 @@ import pytest
 
 from spso_jax import paper_scenario, synthetic_terrain
 from spso_jax.dynamic import plan_dynamic
-from spso_jax.study import PAPER_TESTS, _study, run_study
+from spso_jax.study import PAPER_TESTS, _flights, run_study
 
 TINY = dict(population=10, iterations=3)
 
@@ -26,9 +26,9 @@ def test_member_equals_its_flight_and_compiles_once(scenario):
                          motion_key=motion_keys[1], **TINY)
     np.testing.assert_allclose(study.checkpoint_costs[1, 1, 1], alone.checkpoint_costs, rtol=1e-5)
     np.testing.assert_allclose(study.waypoints[1, 1, 1], alone.waypoints, rtol=1e-5, atol=1e-3)
-    compiled = _study._cache_size()
+    compiled = _flights._cache_size()
     run_study(jax.random.key(5), scenario, cases=("shorter", "safer"), motion_radii=(100.0, 10.0), runs=2, **TINY)
-    assert _study._cache_size() == compiled
+    assert _flights._cache_size() == compiled
 
 
 def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):

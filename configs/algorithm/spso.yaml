@@ -1,0 +1,12 @@
+# SPSO: particles are spherical steps (magnitude, elevation, azimuth). Values are the defaults.
+name: spso
+settings:
+  inertia: 1.0
+  inertia_damping: 0.98
+  cognitive: 1.5
+  social: 1.5
+  velocity_fraction: 0.5
+  angle_range: 0.7853981633974483  # pi / 4
+  azimuth_window: bearing          # or reference (the MATLAB program's centre)
+  max_init_draws: 20
+  update_groups: null              # null: groups of about 10 particles

@@ -1,0 +1,7 @@
+# @package _global_
+# The paper's Test 2: cases base, safer and shorter, costs averaged over runs with random motion.
+experiment:
+  name: averaged
+  algorithms: null
+  tests:
+    averaged: {kind: dynamic, cases: [base, safer, shorter], motion_radius: "${motion_radius}", runs: "${runs}"}

@@ -1,0 +1,8 @@
+# @package _global_
+# One SPSO-DPP flight per run and motion radius with the chosen algorithm and case.
+experiment:
+  name: dynamic
+  algorithms: null
+  tests:
+    dynamic: {kind: dynamic, cases: null, motion_radius: "${motion_radius}", runs: "${runs}"}
+runs: 1

@@ -1,0 +1,8 @@
+# @package _global_
+# The paper's Test 1: cases base, safer and shorter, one run; every algorithm sees the same motion.
+experiment:
+  name: fixed_motion
+  algorithms: null
+  tests:
+    fixed_motion: {kind: dynamic, cases: [base, safer, shorter], motion_radius: "${motion_radius}", runs: "${runs}"}
+runs: 1

@@ -1,0 +1,8 @@
+# @package _global_
+# The paper's Test 3: the chosen case (base), motion radii 50, 100 and 200, averaged over runs.
+experiment:
+  name: radius_sweep
+  algorithms: null
+  tests:
+    radius_sweep: {kind: dynamic, cases: null, motion_radius: "${motion_radius}", runs: "${runs}"}
+motion_radius: [50.0, 100.0, 200.0]

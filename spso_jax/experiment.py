@@ -1,0 +1,188 @@
+"""Experiments: tests of flights or plans, run once per algorithm, as JSON-ready run records."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .dynamic import segment_clearance
+from .scenario import Scenario
+from .study import compile_flights, compile_plans
+
+KINDS = ("plan", "dynamic")
+# Offset of the default motion seed from the optimiser seed, so the two streams never share a key.
+MOTION_SEED_OFFSET = 100_000
+
+
+@dataclass(frozen=True)
+class Test:
+    """One test of an experiment: every case x motion radius x run, flown (or planned) once.
+
+    Attributes:
+      name: the test's name in the results (``fixed_motion``, ``radius_sweep``, ...).
+      kind: ``"dynamic"`` (SPSO-DPP flights) or ``"plan"`` (one static plan per run).
+      cases: (name, (b1, b2, b3, b4)) pairs.
+      motion_radii: grid units, >= 0 (ignored by static plans).
+      runs: runs per case and radius; run r uses seed ``seed + r`` and motion seed
+        ``motion_seed + r``.
+    """
+
+    name: str
+    kind: str
+    cases: tuple[tuple[str, tuple[float, ...]], ...]
+    motion_radii: tuple[float, ...]
+    runs: int
+
+
+@dataclass
+class Timing:
+    """Seconds spent compiling and running, and the cost evaluations done, over all algorithms."""
+
+    compile_s: float = 0.0
+    run_s: float = 0.0
+    evaluations: int = 0
+
+    def as_dict(self) -> dict:
+        rate = self.evaluations / self.run_s if self.run_s > 0 else 0.0
+        return dict(compile_s=round(self.compile_s, 3), run_s=round(self.run_s, 3), evaluations=self.evaluations,
+                    evaluations_per_s=round(rate, 1))
+
+
+def _float(value) -> float:
+    """A finite float, or +inf for any non-finite value (NaN never reaches a result)."""
+    value = float(value)
+    return value if math.isfinite(value) else math.inf
+
+
+def _floats(array) -> list:
+    return [_float(v) if np.ndim(v) == 0 else _floats(v) for v in np.asarray(array)]
+
+
+def _entries(test: Test, seed: int, motion_seed: int):
+    """The (case, weights, radius, run, seed, motion seed) of every run of ``test``."""
+    radii = (None,) if test.kind == "plan" else test.motion_radii
+    for case, weights in test.cases:
+        for radius in radii:
+            for run in range(test.runs):
+                yield case, weights, radius, run, seed + run, None if radius is None else motion_seed + run
+
+
+def _flight_records(flights, indices):
+    records = []
+    for index in indices:
+        records.append(dict(
+            checkpoint_costs=_floats(flights.checkpoint_costs[index]),
+            checkpoint_terms=_floats(flights.checkpoint_terms[index]),
+            waypoints=_floats(flights.waypoints[index]),
+            feasible=bool(flights.feasible[index]),
+            min_clearance=_float(flights.min_clearance[index]),
+            flown_length=_float(flights.flown_length[index]),
+        ))
+    return records
+
+
+def _plan_records(plans, scenario: Scenario, indices):
+    points = np.asarray(plans.best_points)
+    threats = np.asarray(scenario.threats)
+    records = []
+    for index in indices:
+        layouts = np.broadcast_to(threats, (points.shape[1] - 1,) + threats.shape)
+        clearance = np.asarray(segment_clearance(jnp.asarray(points[index]), jnp.asarray(layouts),
+                                                 jnp.asarray(scenario.drone_size)))
+        min_clearance = _float(clearance.min()) if clearance.size else math.inf
+        cost = _float(plans.best_cost[index])
+        records.append(dict(
+            checkpoint_costs=[cost],
+            checkpoint_terms=[_floats(plans.best_terms[index])],
+            waypoints=_floats(points[index]),
+            feasible=math.isfinite(cost) and min_clearance >= 0,
+            min_clearance=min_clearance,
+            flown_length=_float(plans.best_terms[index][0]),
+        ))
+    return records
+
+
+def run_experiment(
+    scenario: Scenario,
+    tests: list[Test],
+    algorithms: dict[str, dict],
+    *,
+    seed: int = 0,
+    motion_seed: int | None = None,
+    n_nodes: int = 10,
+    n_waypoints: int = 10,
+    progress: Callable[[str], None] | None = print,
+) -> tuple[list[dict], Timing]:
+    """Runs every test with every algorithm; each algorithm's flights are one compiled call.
+
+    Runs that several tests share (same kind, seeds, radius and weights) are computed once.
+    For each algorithm there is at most one compile and one call for the dynamic flights and one
+    for the static plans, each timed apart.
+
+    Args:
+      scenario: the problem; each case replaces its weights.
+      tests: the tests.
+      algorithms: algorithm name -> its settings (``population``, ``iterations``, ...).
+      seed: optimiser seed of run 0.
+      motion_seed: motion seed of run 0; default ``seed + MOTION_SEED_OFFSET``.
+      n_nodes: free nodes of a static plan.
+      n_waypoints: way-points of a dynamic flight.
+      progress: called with one line per phase; ``None`` for silence.
+
+    Returns:
+      ``(records, timing)``: one record per run (test, algorithm, case, weights, motion_radius,
+      run, seed, motion_seed and the outcome; see :mod:`spso_jax.results`) and the timing.
+    """
+    say = progress or (lambda line: None)
+    motion_seed = seed + MOTION_SEED_OFFSET if motion_seed is None else motion_seed
+    timing = Timing()
+    records = []
+    for algorithm, settings in algorithms.items():
+        for kind in KINDS:
+            entries = [(test.name, *entry) for test in tests if test.kind == kind
+                       for entry in _entries(test, seed, motion_seed)]
+            if not entries:
+                continue
+            unique = {}
+            for _, _, weights, radius, _, run_seed, run_motion_seed in entries:
+                unique.setdefault((weights, radius, run_seed, run_motion_seed), len(unique))
+            jobs = list(unique)
+            keys = jax.vmap(jax.random.key)(jnp.asarray([job[2] for job in jobs]))
+            weights = np.asarray([job[0] for job in jobs])
+            what = f"{len(jobs)} {'flights' if kind == 'dynamic' else 'plans'}"
+            say(f"{algorithm}: compiling {what} ...")
+            started = time.perf_counter()
+            if kind == "dynamic":
+                motion_keys = jax.vmap(jax.random.key)(jnp.asarray([job[3] for job in jobs]))
+                radii = np.asarray([job[1] for job in jobs])
+                compiled, arguments = compile_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
+                                                      n_waypoints=n_waypoints, **settings)
+            else:
+                compiled, arguments = compile_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes,
+                                                    **settings)
+            compiled_at = time.perf_counter()
+            say(f"{algorithm}: compiled in {compiled_at - started:.1f} s; running {what} ...")
+            outcome = jax.block_until_ready(compiled(*arguments))
+            finished = time.perf_counter()
+            evaluations = int(np.sum(np.asarray(outcome.evaluations, np.int64)))
+            timing.compile_s += compiled_at - started
+            timing.run_s += finished - compiled_at
+            timing.evaluations += evaluations
+            say(f"{algorithm}: {what} in {finished - compiled_at:.1f} s "
+                f"({evaluations / max(finished - compiled_at, 1e-9) / 1e6:.2f}M evaluations/s)")
+            indices = [unique[(w, r, s, m)] for _, _, w, r, _, s, m in entries]
+            if kind == "dynamic":
+                outcomes = _flight_records(outcome, indices)
+            else:
+                outcomes = _plan_records(outcome, scenario, indices)
+            for (test, case, weights, radius, run, run_seed, run_motion_seed), result in zip(entries, outcomes):
+                records.append(dict(test=test, algorithm=algorithm, case=case, weights=list(weights),
+                                    motion_radius=radius, run=run, seed=run_seed, motion_seed=run_motion_seed,
+                                    **result))
+    return records, timing

@@ -1,0 +1,123 @@
+"""``tables.md``: the paper's cost-by-checkpoint tables from run records, the published numbers beside."""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import numpy as np
+
+from .terrain import CHRISTMAS_HEIGHTS_SHA256
+
+METHOD_NAMES = {"spso": "SPSO", "pso": "PSO", "ga": "GA"}
+# The seed paper's published costs 1..8 (Christmas map, 500 x 200 per plan).
+PAPER_FIXED_MOTION = {
+    ("base", "spso"): (1058, 1013, 790, 655, 492, 410, 346, 184),
+    ("base", "pso"): (3269, 2866, 2626, 2512, 1695, 1273, 1038, 789),
+    ("base", "ga"): (4424, 3127, 2650, 1861, 2418, 1478, 933, 819),
+    ("safer", "spso"): (946, 783, 708, 753, 455, 362, 281, 271),
+    ("safer", "pso"): (4173, 2307, 2440, 2223, 1589, 1221, 1029, 843),
+    ("safer", "ga"): (3205, 3504, 3405, 2704, 1793, 1135, 800, 787),
+    ("shorter", "spso"): (944, 637, 477, 368, 237, 226, 226, 226),
+    ("shorter", "pso"): (4016, 3493, 3247, 2697, 1673, 1375, 1098, 937),
+    ("shorter", "ga"): (2837, 3612, 2231, 2574, 1839, 1117, 1038, 908),
+}
+PAPER_RADIUS_SWEEP = {
+    (50.0, "spso"): (1032.0, 849.2, 676.6, 562.4, 507.1, 383.9, 343.0, 246.4),
+    (50.0, "pso"): (4226.8, 3764.4, 2803.6, 2041.1, 1687.2, 1232.9, 1123.7, 781.3),
+    (50.0, "ga"): (2678.4, 3390.1, 2515.0, 2234.9, 2007.5, 1142.3, 1097.7, 889.7),
+    (100.0, "spso"): (967.1, 784.4, 665.3, 567.6, 491.9, 411.3, 348.9, 360.0),
+    (100.0, "pso"): (3460.0, 2780.0, 2432.5, 2516.3, 1892.4, 1225.2, 1108.7, 889.8),
+    (100.0, "ga"): (4266.3, 3573.5, 2468.6, 2336.3, 1695.6, 1263.6, 892.6, 860.6),
+    (200.0, "spso"): (952.0, 752.5, 640.6, 612.5, 652.9, 555.2, 375.7, 308.2),
+    (200.0, "pso"): (3490.4, 3070.0, 2120.2, 1790.5, 1482.3, 1382.0, 973.9, 883.8),
+    (200.0, "ga"): (2796.2, 4227.8, 2946.8, 1814.4, 1758.3, 1918.2, 1484.6, 803.3),
+}
+
+
+def paper_costs(test: str, case: str, radius, algorithm: str):
+    """The paper's published costs 1..8 for this row, or None where it publishes none."""
+    if test == "fixed_motion" and radius == 50.0:
+        return PAPER_FIXED_MOTION.get((case, algorithm))
+    if test == "radius_sweep" and case == "base":
+        return PAPER_RADIUS_SWEEP.get((radius, algorithm))
+    return None
+
+
+def summarize_costs(costs: np.ndarray) -> list[tuple[float, float, int]]:
+    """(mean, standard deviation, infeasible count) per checkpoint over runs, finite runs only.
+
+    Args:
+      costs: (runs, C), +inf for infeasible plans.
+
+    Returns:
+      C triples; the mean is +inf where no run is finite, the deviation 0 for a single finite run.
+    """
+    columns = []
+    for column in np.asarray(costs, float).T:
+        finite = column[np.isfinite(column)]
+        mean = float(finite.mean()) if finite.size else math.inf
+        std = float(finite.std(ddof=1)) if finite.size > 1 else 0.0
+        columns.append((mean, std, int(column.size - finite.size)))
+    return columns
+
+
+def _cell(mean: float, std: float, runs: int, infeasible: int) -> str:
+    if not math.isfinite(mean):
+        return "inf"
+    text = f"{mean:.1f}" if runs == 1 else f"{mean:.1f} ± {std:.1f}"
+    return text + (f" ({infeasible} inf)" if infeasible else "")
+
+
+def _order(value, order):
+    return (order.index(value), "") if value in order else (len(order), str(value))
+
+
+def render_tables(records: list[dict], *, terrain_sha256: str | None, header: str = "") -> str:
+    """The markdown tables of every test in ``records``: one row per case, radius and method.
+
+    Each cell is the mean ± standard deviation over runs of cost k (k = 1..C). The paper's
+    published rows follow ours, marked "(paper)", when the terrain is the paper's Christmas map.
+
+    Args:
+      records: run records (see :mod:`spso_jax.results`), from one or several jobs.
+      terrain_sha256: sha256 of the heights the records were computed on.
+      header: a paragraph placed under the title.
+    """
+    on_paper_map = terrain_sha256 == CHRISTMAS_HEIGHTS_SHA256
+    groups = defaultdict(list)
+    for record in records:
+        groups[record.get("test", "runs")].append(record)
+    lines = ["# spso_jax results", ""]
+    if header:
+        lines += [header, ""]
+    for test in sorted(groups, key=lambda name: _order(name, ["fixed_motion", "averaged", "radius_sweep", "dynamic",
+                                                               "plan"])):
+        rows = defaultdict(list)
+        for record in groups[test]:
+            rows[(record["case"], record["motion_radius"], record["algorithm"])].append(record)
+        width = max(len(record["checkpoint_costs"]) for record in groups[test])
+        lines += [f"## {test}", "",
+                  "Cost k: the cost of the plan made at way-point k, from there to the goal; mean ± standard "
+                  "deviation over the runs, infeasible runs (inf) left out of the mean.", "",
+                  "| case | R | method | runs | feasible | min clearance | " +
+                  " | ".join(str(k) for k in range(1, width + 1)) + " |",
+                  "|---|---|---|---|---|---|" + "---|" * width]
+        order = sorted(rows, key=lambda row: (_order(row[0], ["base", "safer", "shorter", "safest", "reference"]),
+                                              -1 if row[1] is None else row[1], _order(row[2], list(METHOD_NAMES))))
+        for case, radius, algorithm in order:
+            runs = rows[(case, radius, algorithm)]
+            costs = np.asarray([record["checkpoint_costs"] for record in runs], float)
+            cells = [_cell(mean, std, len(runs), bad) for mean, std, bad in summarize_costs(costs)]
+            feasible = sum(record["feasible"] for record in runs)
+            clearance = min(record["min_clearance"] for record in runs)
+            radius_text = "-" if radius is None else f"{radius:g}"
+            method = METHOD_NAMES.get(algorithm, algorithm)
+            lines.append(f"| {case} | {radius_text} | {method} | {len(runs)} | {feasible}/{len(runs)} | "
+                         f"{clearance:.1f} | " + " | ".join(cells) + " |")
+            published = paper_costs(test, case, radius, algorithm) if on_paper_map else None
+            if published is not None:
+                lines.append(f"| {case} | {radius_text} | {method} (paper) | | | | " +
+                             " | ".join(f"{value:g}" for value in published) + " |")
+        lines.append("")
+    return "\n".join(lines)
