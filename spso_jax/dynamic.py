@@ -75,6 +75,7 @@ def plan_dynamic(
     n_waypoints: int = 10,
     motion_key: jax.Array | None = None,
     motion_candidates: int = 64,
+    on_checkpoint: Callable[[jax.Array], None] | None = None,
     **optimizer_settings,
 ) -> DynamicResult:
     """Flies from start to goal, re-planning at each of the W - 2 checkpoints (SPSO-DPP).
@@ -96,6 +97,9 @@ def plan_dynamic(
       motion_key: PRNG key of the threat motion (the same key gives the same motion whatever the
         optimiser); default: derived from ``key``.
       motion_candidates: draws per threat move, static.
+      on_checkpoint: called on the host with the 1-based checkpoint index once its plan is done
+        (progress of a long jitted flight); under ``vmap`` it is called once per checkpoint for
+        the whole batch, not per flight. Static.
       **optimizer_settings: passed to the optimiser (``population``, ``iterations``, ...).
 
     Returns:
@@ -123,6 +127,10 @@ def plan_dynamic(
         k, plan_key, move_key = inputs  # k: 0-based checkpoint, the UAV is at waypoints[k]
         here = scenario._replace(start=waypoints[k], threats=threats, pinned_nodes=k)
         result = optimizer(plan_key, here, n_nodes=checkpoints, **optimizer_settings)
+        if on_checkpoint is not None:
+            # the barrier orders the call after the plan; k stays unbatched, so one call per batch
+            done, _ = jax.lax.optimization_barrier((k, result.best_cost))
+            jax.debug.callback(on_checkpoint, done + 1)
         plan = jnp.where(index <= k, waypoints, result.best_points.astype(dtype))
         waypoints = waypoints.at[k + 1].set(plan[k + 1])
         moved = move_threats(move_key, here, plan[k + 1], motion_radius, candidates=motion_candidates)

@@ -54,6 +54,18 @@ class Timing:
                     evaluations_per_s=round(rate, 1))
 
 
+class CheckpointProgress:
+    """Host callback of a batch of flights: reports each checkpoint once every flight has planned it."""
+
+    def __init__(self, say: Callable[[str], None], label: str, checkpoints: int):
+        self.say, self.label, self.checkpoints = say, label, checkpoints
+        self.started = time.perf_counter()
+
+    def __call__(self, checkpoint) -> None:
+        self.say(f"{self.label}: checkpoint {int(checkpoint)}/{self.checkpoints} planned "
+                 f"({time.perf_counter() - self.started:.1f} s)")
+
+
 def _float(value) -> float:
     """A finite float, or +inf for any non-finite value (NaN never reaches a result)."""
     value = float(value)
@@ -133,7 +145,9 @@ def run_experiment(
       motion_seed: motion seed of run 0; default ``seed + MOTION_SEED_OFFSET``.
       n_nodes: free nodes of a static plan.
       n_waypoints: way-points of a dynamic flight.
-      progress: called with one line per phase; ``None`` for silence.
+      progress: called with one line per phase and per checkpoint; ``None`` for silence.
+        Checkpoint reports are host callbacks, which keep those programs out of JAX's
+        persistent compilation cache.
 
     Returns:
       ``(records, timing)``: one record per run (test, algorithm, case, weights, motion_radius,
@@ -158,16 +172,20 @@ def run_experiment(
             what = f"{len(jobs)} {'flights' if kind == 'dynamic' else 'plans'}"
             say(f"{algorithm}: compiling {what} ...")
             started = time.perf_counter()
+            report = None
             if kind == "dynamic":
                 motion_keys = jax.vmap(jax.random.key)(jnp.asarray([job[3] for job in jobs]))
                 radii = np.asarray([job[1] for job in jobs])
+                report = None if progress is None else CheckpointProgress(say, algorithm, n_waypoints - 2)
                 compiled, arguments = compile_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
-                                                      n_waypoints=n_waypoints, **settings)
+                                                      n_waypoints=n_waypoints, on_checkpoint=report, **settings)
             else:
                 compiled, arguments = compile_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes,
                                                     **settings)
             compiled_at = time.perf_counter()
             say(f"{algorithm}: compiled in {compiled_at - started:.1f} s; running {what} ...")
+            if report is not None:
+                report.started = compiled_at  # checkpoint times count from the start of the run
             outcome = jax.block_until_ready(compiled(*arguments))
             finished = time.perf_counter()
             evaluations = int(np.sum(np.asarray(outcome.evaluations, np.int64)))

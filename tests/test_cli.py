@@ -82,7 +82,9 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     assert tables.count("| base | 50 | SPSO | 2 |") == 2  # averaged and radius_sweep
     assert "(paper)" not in tables  # the synthetic map is not the paper's
     assert "radius_sweep base R=200" in done.stdout and "wrote" in done.stdout
-    assert "spso: compiling 10 flights" in done.stdout  # progress by phase
+    assert "spso: compiling 10 flights" in done.stdout  # progress by phase, then by checkpoint
+    assert [line.split(":")[1].split()[1] for line in done.stdout.splitlines() if line.startswith("ga: checkpoint")] == [
+        f"{k}/8" for k in range(1, 9)]
 
 
 def test_static_plan_on_the_paper_map_with_scenario_overrides(tmp_path, environment):
