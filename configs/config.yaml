@@ -19,5 +19,6 @@ scenario:             # null: the paper's geometry
   start: null         # [x, y, z]
   goal: null          # [x, y, z]
   threats: null       # [[x, y, z, R], ...]
+plots: true           # figures (PNG, and one GIF) next to results.json
 progress: true        # a line per phase and per checkpoint (false: programs go to the compilation cache)
 compilation_cache: true  # keep compiled programs in the user cache folder for later runs

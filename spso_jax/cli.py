@@ -121,7 +121,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
     tests = experiment_tests(config)
     algorithms = experiment_algorithms(config)
     say = (lambda line: print(line, flush=True)) if config.progress else None
-    records, timing = run_experiment(
+    records, timing, examples = run_experiment(
         scenario, tests, algorithms, seed=int(config.seed),
         motion_seed=None if config.motion_seed is None else int(config.motion_seed),
         n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), progress=say,
@@ -144,6 +144,11 @@ def run(config: DictConfig, output_dir: Path) -> str:
     from .files import write_atomic
 
     files.append(write_atomic(output_dir / "tables.md", render_tables(records, terrain_sha256=sha256, header=header)))
+    if config.plots:
+        from .figures import experiment_figures
+
+        say and say("drawing figures ...")
+        files += experiment_figures(records, examples, scenario, output_dir)
     return summary(document, files)
 
 

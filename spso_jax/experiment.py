@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -64,6 +64,22 @@ class CheckpointProgress:
     def __call__(self, checkpoint) -> None:
         self.say(f"{self.label}: checkpoint {int(checkpoint)}/{self.checkpoints} planned "
                  f"({time.perf_counter() - self.started:.1f} s)")
+
+
+class ExperimentOutcome(NamedTuple):
+    """What :func:`run_experiment` returns.
+
+    Attributes:
+      records: one JSON-ready dict per run (see :mod:`spso_jax.results`).
+      timing: compile and run seconds and evaluations, over all algorithms.
+      examples: (test, algorithm) -> the full outcome (a one-flight
+        :class:`~spso_jax.DynamicResult` or one :class:`~spso_jax.PlanResult`, NumPy leaves) of
+        the test's first run, with its case weights: what the figures draw.
+    """
+
+    records: list[dict]
+    timing: Timing
+    examples: dict
 
 
 def _float(value) -> float:
@@ -130,7 +146,7 @@ def run_experiment(
     n_nodes: int = 10,
     n_waypoints: int = 10,
     progress: Callable[[str], None] | None = print,
-) -> tuple[list[dict], Timing]:
+) -> ExperimentOutcome:
     """Runs every test with every algorithm; each algorithm's flights are one compiled call.
 
     Runs that several tests share (same kind, seeds, radius and weights) are computed once.
@@ -150,13 +166,13 @@ def run_experiment(
         persistent compilation cache.
 
     Returns:
-      ``(records, timing)``: one record per run (test, algorithm, case, weights, motion_radius,
-      run, seed, motion_seed and the outcome; see :mod:`spso_jax.results`) and the timing.
+      An :class:`ExperimentOutcome`; each record holds test, algorithm, case, weights,
+      motion_radius, run, seed, motion_seed and the run's outcome.
     """
     say = progress or (lambda line: None)
     motion_seed = seed + MOTION_SEED_OFFSET if motion_seed is None else motion_seed
     timing = Timing()
-    records = []
+    records, examples = [], {}
     for algorithm, settings in algorithms.items():
         for kind in KINDS:
             entries = [(test.name, *entry) for test in tests if test.kind == kind
@@ -199,8 +215,13 @@ def run_experiment(
                 outcomes = _flight_records(outcome, indices)
             else:
                 outcomes = _plan_records(outcome, scenario, indices)
+            outcome = jax.tree_util.tree_map(np.asarray, outcome)
+            for entry, index in zip(entries, indices):
+                if (entry[0], algorithm) not in examples:
+                    one = jax.tree_util.tree_map(lambda leaf: leaf[index], outcome)
+                    examples[(entry[0], algorithm)] = (np.asarray(entry[2]), one)
             for (test, case, weights, radius, run, run_seed, run_motion_seed), result in zip(entries, outcomes):
                 records.append(dict(test=test, algorithm=algorithm, case=case, weights=list(weights),
                                     motion_radius=radius, run=run, seed=run_seed, motion_seed=run_motion_seed,
                                     **result))
-    return records, timing
+    return ExperimentOutcome(records, timing, examples)

@@ -1,4 +1,4 @@
-"""spso-jax-report DIR: merges the results.json files under DIR (a multirun) into DIR/tables.md."""
+"""spso-jax-report DIR: merges the results.json files under DIR (a multirun) into DIR/tables.md and figures."""
 
 from __future__ import annotations
 
@@ -11,12 +11,12 @@ from .results import read_results
 from .tables import render_tables
 
 
-def merge(directory: str | Path) -> tuple[str, list[Path], list[tuple[Path, str]]]:
+def merge(directory: str | Path) -> tuple[str, list[dict], list[Path], list[tuple[Path, str]]]:
     """Reads every ``results.json`` under ``directory`` and renders their runs as one table set.
 
     Returns:
-      ``(markdown, merged, skipped)``: the tables, the files merged and the (file, reason) of
-      incomplete or foreign files left out.
+      ``(markdown, records, merged, skipped)``: the tables, the merged run records, the files
+      merged and the (file, reason) of incomplete files left out.
 
     Raises:
       FileNotFoundError: ``directory`` does not exist.
@@ -46,23 +46,28 @@ def merge(directory: str | Path) -> tuple[str, list[Path], list[tuple[Path, str]
     )
     terrain = documents[0]["terrain"]
     header = f"Merged from {len(documents)} jobs on the {terrain['source']} terrain {tuple(terrain['shape'])}: {jobs}."
-    return render_tables(records, terrain_sha256=terrains.pop(), header=header), merged, skipped
+    return render_tables(records, terrain_sha256=terrains.pop(), header=header), records, merged, skipped
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``spso-jax-report``; returns the exit code (2 for bad input)."""
     parser = argparse.ArgumentParser(prog="spso-jax-report", description=__doc__.split(": ", 1)[1])
     parser.add_argument("directory", help="a multirun (or run) directory holding results.json files")
+    parser.add_argument("--no-plots", action="store_true", help="write tables.md only")
     arguments = parser.parse_args(argv)
     try:
-        markdown, merged, skipped = merge(arguments.directory)
+        markdown, records, merged, skipped = merge(arguments.directory)
     except (FileNotFoundError, ValueError) as error:
         print(f"spso-jax-report: {error}", file=sys.stderr)
         return 2
     for path, reason in skipped:
         print(f"skipped incomplete {path}: {reason}", file=sys.stderr)
-    target = write_atomic(Path(arguments.directory) / "tables.md", markdown)
-    print(f"merged {len(merged)} results into {target}")
+    written = [write_atomic(Path(arguments.directory) / "tables.md", markdown)]
+    if not arguments.no_plots:
+        from .figures import mean_cost_figures
+
+        written += mean_cost_figures(records, Path(arguments.directory))
+    print(f"merged {len(merged)} results into " + ", ".join(str(path) for path in written))
     return 0
 
 

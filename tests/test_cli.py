@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hydra import compose, initialize_config_module
+from matplotlib.image import imread
 
 from conftest import CHRISTMAS_PATH
 from spso_jax import OPTIMIZERS
@@ -82,6 +83,13 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     assert tables.count("| base | 50 | SPSO | 2 |") == 2  # averaged and radius_sweep
     assert "(paper)" not in tables  # the synthetic map is not the paper's
     assert "radius_sweep base R=200" in done.stdout and "wrote" in done.stdout
+    figures = {path.name for path in tmp_path.glob("*.png")} | {path.name for path in tmp_path.glob("*.gif")}
+    assert figures == {f"mean_costs_{t}.png" for t in PAPER_TESTS} | {f"convergence_{t}.png" for t in PAPER_TESTS} | {
+        f"checkpoints_fixed_motion_{a}.png" for a in OPTIMIZERS} | {"flight_3d_fixed_motion_spso.png",
+                                                                      "flight_fixed_motion_spso.gif"}
+    for name in figures:
+        assert f"wrote {tmp_path / name}" in done.stdout
+    assert np.asarray(imread(tmp_path / "mean_costs_averaged.png")).std() > 0.05  # not blank
     assert "spso: compiling 10 flights" in done.stdout  # progress by phase, then by checkpoint
     assert [line.split(":")[1].split()[1] for line in done.stdout.splitlines() if line.startswith("ga: checkpoint")] == [
         f"{k}/8" for k in range(1, 9)]
@@ -111,8 +119,9 @@ def test_static_plan_on_the_paper_map_with_scenario_overrides(tmp_path, environm
 
 def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, environment):
     done = _spso_jax(*TINY, "algorithm=spso,ga", "experiment=radius_sweep", "runs=1", "motion_radius=[50,100]",
-                     cwd=tmp_path, environment=environment, multirun=True)
+                     "plots=false", cwd=tmp_path, environment=environment, multirun=True)
     assert done.returncode == 0, done.stderr
+    assert not list(tmp_path.rglob("*.png"))
     jobs = sorted(tmp_path.glob("*/results.json"))
     assert len(jobs) == 2
     algorithms = [{r["algorithm"] for r in read_results(path)["runs"]} for path in jobs]
@@ -129,6 +138,7 @@ def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, envir
         for method in ("SPSO", "GA"):
             assert f"| base | {radius} | {method} | 1 | " in tables
     assert "Merged from 2 jobs" in tables
+    assert [path.name for path in tmp_path.glob("*.png")] == ["mean_costs_radius_sweep.png"]  # both methods
     missing = subprocess.run([sys.executable, "-m", "spso_jax.report", str(tmp_path / "nothing")], capture_output=True,
                              text=True, env=environment, timeout=300)
     assert missing.returncode == 2 and "no such directory" in missing.stderr

@@ -1,0 +1,87 @@
+"""An experiment's figures: which ones, from which runs, under which file names."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from . import plotting
+from .scenario import Scenario
+
+
+def mean_cost_figures(records: list[dict], directory: Path) -> list[Path]:
+    """``mean_costs_TEST.png`` for every dynamic test: mean cost per checkpoint by method.
+
+    One panel per weight case, or per motion radius when the test has a single case (both:
+    one panel per case and radius). Static plans are skipped.
+    """
+    tests = defaultdict(list)
+    for record in records:
+        if record["motion_radius"] is not None:
+            tests[record.get("test", "runs")].append(record)
+    written = []
+    for test, runs in tests.items():
+        cases = list(dict.fromkeys(r["case"] for r in runs))
+        radii = list(dict.fromkeys(r["motion_radius"] for r in runs))
+        groups = [(c, r) for c in cases for r in radii]
+        labels = [f"{c}, R = {r:g}" if len(cases) > 1 and len(radii) > 1 else (c if len(radii) == 1 else f"{r:g}")
+                  for c, r in groups]
+        costs = {}
+        for algorithm in dict.fromkeys(r["algorithm"] for r in runs):
+            by_group = [[r["checkpoint_costs"] for r in runs if r["algorithm"] == algorithm
+                         and (r["case"], r["motion_radius"]) == group] for group in groups]
+            if len({len(g) for g in by_group}) == 1 and by_group[0]:
+                costs[algorithm] = np.asarray(by_group, float)
+        if not costs:
+            continue
+        prefix = "case" if len(radii) == 1 else ("radius" if len(cases) == 1 else "")
+        figure = plotting.plot_mean_costs(costs, labels, title_prefix=prefix)
+        figure.suptitle(f"{test}: mean cost per checkpoint")
+        written.append(plotting.save_figure(figure, directory / f"mean_costs_{test}.png"))
+    return written
+
+
+def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, directory: Path) -> list[Path]:
+    """Every figure of an experiment, written as PNG (and one GIF) into ``directory``.
+
+    Per test: mean costs (:func:`mean_cost_figures`) and the convergence of its first run by
+    method (``convergence_TEST.png``). For the first test: the checkpoint panels of its first
+    flight per method (``checkpoints_TEST_METHOD.png``), the 3-D view and the animation of the
+    first method's flight (``flight_3d_TEST_METHOD.png``, ``flight_TEST_METHOD.gif``).
+
+    Args:
+      records: the experiment's run records.
+      examples: (test, algorithm) -> (weights, outcome), as :func:`~spso_jax.experiment.run_experiment`
+        returns them.
+      scenario: the experiment's scenario (its weights are replaced by each example's).
+      directory: the output folder.
+
+    Returns:
+      The files written.
+    """
+    written = mean_cost_figures(records, directory)
+    tests = list(dict.fromkeys(test for test, _ in examples))
+    for test in tests:
+        histories = {algorithm: outcome.histories if hasattr(outcome, "histories") else outcome.history
+                     for (name, algorithm), (_, outcome) in examples.items() if name == test}
+        figure = plotting.plot_convergence(histories)
+        figure.suptitle(f"{test}: best cost per iteration, first run")
+        written.append(plotting.save_figure(figure, directory / f"convergence_{test}.png"))
+    if not tests:
+        return written
+    first = [(algorithm, weights, outcome) for (name, algorithm), (weights, outcome) in examples.items()
+             if name == tests[0]]
+    for index, (algorithm, weights, outcome) in enumerate(first):
+        here = scenario._replace(weights=weights)
+        if hasattr(outcome, "plans"):
+            figure = plotting.plot_checkpoints(outcome, here)
+            figure.suptitle(f"{tests[0]}: {algorithm}, first run")
+            written.append(plotting.save_figure(figure, directory / f"checkpoints_{tests[0]}_{algorithm}.png"))
+        if index == 0:
+            figure = plotting.plot_flight_3d(outcome, here)
+            written.append(plotting.save_figure(figure, directory / f"flight_3d_{tests[0]}_{algorithm}.png"))
+            if hasattr(outcome, "plans"):
+                written.append(plotting.animate_flight(outcome, here, directory / f"flight_{tests[0]}_{algorithm}.gif"))
+    return written
