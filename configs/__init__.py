@@ -1,1 +1,5 @@
-"""Hydra configuration files of the spso-jax command line (installed as spso_jax.configs)."""
+"""spso-jax's Hydra configs; importing the package registers their typed schema (spso_jax.config)."""
+
+from spso_jax.config import register
+
+register()

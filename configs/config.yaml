@@ -1,6 +1,7 @@
 # spso-jax: the seed paper's experiments (SPSO-DPP against PSO and GA) on a chosen terrain.
 # A bare `spso-jax` runs `experiment=paper`; see configs/experiment/ for the others.
 defaults:
+  - config_schema     # the typed schema (spso_jax/config.py): unknown keys and wrong types fail at once
   - terrain: synthetic
   - case: base
   - algorithm: spso

@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import time
 from pathlib import Path
 
 import hydra
+from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
+from . import configs  # noqa: F401  (registers the typed schema)
+from .config import check_config
 from .experiment import Test, run_experiment
+
 
 
 def load_terrain(terrain_config):
@@ -114,6 +122,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
     from .terrain import default_cache_dir, heights_sha256
 
     started = time.perf_counter()
+    check_config(config)
     if config.compilation_cache:
         jax.config.update("jax_compilation_cache_dir", str(default_cache_dir() / "jax"))
     terrain, terrain_path = load_terrain(config.terrain)
@@ -153,11 +162,48 @@ def run(config: DictConfig, output_dir: Path) -> str:
 
 
 @hydra.main(version_base="1.3", config_path="pkg://spso_jax.configs", config_name="config")
-def main(config: DictConfig) -> None:
-    """Entry point of the ``spso-jax`` console script."""
+def _hydra_main(config: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
-    print(run(config, Path(HydraConfig.get().runtime.output_dir)))
+    with _reported_errors():
+        print(run(config, Path(HydraConfig.get().runtime.output_dir)))
+
+
+def short_message(error: BaseException, limit: int = 8) -> str:
+    """An error and its causes in a few lines, without Hydra's search paths and object dumps."""
+    lines, seen = [], set()
+    while error is not None and id(error) not in seen:
+        seen.add(id(error))
+        for line in str(error).splitlines():
+            text = line.strip()
+            if text.startswith(("Config search path", "full_key:", "object_type", "reference_type")):
+                break
+            if text and text not in lines:
+                lines.append(text)
+        error = error.__cause__
+    return "\n".join(lines[:limit])
+
+
+def main() -> None:
+    """Entry point of ``spso-jax``: bad settings, files or overrides exit with code 2 and a short message.
+
+    ``SPSO_JAX_DEBUG=1`` shows the full traceback instead.
+    """
+    os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # Hydra raises instead of printing, so errors land here
+    with _reported_errors():
+        _hydra_main()
+
+
+@contextlib.contextmanager
+def _reported_errors():
+    """Turns bad-input errors into a short message on stderr and exit code 2."""
+    try:
+        yield
+    except (ValueError, OSError, HydraException, OmegaConfBaseException) as error:
+        if os.environ.get("SPSO_JAX_DEBUG"):
+            raise
+        print(f"spso-jax: error: {short_message(error)}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import math
 import os
 from pathlib import Path
 from typing import Callable, NamedTuple
@@ -13,6 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 CHRISTMAS_URL = "https://raw.githubusercontent.com/duongpm/SPSO/main/ChrismasTerrain.tif"
+GDAL_NODATA_TAG = 42113  # ASCII tag holding the raster's nodata value
 CHRISTMAS_FILE = "ChrismasTerrain.tif"
 CHRISTMAS_SHA256 = "481f16efbea8270a6d609ad5dc147063e8acbd88482ea0bc36d99b1e99bda197"
 CHRISTMAS_SHAPE = (879, 1045)
@@ -78,7 +80,8 @@ def load_geotiff(path: str | os.PathLike) -> Terrain:
 
     Raises:
       FileNotFoundError: no file at ``path``.
-      ValueError: not a TIFF, not a 2-D raster, or non-finite cells.
+      ValueError: not a TIFF, not a 2-D raster, nodata cells (the GDAL nodata tag) or non-finite
+        cells, with their count and the first one's row and column.
     """
     import tifffile
 
@@ -91,11 +94,31 @@ def load_geotiff(path: str | os.PathLike) -> Terrain:
     try:
         with tifffile.TiffFile(path) as tif:
             array = tif.asarray()
+            nodata_tag = tif.pages[0].tags.get(GDAL_NODATA_TAG)
+            nodata = _parse_nodata(nodata_tag.value if nodata_tag is not None else None)
     except Exception as error:  # tifffile raises several types for foreign files
         raise ValueError(f"terrain file {path} is not a readable TIFF: {error}") from None
     finally:
         logger.setLevel(level)
-    return terrain_from_array(np.squeeze(array) if array.ndim > 2 else array, name=f"terrain {path}")
+    array = np.squeeze(array) if array.ndim > 2 else array
+    if nodata is not None and array.ndim == 2 and np.issubdtype(array.dtype, np.number):
+        missing = np.isclose(array.astype(np.float64), nodata, rtol=1e-6, atol=0.0)
+        if missing.any():
+            rows, cols = np.nonzero(missing)
+            raise ValueError(
+                f"terrain {path} has {int(missing.sum())} nodata cells (GDAL nodata {nodata:g}), first at row "
+                f"{rows[0] + 1}, column {cols[0] + 1} (1-based); fill them before planning"
+            )
+    return terrain_from_array(array, name=f"terrain {path}")
+
+
+def _parse_nodata(value) -> float | None:
+    """The GDAL nodata value of a TIFF tag (an ASCII number), or None when absent or unreadable."""
+    try:
+        number = float(str(value).strip().strip("\x00"))
+    except (TypeError, ValueError):
+        return None
+    return number if math.isfinite(number) else None
 
 
 def synthetic_terrain(seed: int = 0, shape: tuple[int, int] = CHRISTMAS_SHAPE) -> Terrain:

@@ -1,0 +1,145 @@
+"""The command line's structured config: typed dataclasses in Hydra's ConfigStore, checked eagerly."""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+from hydra.core.config_store import ConfigStore
+
+from .validation import check_int, check_range
+
+TERRAIN_SOURCES = ("synthetic", "christmas", "file")
+TEST_KINDS = ("plan", "dynamic")
+
+
+@dataclass
+class TerrainConf:
+    source: str = "synthetic"
+    seed: Optional[int] = 0
+    path: Optional[str] = None
+
+
+@dataclass
+class CaseConf:
+    name: str = "base"
+    weights: List[float] = field(default_factory=lambda: [1.0, 5.0, 10.0, 1.0])
+
+
+@dataclass
+class AlgorithmConf:
+    name: str = "spso"
+    settings: Dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class TestConf:
+    kind: str = "dynamic"
+    cases: Optional[List[str]] = None
+    motion_radius: Optional[List[float]] = None
+    runs: int = 1
+
+
+@dataclass
+class ExperimentConf:
+    name: str = "paper"
+    algorithms: Optional[List[str]] = None
+    tests: Dict[str, TestConf] = field(default_factory=dict)
+
+
+@dataclass
+class ScenarioConf:
+    start: Optional[List[float]] = None
+    goal: Optional[List[float]] = None
+    threats: Optional[List[Any]] = None  # [[x, y, z, R], ...]
+
+
+@dataclass
+class Config:
+    terrain: TerrainConf = field(default_factory=TerrainConf)
+    case: CaseConf = field(default_factory=CaseConf)
+    algorithm: AlgorithmConf = field(default_factory=AlgorithmConf)
+    experiment: ExperimentConf = field(default_factory=ExperimentConf)
+    seed: int = 0
+    motion_seed: Optional[int] = None
+    runs: int = 10
+    population: int = 500
+    iterations: int = 200
+    n_nodes: int = 10
+    n_waypoints: int = 10
+    motion_radius: List[float] = field(default_factory=lambda: [50.0])
+    scenario: ScenarioConf = field(default_factory=ScenarioConf)
+    plots: bool = True
+    progress: bool = True
+    compilation_cache: bool = True
+
+
+def register() -> None:
+    """Registers the schema as ``config_schema``, the first entry of ``config.yaml``'s defaults."""
+    ConfigStore.instance().store(name="config_schema", node=Config)
+
+
+def _choices(name: str, value, allowed) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+
+
+def check_config(config) -> None:
+    """Checks every value with a range or a set of choices, before any work starts.
+
+    The scenario itself (start, goal and threats against the map and each other, bounds) is
+    checked when it is built, also before any work.
+
+    Raises:
+      ValueError: naming the setting, its value and the allowed range or choices.
+    """
+    from .optimizers import OPTIMIZERS
+    from .scenario import WEIGHT_CASES
+
+    _choices("terrain.source", config.terrain.source, TERRAIN_SOURCES)
+    if config.terrain.source == "file" and not config.terrain.path:
+        raise ValueError("terrain.path must name a GeoTIFF file with terrain=file")
+    check_int("seed", config.seed, 0)
+    if config.motion_seed is not None:
+        check_int("motion_seed", config.motion_seed, 0)
+    check_int("runs", config.runs, 1)
+    check_int("population", config.population, 2)
+    check_int("iterations", config.iterations, 1)
+    check_int("n_nodes", config.n_nodes, 1)
+    check_int("n_waypoints", config.n_waypoints, 3)
+    weights = list(config.case.weights)
+    if len(weights) != 4 or not all(math.isfinite(w) and w >= 0 for w in weights):
+        raise ValueError(f"case.weights must be 4 finite values >= 0 (b1..b4), got {weights}")
+    _choices("algorithm", config.algorithm.name, list(OPTIMIZERS))
+    _check_settings(config.algorithm.name, config.algorithm.settings)
+    for name in config.experiment.algorithms or ():
+        _choices("experiment.algorithms", name, list(OPTIMIZERS))
+    if not config.experiment.tests:
+        raise ValueError("experiment.tests must define at least one test")
+    for name, test in config.experiment.tests.items():
+        where = f"experiment.tests.{name}"
+        _choices(f"{where}.kind", test.kind, TEST_KINDS)
+        check_int(f"{where}.runs", test.runs, 1)
+        for case in test.cases or ():
+            _choices(f"{where}.cases", case, list(WEIGHT_CASES))
+        if test.kind == "dynamic":
+            if not test.motion_radius:
+                raise ValueError(f"{where}.motion_radius must list at least one radius")
+            for radius in test.motion_radius:
+                check_range(f"{where}.motion_radius", radius, 0.0, math.inf)
+    for radius in config.motion_radius:
+        check_range("motion_radius", radius, 0.0, math.inf)
+
+
+def _check_settings(algorithm: str, settings) -> None:
+    """Every ``algorithm.settings`` key must be a keyword of the optimiser; shapes come from the top level."""
+    from .optimizers import OPTIMIZERS
+
+    parameters = inspect.signature(OPTIMIZERS[algorithm]).parameters
+    reserved = {"key", "scenario", "n_nodes", "population", "iterations", "generations"}
+    allowed = sorted(name for name in parameters if name not in reserved and name != "inertia_schedule")
+    for name in settings:
+        if name not in allowed:
+            raise ValueError(f"algorithm.settings.{name} is not a setting of {algorithm}; valid: {', '.join(allowed)}")

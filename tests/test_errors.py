@@ -1,0 +1,124 @@
+"""Bad input through the real command line: exit code 2, a short message naming what is wrong."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import tifffile
+
+from spso_jax.results import read_results
+
+
+def _spso_jax(*overrides, cwd, env=None, multirun=False):
+    environment = {**os.environ, "JAX_PLATFORMS": "cpu", **(env or {})}
+    where = f"hydra.sweep.dir={cwd}" if multirun else f"hydra.run.dir={cwd}"
+    command = [sys.executable, "-m", "spso_jax", *(["-m"] if multirun else []), *overrides, where]
+    return subprocess.run(command, capture_output=True, text=True, env=environment, cwd=cwd, timeout=300)
+
+
+def _expect_error(done, *fragments):
+    assert done.returncode == 2, (done.returncode, done.stdout, done.stderr)
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) <= 8, done.stderr
+    assert any(line.startswith("spso-jax: error: ") for line in done.stderr.splitlines()), done.stderr
+    for fragment in fragments:
+        assert fragment in done.stderr, done.stderr
+    assert "wrote" not in done.stdout
+
+
+SETTINGS = [
+    (("population=1",), ("population must be >= 2, got 1",)),
+    (("iterations=0",), ("iterations must be >= 1, got 0",)),
+    (("runs=0",), ("runs must be >= 1, got 0",)),
+    (("n_waypoints=2",), ("n_waypoints must be >= 3, got 2",)),
+    (("motion_radius=[50,-5]",), ("motion_radius must be in [0, inf], got -5",)),
+    (("case.weights=[1,5,-10,1]",), ("case.weights must be 4 finite values >= 0",)),
+    (("scenario.start=[0,100,150]",), ("start x must be in [1, 1045], got 0",)),
+    (("scenario.goal=[800,900,150]",), ("goal y must be in [1, 879], got 900",)),
+    (("scenario.threats=[[200,100,150,30]]",), ("start (200, 100) lies inside threat 1's collision zone",)),
+    (("scenario.threats=[[500,500,150,0]]",), ("threat 1 radius R must be > 0, got 0",)),
+    (("population=many",), ("population=many", "could not be converted to Integer")),
+    (("colour=red",), ("Could not override 'colour'", "Key 'colour' not in 'Config'")),
+    (("algorithm=sgd",), ("Could not find 'algorithm/sgd'", "spso")),
+    (("experiment=test4",), ("Could not find 'experiment/test4'", "radius_sweep")),
+    (("algorithm.settings.inertia=-1",), ("inertia must be in [0, inf], got -1",)),
+    (("+algorithm.settings.speed=3",), ("algorithm.settings.speed is not a setting of spso", "inertia")),
+    (("experiment.tests.averaged.cases=[bold]",), ("experiment.tests.averaged.cases must be one of base",)),
+    (("terrain=file",), ("terrain.path must name a GeoTIFF file",)),
+]
+
+
+@pytest.mark.parametrize("overrides, fragments", SETTINGS, ids=[" ".join(o) for o, _ in SETTINGS])
+def test_bad_settings_stop_before_any_work(tmp_path, overrides, fragments):
+    done = _spso_jax("iterations=1", "population=4", "runs=1", "plots=false", *overrides, cwd=tmp_path)
+    _expect_error(done, *fragments)
+    assert not (tmp_path / "results.json").exists()
+
+
+def _write_tiff(path, array, **options):
+    tifffile.imwrite(path, array, **options)
+    return path
+
+
+def _dem_cases(folder):
+    hills = np.full((879, 1045), 120.0, np.float32)
+    with_nan = hills.copy()
+    with_nan[10, 20] = with_nan[30, 40] = np.nan
+    with_nodata = hills.copy()
+    with_nodata[5:7, 8] = -9999.0
+    (folder / "notes.tif").write_text("elevation, roughly\n")
+    return [
+        (folder / "missing.tif", ("terrain file not found",)),
+        (folder / "notes.tif", ("is not a readable TIFF",)),
+        (_write_tiff(folder / "rgb.tif", np.zeros((879, 1045, 3), np.uint8)), ("must be a 2-D (H, W) grid", "3-D")),
+        (_write_tiff(folder / "line.tif", np.zeros((1, 1045), np.float32)), ("must be a 2-D (H, W) grid of at least 2 x 2 cells", "shape (1, 1045)")),
+        (_write_tiff(folder / "nan.tif", with_nan), ("2 non-finite", "row 11, column 21")),
+        (_write_tiff(folder / "nodata.tif", with_nodata, extratags=[(42113, "s", 0, "-9999", True)]),
+         ("2 nodata cells (GDAL nodata -9999)", "row 6, column 9")),
+        (_write_tiff(folder / "small.tif", hills[:300, :400]), ("x must be in [1, 400], got 800",)),
+    ]
+
+
+def test_bad_terrain_files(tmp_path):
+    for path, fragments in _dem_cases(tmp_path):
+        done = _spso_jax("terrain=file", f"terrain.path={path}", "experiment=plan", "iterations=1", "population=4",
+                         "plots=false", cwd=tmp_path)
+        _expect_error(done, *fragments)
+
+
+def test_christmas_offline_says_how_to_pass_a_local_file(tmp_path):
+    offline = {"SPSO_JAX_CACHE": str(tmp_path / "cache"), "HTTPS_PROXY": "http://127.0.0.1:9",
+               "HTTP_PROXY": "http://127.0.0.1:9", "NO_PROXY": ""}
+    done = _spso_jax("terrain=christmas", "experiment=plan", cwd=tmp_path, env=offline)
+    _expect_error(done, "could not download the Christmas map", "terrain=file terrain.path=PATH")
+
+
+def test_debug_switch_shows_the_traceback(tmp_path):
+    done = _spso_jax("population=1", "plots=false", cwd=tmp_path, env={"SPSO_JAX_DEBUG": "1"})
+    assert done.returncode != 0 and "Traceback" in done.stderr and "population must be >= 2" in done.stderr
+
+
+def test_interrupted_multirun_keeps_finished_jobs(tmp_path):
+    environment = {**os.environ, "JAX_PLATFORMS": "cpu"}
+    command = [sys.executable, "-m", "spso_jax", "-m", "experiment=plan", "seed=0,1,2,3,4,5", "population=6",
+               "iterations=1", "n_nodes=3", "plots=false", f"hydra.sweep.dir={tmp_path}"]
+    process = subprocess.Popen(command, env=environment, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while len(list(tmp_path.glob("*/results.json"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        os.killpg(process.pid, signal.SIGKILL)  # part-way, possibly in the middle of a write
+        process.wait(timeout=30)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    finished = sorted(tmp_path.glob("*/results.json"))
+    assert 2 <= len(finished) < 6, "the sweep should have been stopped part-way"
+    for path in finished:
+        document = read_results(path)  # complete and valid, never a partial file
+        assert len(document["runs"]) == 1
+        assert not list(path.parent.glob(".results*"))  # no temporary file left behind
