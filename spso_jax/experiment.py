@@ -60,8 +60,12 @@ class CheckpointProgress:
     def __init__(self, say: Callable[[str], None], label: str, checkpoints: int):
         self.say, self.label, self.checkpoints = say, label, checkpoints
         self.started = time.perf_counter()
+        self.reported = 0
 
     def __call__(self, checkpoint) -> None:
+        if int(checkpoint) <= self.reported:  # a batch sharded over devices calls once per device
+            return
+        self.reported = int(checkpoint)
         self.say(f"{self.label}: checkpoint {int(checkpoint)}/{self.checkpoints} planned "
                  f"({time.perf_counter() - self.started:.1f} s)")
 

@@ -61,7 +61,8 @@ def run_flights(
 
     Flight f uses optimiser key ``keys[f]``, motion key ``motion_keys[f]``, motion radius
     ``motion_radii[f]`` and weights ``weights[f]``. The computation is compiled once per
-    optimiser, settings and F; new keys, radii, weights or threat layouts reuse it.
+    optimiser, settings and F; new keys, radii, weights or threat layouts reuse it. With several
+    local devices the flights are split across them (:func:`spread_over_devices`).
 
     Args:
       keys, motion_keys: (F,) PRNG keys.
@@ -75,9 +76,9 @@ def run_flights(
     Returns:
       A :class:`~spso_jax.DynamicResult` whose fields lead with (F,).
     """
-    arguments, static = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
-                                          n_waypoints, optimizer_settings)
-    return _flights(*arguments, **static)
+    arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
+                                                 n_waypoints, optimizer_settings)
+    return _first(_flights(*arguments, **static), count)
 
 
 def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
@@ -85,21 +86,65 @@ def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optim
     """Checks the inputs of :func:`run_flights` and compiles its program ahead of time.
 
     Returns:
-      ``(compiled, arguments)``: ``compiled(*arguments)`` runs the flights, so that compiling
-      and running can be timed apart.
+      ``(run, arguments)``: ``run(*arguments)`` flies the flights (the result of
+      :func:`run_flights`), so that compiling and running can be timed apart.
     """
-    arguments, static = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
-                                          n_waypoints, optimizer_settings)
-    return _flights.lower(*arguments, **static).compile(), arguments
+    arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
+                                                 n_waypoints, optimizer_settings)
+    compiled = _flights.lower(*arguments, **static).compile()
+    return (lambda *batch: _first(compiled(*batch), count)), arguments
 
 
 def _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer, n_waypoints, settings):
     _check_optimizer(optimizer)
     _check_flights(scenario, weights, motion_radii, n_waypoints)
     dtype = scenario.start.dtype
-    arguments = (keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype), scenario)
+    batch, count = spread_over_devices((keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype)))
     static = dict(optimizer=optimizer, n_waypoints=int(n_waypoints), settings=tuple(sorted(settings.items())))
-    return arguments, static
+    return (*batch, replicated(scenario)), static, count
+
+
+def _mesh():
+    devices = jax.local_devices()
+    return jax.make_mesh((len(devices),), ("batch",), axis_types=(jax.sharding.AxisType.Auto,), devices=devices)
+
+
+def spread_over_devices(batch):
+    """Shards a batch of independent runs over all local devices (a 1-D mesh), padding it evenly.
+
+    The batch is padded with copies of its first member up to a multiple of the device count;
+    :func:`run_flights` and :func:`run_plans` drop the padding from their results. With one
+    device nothing moves.
+
+    Args:
+      batch: a pytree of arrays with a leading (F,) batch axis.
+
+    Returns:
+      ``(sharded, F)``: the padded, sharded batch and the number of real members.
+    """
+    count = len(jax.tree_util.tree_leaves(batch)[0])
+    devices = len(jax.local_devices())
+    if devices == 1:
+        return batch, count
+    padding = (-count) % devices
+    padded = jax.tree_util.tree_map(lambda leaf: jnp.concatenate([leaf, jnp.repeat(leaf[:1], padding, axis=0)]),
+                                    batch)
+    sharding = jax.sharding.NamedSharding(_mesh(), jax.sharding.PartitionSpec("batch"))
+    return jax.device_put(padded, sharding), count
+
+
+def replicated(tree):
+    """``tree`` copied onto every local device (for the arguments shared by a sharded batch)."""
+    if len(jax.local_devices()) == 1:
+        return tree
+    return jax.device_put(tree, jax.sharding.NamedSharding(_mesh(), jax.sharding.PartitionSpec()))
+
+
+def _first(result, count: int):
+    """The first ``count`` members of a batched result (drops the padding)."""
+    if len(jax.tree_util.tree_leaves(result)[0]) == count:
+        return result
+    return jax.tree_util.tree_map(lambda leaf: leaf[:count], result)
 
 
 @functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
@@ -131,26 +176,27 @@ def run_plans(
     Returns:
       A :class:`~spso_jax.PlanResult` whose fields lead with (F,).
     """
-    arguments, static = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
-    return _plans(*arguments, **static)
+    arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
+    return _first(_plans(*arguments, **static), count)
 
 
 def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings):
     """Checks the inputs of :func:`run_plans` and compiles its program ahead of time.
 
     Returns:
-      ``(compiled, arguments)``: ``compiled(*arguments)`` runs the plans.
+      ``(run, arguments)``: ``run(*arguments)`` runs the plans (the result of :func:`run_plans`).
     """
-    arguments, static = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
-    return _plans.lower(*arguments, **static).compile(), arguments
+    arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
+    compiled = _plans.lower(*arguments, **static).compile()
+    return (lambda *batch: _first(compiled(*batch), count)), arguments
 
 
 def _plan_arguments(keys, weights, scenario, optimizer, settings):
     _check_optimizer(optimizer)
     for row in weights:
         validate_scenario(scenario._replace(weights=jnp.asarray(row, scenario.start.dtype)))
-    arguments = (keys, jnp.asarray(weights, scenario.start.dtype), scenario)
-    return arguments, dict(optimizer=optimizer, settings=tuple(sorted(settings.items())))
+    batch, count = spread_over_devices((keys, jnp.asarray(weights, scenario.start.dtype)))
+    return (*batch, replicated(scenario)), dict(optimizer=optimizer, settings=tuple(sorted(settings.items()))), count
 
 
 @functools.partial(jax.jit, static_argnames=("optimizer", "settings"))
