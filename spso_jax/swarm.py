@@ -29,12 +29,12 @@ ENCODINGS = ("spherical", "cartesian")
 
 
 class SwarmState(NamedTuple):
-    """State of a swarm of P particles over V = N x 3 variables."""
+    """State of a swarm of P particles in G groups of P / G, over V = N x 3 variables."""
 
-    position: jax.Array  # (P, N, 3)
-    velocity: jax.Array  # (P, N, 3)
-    personal_best: jax.Array  # (P, N, 3)
-    personal_best_cost: jax.Array  # (P,)
+    position: jax.Array  # (G, P / G, N, 3)
+    velocity: jax.Array  # (G, P / G, N, 3)
+    personal_best: jax.Array  # (G, P / G, N, 3)
+    personal_best_cost: jax.Array  # (G, P / G)
     global_best: jax.Array  # (N, 3)
     global_best_cost: jax.Array  # ()
 
@@ -89,12 +89,37 @@ def run_swarm(
     init_key, loop_key = jax.random.split(key)
     position, costs, draws = initial_population(init_key, box, population, evaluate, max_init_draws)
     best = jnp.argmin(costs)
-    state = SwarmState(position, jnp.zeros_like(position), position, costs, position[best], costs[best])
+    group_size = population // update_groups
+    position = position.reshape((update_groups, group_size) + position.shape[1:])
+    state = SwarmState(position, jnp.zeros_like(position), position, costs.reshape(update_groups, group_size),
+                       position[best // group_size, best % group_size], costs[best])
+    stream = swarm_stream(loop_key)
 
-    def move_group(inertia, best, group):
-        """Moves one group of particles against the current global best, then updates it."""
+    # Each group step moves and evaluates one group and takes the previous group's costs into the
+    # bests, so that the costs cross the loop boundary before they are used. Used in the step that
+    # computes them, by several consumers (the personal-best selects, the argmin), they would have
+    # XLA fuse copies of the cheap tail of the cost kernel into each consumer, splitting the kernel
+    # into about a hundred loops that run several times slower.
+
+    def absorb(best, group):
+        """Takes a group's (P / G,) new costs into its personal bests and the global best."""
         global_best, global_best_cost = best
+        costs, position, personal_best, personal_best_cost = group
+        improved = costs < personal_best_cost
+        personal_best = jnp.where(improved[:, None, None], position, personal_best)
+        personal_best_cost = jnp.where(improved, costs, personal_best_cost)
+        best = jnp.argmin(personal_best_cost)
+        better = personal_best_cost[best] < global_best_cost
+        global_best = jnp.where(better, personal_best[best], global_best)
+        global_best_cost = jnp.where(better, personal_best_cost[best], global_best_cost)
+        return (global_best, global_best_cost), (personal_best, personal_best_cost)
+
+    def group_step(inertia, carry, group):
+        """Absorbs the pending (previous) group, then moves and evaluates this one."""
+        best, pending = carry
         position, velocity, personal_best, personal_best_cost, r1, r2 = group
+        best, absorbed = absorb(best, pending)
+        global_best = best[0]
         velocity = (
             inertia * velocity
             + jnp.asarray(cognitive, dtype) * r1 * (personal_best - position)
@@ -105,39 +130,39 @@ def run_swarm(
         outside = (position < lower) | (position > upper)
         velocity = jnp.where(outside, -velocity, velocity)
         position = jnp.clip(position, lower, upper)
-        costs = finite_or_inf(evaluate(position))
-        improved = costs < personal_best_cost
-        personal_best = jnp.where(improved[:, None, None], position, personal_best)
-        personal_best_cost = jnp.where(improved, costs, personal_best_cost)
-        best = jnp.argmin(personal_best_cost)
-        better = personal_best_cost[best] < global_best_cost
-        global_best = jnp.where(better, personal_best[best], global_best)
-        global_best_cost = jnp.where(better, personal_best_cost[best], global_best_cost)
-        return (global_best, global_best_cost), (position, velocity, personal_best, personal_best_cost)
+        pending = (finite_or_inf(evaluate(position)), position, personal_best, personal_best_cost)
+        return (best, pending), (position, velocity) + absorbed
 
-    group_size = population // update_groups
-
-    def grouped(array):  # (P, ...) -> (G, P / G, ...)
-        return array.reshape((update_groups, group_size) + array.shape[1:])
-
-    def step(state: SwarmState, inputs):
-        iteration, step_key = inputs
-        r1, r2 = jax.random.uniform(step_key, (2,) + state.position.shape, dtype)
+    def step(state: SwarmState, iteration):
+        """One iteration: every group in turn; returns the best cost after it."""
+        r1, r2 = jax.random.uniform(jax.random.fold_in(stream, iteration), (2,) + state.position.shape, dtype)
         inertia = jnp.asarray(inertia_schedule(iteration), dtype)
-        groups = tuple(map(grouped, (state.position, state.velocity, state.personal_best,
-                                     state.personal_best_cost, r1, r2)))
+        # Nothing is pending before the first group: +inf costs change no best.
+        nothing = (jnp.full((group_size,), jnp.inf, dtype), state.position[0], state.position[0],
+                   state.personal_best_cost[0])
         best = (state.global_best, state.global_best_cost)
-        best, moved = jax.lax.scan(functools.partial(move_group, inertia), best, groups)
-        position, velocity, personal_best, personal_best_cost = (
-            m.reshape((population,) + m.shape[2:]) for m in moved
+        (best, pending), (position, velocity, personal_best, personal_best_cost) = jax.lax.scan(
+            functools.partial(group_step, inertia), (best, nothing), (*state[:4], r1, r2)
         )
-        new_state = SwarmState(position, velocity, personal_best, personal_best_cost, *best)
-        return new_state, best[1]
+        best, last = absorb(best, pending)
+        # the absorbed groups come out one step late: group g - 1 at step g
+        personal_best = jnp.concatenate([personal_best[1:], last[0][None]])
+        personal_best_cost = jnp.concatenate([personal_best_cost[1:], last[1][None]])
+        state = SwarmState(position, velocity, personal_best, personal_best_cost, *best)
+        return state, state.global_best_cost
 
-    steps = (jnp.arange(iterations), jax.random.split(loop_key, iterations))
-    state, history = jax.lax.scan(step, state, steps)
+    state, history = jax.lax.scan(step, state, jnp.arange(iterations))
     evaluations = (draws + iterations) * population
     return SwarmOutcome(state.global_best, state.global_best_cost, history, evaluations.astype(jnp.int32))
+
+
+def swarm_stream(key: jax.Array) -> jax.Array:
+    """A philox4x32 key seeded from ``key`` (of any implementation) for the swarm's uniforms.
+
+    The swarm draws 2 x P x N x 3 uniforms every iteration; threefry, the default, takes about
+    six times as long as philox for them on the CPU, as long as the cost evaluations themselves.
+    """
+    return jax.random.wrap_key_data(jax.random.bits(key, (2,), jnp.uint32), impl="philox4x32")
 
 
 GROUP_SIZE = 10
