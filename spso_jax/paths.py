@@ -108,16 +108,20 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
     omega = jnp.asarray(omega)
     r, psi, phi = omega[..., 0], omega[..., 1], omega[..., 2]
     horizontal = r * jnp.cos(psi)
-    steps = jnp.stack([horizontal * jnp.sin(phi), horizontal * jnp.cos(phi), r * jnp.sin(psi)], axis=-1)
-    node_shape = steps[..., 0, :].shape
-    lower = jnp.broadcast_to(scenario.lower.astype(steps.dtype), node_shape)
-    upper = jnp.broadcast_to(scenario.upper.astype(steps.dtype), node_shape)
-    current = jnp.broadcast_to(scenario.start.astype(steps.dtype), node_shape)
-    nodes = []
-    for i in range(steps.shape[-2]):  # N is small and static: an unrolled chain of clamps
-        current = jnp.clip(current + steps[..., i, :], lower, upper)
-        nodes.append(current)
-    return with_endpoints(jnp.stack(nodes, axis=-2), scenario)
+    steps = (horizontal * jnp.sin(phi), horizontal * jnp.cos(phi), r * jnp.sin(psi))  # (..., N) each
+    # Coordinate by coordinate, node by node (N is small and static: unrolled chains of clamps).
+    # Stacked on a last axis of 3 first, the steps would leave XLA a loop over that axis that does
+    # not vectorise (each lane a different formula), several times slower than these (..., N) rows.
+    coordinates = []
+    for axis, step in enumerate(steps):
+        lower, upper = scenario.lower[axis].astype(step.dtype), scenario.upper[axis].astype(step.dtype)
+        current = jnp.broadcast_to(scenario.start[axis].astype(step.dtype), step.shape[:-1])
+        nodes = []
+        for i in range(step.shape[-1]):
+            current = jnp.clip(current + step[..., i], lower, upper)
+            nodes.append(current)
+        coordinates.append(jnp.stack(nodes, axis=-1))
+    return with_endpoints(jnp.stack(coordinates, axis=-1), scenario)
 
 
 def encode_spherical(points: jax.Array) -> jax.Array:
