@@ -1,4 +1,4 @@
-"""Throughput of batched SPSO-DPP flights (run_study) against the number of runs.
+"""Throughput of batched SPSO-DPP flights (run_flights) against the number of runs.
 
 Each row is one jitted study of R vmapped dynamic flights (one weight case, one motion radius,
 10 way-points: 8 plans of P x T a flight), compiled once (compile time reported apart) and then
@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 
 from spso_jax import load_geotiff, paper_scenario, synthetic_terrain
-from spso_jax.study import _study
+from spso_jax.study import compile_flights
 
 SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -29,13 +29,10 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 def measure(scenario, runs: int, *, optimizer: str, population: int, iterations: int, repeats: int) -> dict:
     """Compile and time one study of ``runs`` flights; returns a result row."""
-    dtype = scenario.start.dtype
-    args = (jax.random.split(jax.random.key(0), runs), jax.random.split(jax.random.key(1), runs),
-            jnp.asarray([50.0], dtype), jnp.asarray([scenario.weights], dtype), scenario)
-    static = dict(optimizer=optimizer, n_waypoints=10,
-                  settings=tuple(sorted(dict(population=population, iterations=iterations).items())))
     started = time.perf_counter()
-    compiled = _study.lower(*args, **static).compile()
+    compiled, args = compile_flights(jax.random.split(jax.random.key(0), runs), jax.random.split(jax.random.key(1), runs),
+                                     jnp.full((runs,), 50.0), jnp.tile(scenario.weights, (runs, 1)), scenario,
+                                     optimizer=optimizer, population=population, iterations=iterations)
     compile_s = time.perf_counter() - started
     result = jax.block_until_ready(compiled(*args))  # warm-up
     samples = []
@@ -48,8 +45,8 @@ def measure(scenario, runs: int, *, optimizer: str, population: int, iterations:
     return dict(optimizer=optimizer, runs=runs, population=population, iterations=iterations, compile_s=compile_s,
                 wall_s=wall_s, samples_s=samples, evaluations=evaluations, evaluations_per_s=evaluations / wall_s,
                 iteration_ms=1e3 * wall_s / (8 * iterations),
-                mean_first_cost=float(jnp.mean(jnp.where(jnp.isfinite(result.checkpoint_costs[..., 0]),
-                                                         result.checkpoint_costs[..., 0], jnp.nan))))
+                mean_first_cost=float(jnp.nanmean(jnp.where(jnp.isfinite(result.checkpoint_costs[..., 0]),
+                                                            result.checkpoint_costs[..., 0], jnp.nan))))
 
 
 def main() -> None:
@@ -62,6 +59,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--terrain", default=str(SHARED_MAP), help="GeoTIFF; synthetic if absent")
     parser.add_argument("--json", default=None, help="write the results here instead of benchmarks/results/")
+    parser.add_argument("--figure", default=None, help="draw the scaling curve into this PNG")
     args = parser.parse_args()
     iterations = args.iterations or (20 if args.quick else 200)
     terrain = load_geotiff(args.terrain) if Path(args.terrain).is_file() else synthetic_terrain()
@@ -83,6 +81,25 @@ def main() -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(dict(environment=environment, rows=rows), indent=2))
     print(f"written {out}")
+    if args.figure:
+        print(f"written {scaling_figure(rows, environment, Path(args.figure))}")
+
+
+def scaling_figure(rows: list[dict], environment: str, path: Path) -> Path:
+    """Evaluations per second and wall time against the number of runs, log-log."""
+    from matplotlib.figure import Figure
+
+    from spso_jax.plotting import save_figure
+
+    runs = [row["runs"] for row in rows]
+    figure = Figure(figsize=(8.4, 3.4), layout="constrained")
+    rate, wall = figure.subplots(1, 2)
+    rate.loglog(runs, [row["evaluations_per_s"] for row in rows], marker="o")
+    rate.set(xlabel="flights in one call", ylabel="cost evaluations / s", title="throughput")
+    wall.loglog(runs, [row["wall_s"] for row in rows], marker="o")
+    wall.set(xlabel="flights in one call", ylabel="wall time s (compile apart)", title="wall time")
+    figure.suptitle(environment, fontsize="small")
+    return save_figure(figure, path)
 
 
 if __name__ == "__main__":
