@@ -29,6 +29,8 @@ def spso(
     azimuth_window: str = "bearing",
     max_init_draws: int = 20,
     update_groups: int | None = None,
+    polish_steps: int = 0,
+    polish_learning_rate: float = 1e-3,
 ) -> PlanResult:
     """Plans a path with the spherical-vector PSO (reference settings by default).
 
@@ -64,6 +66,10 @@ def spso(
         groups of about 10 particles (50 groups of a 500-particle swarm), which matched the reference's update in quality on the
         Christmas map (mean best cost over 100 seeds 4788 against 4801; synchronous: 4846; see
         the README) while keeping the swarm's evaluations batched.
+      polish_steps: Adam steps on the best particle through a smooth twin of the cost after the
+        swarm (:func:`spso_jax.polish.polish`), kept only if the true cost drops; 0 (default)
+        skips it. The polished candidate costs one more evaluation.
+      polish_learning_rate: Adam's step size, in units of each variable's search-box width.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the best particle's steps.
@@ -88,4 +94,6 @@ def spso(
         azimuth_window=azimuth_window,
         max_init_draws=max_init_draws,
         update_groups=update_groups,
+        polish_steps=polish_steps,
+        polish_learning_rate=polish_learning_rate,
     )

@@ -20,7 +20,8 @@ from .paths import (
     spherical_search_box,
     with_endpoints,
 )
-from .population import finite_or_inf, initial_population
+from .polish import polish
+from .population import finite_or_inf, initial_population, philox_stream
 from .result import PlanResult
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
@@ -93,7 +94,7 @@ def run_swarm(
     position = position.reshape((update_groups, group_size) + position.shape[1:])
     state = SwarmState(position, jnp.zeros_like(position), position, costs.reshape(update_groups, group_size),
                        position[best // group_size, best % group_size], costs[best])
-    stream = swarm_stream(loop_key)
+    stream = philox_stream(loop_key)
 
     # Each group step moves and evaluates one group and takes the previous group's costs into the
     # bests, so that the costs cross the loop boundary before they are used. Used in the step that
@@ -156,15 +157,6 @@ def run_swarm(
     return SwarmOutcome(state.global_best, state.global_best_cost, history, evaluations.astype(jnp.int32))
 
 
-def swarm_stream(key: jax.Array) -> jax.Array:
-    """A philox4x32 key seeded from ``key`` (of any implementation) for the swarm's uniforms.
-
-    The swarm draws 2 x P x N x 3 uniforms every iteration; threefry, the default, takes about
-    six times as long as philox for them on the CPU, as long as the cost evaluations themselves.
-    """
-    return jax.random.wrap_key_data(jax.random.bits(key, (2,), jnp.uint32), impl="philox4x32")
-
-
 GROUP_SIZE = 10
 
 
@@ -195,12 +187,14 @@ def plan_with_swarm(
     update_groups: int | None,
     angle_range: float = math.pi / 4,
     azimuth_window: str = "bearing",
+    polish_steps: int = 0,
+    polish_learning_rate: float = 1e-3,
 ) -> PlanResult:
     """Checks the settings eagerly, then plans with the jit-compiled swarm.
 
     ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
     nodes (PSO). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
-    ``angle_range`` and ``azimuth_window``.
+    ``angle_range``, ``azimuth_window`` and the polish (spherical steps only).
     """
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding must be one of {', '.join(ENCODINGS)}, got {encoding!r}")
@@ -218,9 +212,12 @@ def plan_with_swarm(
     check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
     if azimuth_window not in AZIMUTH_WINDOWS:
         raise ValueError(f"azimuth_window must be one of {', '.join(AZIMUTH_WINDOWS)}, got {azimuth_window!r}")
+    check_int("polish_steps", polish_steps, 0)
+    check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)
     validate_scenario(scenario)
     dtype = jnp.result_type(float)
-    coefficients = tuple(jnp.asarray(v, dtype) for v in (inertia, cognitive, social, velocity_fraction, angle_range))
+    coefficients = tuple(jnp.asarray(v, dtype) for v in (inertia, cognitive, social, velocity_fraction, angle_range,
+                                                           polish_learning_rate))
     return _plan_with_swarm(
         key,
         scenario,
@@ -234,17 +231,18 @@ def plan_with_swarm(
         azimuth_window=azimuth_window if encoding == "spherical" else "bearing",
         max_init_draws=int(max_init_draws),
         update_groups=int(update_groups),
+        polish_steps=int(polish_steps) if encoding == "spherical" else 0,
     )
 
 
 @functools.partial(
     jax.jit,
     static_argnames=("encoding", "n_nodes", "population", "iterations", "inertia_damping", "inertia_schedule",
-                     "azimuth_window", "max_init_draws", "update_groups"),
+                     "azimuth_window", "max_init_draws", "update_groups", "polish_steps"),
 )
-def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fraction, angle_range, *, encoding,
-                     n_nodes, population, iterations, inertia_damping, inertia_schedule, azimuth_window,
-                     max_init_draws, update_groups):
+def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fraction, angle_range, polish_learning_rate, *,
+                     encoding, n_nodes, population, iterations, inertia_damping, inertia_schedule, azimuth_window,
+                     max_init_draws, update_groups, polish_steps):
     if encoding == "spherical":
         box = spherical_search_box(scenario, n_nodes, angle_range=angle_range, azimuth_window=azimuth_window)
 
@@ -269,12 +267,17 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
         max_init_draws=max_init_draws,
         update_groups=update_groups,
     )
-    points = decode(outcome.best_position)
+    best_position, best_cost, evaluations = outcome.best_position, outcome.best_cost, outcome.evaluations
+    if polish_steps:
+        best_position, best_cost = polish(best_position, best_cost, scenario, box, steps=polish_steps,
+                                          learning_rate=polish_learning_rate)
+        evaluations = evaluations + 1
+    points = decode(best_position)
     return PlanResult(
-        best_omega=outcome.best_position if encoding == "spherical" else encode_spherical(points),
+        best_omega=best_position if encoding == "spherical" else encode_spherical(points),
         best_points=points,
-        best_cost=outcome.best_cost,
+        best_cost=best_cost,
         best_terms=cost_terms(points, scenario),
         history=outcome.history,
-        evaluations=outcome.evaluations,
+        evaluations=evaluations,
     )
