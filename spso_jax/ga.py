@@ -10,7 +10,7 @@ import jax.numpy as jnp
 
 from .cost import cost_terms, path_cost
 from .paths import cartesian_search_box, encode_spherical, with_endpoints
-from .population import finite_or_inf, initial_population
+from .population import finite_or_inf, initial_population, philox_stream
 from .result import PlanResult
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
@@ -136,18 +136,10 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
     init_key, loop_key = jax.random.split(key)
     genomes, costs, draws = initial_population(init_key, box, population, evaluate, max_init_draws)
     pairs = (population + 1) // 2
+    stream = philox_stream(loop_key)
 
-    def generation(carry, generation_key):
-        genomes, costs, best_genome, best_cost = carry
-        select_key, cross_key, mutate_key = jax.random.split(generation_key, 3)
-        entrants = jax.random.randint(select_key, (2 * pairs, tournament_size), 0, population)
-        winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
-        parents = genomes[winners]
-        first, second = _sbx(cross_key, parents[:pairs], parents[pairs:], crossover_rate, crossover_eta)
-        children = jnp.concatenate([first, second])[:population]
-        children = _polynomial_mutation(mutate_key, children, lower, upper, mutation_rate, mutation_eta)
-        children = jnp.clip(children, lower, upper)
-        child_costs = evaluate(children)
+    def survive(genomes, costs, children, child_costs, best_genome, best_cost):
+        """The next population (children, the elites replacing the worst) and the best ever."""
         if elites:
             elite = jnp.argsort(costs)[:elites]
             worst = jnp.argsort(child_costs)[population - elites:]
@@ -157,12 +149,36 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
         better = child_costs[champion] < best_cost  # the best ever, kept even without elites
         best_genome = jnp.where(better, children[champion], best_genome)
         best_cost = jnp.where(better, child_costs[champion], best_cost)
-        return (children, child_costs, best_genome, best_cost), best_cost
+        return children, child_costs, best_genome, best_cost
+
+    def breed(generation_key, genomes, costs):
+        """Tournament selection, SBX and polynomial mutation: (P, N, 3) children, clamped."""
+        select_key, cross_key, mutate_key = jax.random.split(generation_key, 3)
+        entrants = jax.random.randint(select_key, (2 * pairs, tournament_size), 0, population)
+        winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
+        parents = genomes[winners]
+        first, second = _sbx(cross_key, parents[:pairs], parents[pairs:], crossover_rate, crossover_eta)
+        children = jnp.concatenate([first, second])[:population]
+        children = _polynomial_mutation(mutate_key, children, lower, upper, mutation_rate, mutation_eta)
+        return jnp.clip(children, lower, upper)
+
+    # Each step first lets the previous step's children survive, then breeds and evaluates the
+    # next ones, so that their costs cross the loop boundary before the sorts and selects use
+    # them: used in the step that computes them, they would have XLA copy the cost kernel's tail
+    # into every consumer (see swarm.run_swarm).
+    def generation(carry, index):
+        population_now, pending = carry
+        genomes, costs, best_genome, best_cost = survive(*population_now, *pending)
+        children = breed(jax.random.fold_in(stream, index), genomes, costs)
+        return ((genomes, costs), (children, evaluate(children), best_genome, best_cost)), best_cost
 
     first = jnp.argmin(costs)
-    (_, _, best_genome, best_cost), history = jax.lax.scan(
-        generation, (genomes, costs, genomes[first], costs[first]), jax.random.split(loop_key, generations)
-    )
+    # generation 0 starts from the initial population as if it had just survived
+    children = breed(jax.random.fold_in(stream, 0), genomes, costs)
+    carry = ((genomes, costs), (children, evaluate(children), genomes[first], costs[first]))
+    (population_now, pending), history = jax.lax.scan(generation, carry, jnp.arange(1, generations))
+    _, _, best_genome, best_cost = survive(*population_now, *pending)
+    history = jnp.concatenate([history, best_cost[None]])
     points = with_endpoints(best_genome, scenario)
     return PlanResult(
         best_omega=encode_spherical(points),

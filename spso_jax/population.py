@@ -45,3 +45,13 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
     key, sub = jax.random.split(key)
     draws, _, position, costs = jax.lax.while_loop(needs_redraw, redraw, (jnp.int32(1), key, *draw(sub)))
     return position, costs, draws
+
+
+def philox_stream(key: jax.Array) -> jax.Array:
+    """A philox4x32 key seeded from ``key`` (of any implementation) for an optimiser's loop.
+
+    The swarm draws 2 x P x N x 3 uniforms every iteration and the GA as many; threefry, the
+    default, takes about six times as long as philox for them on the CPU, as long as the cost
+    evaluations themselves. Works under ``vmap`` over keys.
+    """
+    return jax.random.wrap_key_data(jax.random.bits(key, (2,), jnp.uint32), impl="philox4x32")
