@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import sys
 import time
@@ -156,6 +157,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
     if config.plots:
         from .figures import experiment_figures
 
+        logging.getLogger("matplotlib").setLevel(logging.WARNING)  # Hydra's logging would show its INFO lines
         say and say("drawing figures ...")
         files += experiment_figures(records, examples, scenario, output_dir)
     return summary(document, files)

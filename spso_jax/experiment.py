@@ -63,7 +63,7 @@ class CheckpointProgress:
         self.reported = 0
 
     def __call__(self, checkpoint) -> None:
-        if int(checkpoint) <= self.reported:  # a batch sharded over devices calls once per device
+        if int(checkpoint) <= self.reported:  # 0 plans done, or a second device of a sharded batch
             return
         self.reported = int(checkpoint)
         self.say(f"{self.label}: checkpoint {int(checkpoint)}/{self.checkpoints} planned "
