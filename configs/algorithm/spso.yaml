@@ -10,3 +10,5 @@ settings:
   azimuth_window: bearing          # or reference (the MATLAB program's centre)
   max_init_draws: 20
   update_groups: null              # null: groups of about 10 particles
+  polish_steps: 0                  # Adam steps on the best particle after the swarm (0: none)
+  polish_learning_rate: 0.001      # in units of each variable's search-box width
