@@ -48,7 +48,7 @@ def main() -> None:
         for name, (run, arguments) in programs.items():
             jax.block_until_ready(run(*arguments))
             if variants[name] is not None:
-                variants[name].reported = 0  # report every checkpoint of the timed run again
+                variants[name].reported.clear()  # report every checkpoint of the timed run again
             started = time.perf_counter()
             jax.block_until_ready(run(*arguments))
             samples[name].append(time.perf_counter() - started)

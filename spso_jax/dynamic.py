@@ -97,9 +97,10 @@ def plan_dynamic(
       motion_key: PRNG key of the threat motion (the same key gives the same motion whatever the
         optimiser); default: derived from ``key``.
       motion_candidates: draws per threat move, static.
-      on_checkpoint: called on the host with the number of plans done so far, at the start of
-        each checkpoint (0 at the first) and once after the last plan (progress of a long jitted
-        flight); under ``vmap`` it is called once for the whole batch, not per flight. Static.
+      on_checkpoint: called on the host with the 1-based checkpoint index when its plan starts
+        (progress of a long jitted flight); under ``vmap`` it is called once for the whole batch,
+        not per flight. Calls are not ordered effects: a very short flight may report out of
+        order. Static.
       **optimizer_settings: passed to the optimiser (``population``, ``iterations``, ...).
 
     Returns:
@@ -125,9 +126,9 @@ def plan_dynamic(
     def checkpoint(carry, inputs):
         waypoints, threats, planned = carry
         if on_checkpoint is not None:
-            # runs when this step starts, that is once the previous plans are done; `planned` is
-            # carried, not batched, so a vmapped batch calls once
-            jax.debug.callback(on_checkpoint, planned)
+            # runs when this step starts, once the previous plans are done; `planned` is carried,
+            # not batched, so a vmapped batch calls once
+            jax.debug.callback(on_checkpoint, planned + 1)
         k, plan_key, move_key = inputs  # k: 0-based checkpoint, the UAV is at waypoints[k]
         here = scenario._replace(start=waypoints[k], threats=threats, pinned_nodes=k)
         result = optimizer(plan_key, here, n_nodes=checkpoints, **optimizer_settings)
@@ -138,11 +139,9 @@ def plan_dynamic(
         return (waypoints, moved, planned + 1), outputs
 
     steps = (jnp.arange(checkpoints), jax.random.split(key, checkpoints), jax.random.split(motion_key, checkpoints))
-    (waypoints, last_layout, planned), (costs, terms, plans, layouts, histories, evaluations) = jax.lax.scan(
+    (waypoints, last_layout, _), (costs, terms, plans, layouts, histories, evaluations) = jax.lax.scan(
         checkpoint, (waypoints, scenario.threats, jnp.int32(0)), steps
     )
-    if on_checkpoint is not None:
-        jax.debug.callback(on_checkpoint, planned)  # after the loop: the last plan is done
     layouts = jnp.concatenate([layouts, last_layout[None]])
     clearance = segment_clearance(waypoints, layouts, jnp.asarray(scenario.drone_size, dtype))
     min_clearance = jnp.min(clearance, initial=jnp.inf)

@@ -55,18 +55,19 @@ class Timing:
 
 
 class CheckpointProgress:
-    """Host callback of a batch of flights: reports each checkpoint once every flight has planned it."""
+    """Host callback of a batch of flights: reports each checkpoint once, when its plans start."""
 
     def __init__(self, say: Callable[[str], None], label: str, checkpoints: int):
         self.say, self.label, self.checkpoints = say, label, checkpoints
         self.started = time.perf_counter()
-        self.reported = 0
+        self.reported: set[int] = set()
 
     def __call__(self, checkpoint) -> None:
-        if int(checkpoint) <= self.reported:  # 0 plans done, or a second device of a sharded batch
+        checkpoint = int(checkpoint)
+        if checkpoint in self.reported:  # a batch sharded over devices calls once per device
             return
-        self.reported = int(checkpoint)
-        self.say(f"{self.label}: checkpoint {int(checkpoint)}/{self.checkpoints} planned "
+        self.reported.add(checkpoint)
+        self.say(f"{self.label}: planning checkpoint {checkpoint}/{self.checkpoints} "
                  f"({time.perf_counter() - self.started:.1f} s)")
 
 

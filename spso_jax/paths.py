@@ -31,6 +31,7 @@ def spherical_search_box(
     *,
     angle_range: float = math.pi / 4,
     azimuth_window: str = "bearing",
+    step_floor: float = 0.0,
 ) -> SearchBox:
     """The box of spherical steps (r, psi, phi) for ``n_nodes`` free nodes from the start.
 
@@ -40,12 +41,16 @@ def spherical_search_box(
     decoder's convention (x uses sin(phi)); ``"reference"`` uses the MATLAB program's
     atan2(dy, dx), which mixes the conventions. With ``scenario.pinned_nodes`` = p the first p
     steps are fixed at r = 0 (the nodes stay on the start) and r_max uses the N - p free nodes.
+    ``step_floor`` > 0 raises the lower bound of r to that fraction of the even spacing
+    |start - goal| / (N - p) (r_max / 2), so that no free step is (nearly) zero: the reference's
+    box is 0.
 
     Args:
       scenario: the problem; its ``start`` is where the plan begins.
       n_nodes: N >= 1, static.
       angle_range: half-width of the psi and phi windows, radians.
       azimuth_window: ``"bearing"`` or ``"reference"``, static.
+      step_floor: lower bound of r as a fraction of r_max / 2, in [0, 2].
 
     Returns:
       A :class:`SearchBox` with (N, 3) bounds in the order r (grid units), psi, phi (radians).
@@ -59,7 +64,8 @@ def spherical_search_box(
         phi0 = jnp.arctan2(delta[0], delta[1])
     else:
         phi0 = jnp.arctan2(delta[1], delta[0])
-    lower = jnp.stack([jnp.zeros_like(r_max), -angle_range + jnp.zeros_like(r_max), phi0 - angle_range])
+    r_min = 0.5 * step_floor * r_max
+    lower = jnp.stack([r_min, -angle_range + jnp.zeros_like(r_max), phi0 - angle_range])
     upper = jnp.stack([r_max, angle_range + jnp.zeros_like(r_max), phi0 + angle_range])
     pinned_step = jnp.stack([jnp.zeros_like(r_max), jnp.zeros_like(r_max), phi0])  # r = 0: stays put
     return _pin(lower, upper, pinned_step, scenario.pinned_nodes, n_nodes)

@@ -31,6 +31,7 @@ def spso(
     update_groups: int | None = None,
     polish_steps: int = 0,
     polish_learning_rate: float = 1e-3,
+    step_floor: float = 0.0,
 ) -> PlanResult:
     """Plans a path with the spherical-vector PSO (reference settings by default).
 
@@ -70,6 +71,10 @@ def spso(
         swarm (:func:`spso_jax.polish.polish`), kept only if the true cost drops; 0 (default)
         skips it. The polished candidate costs one more evaluation.
       polish_learning_rate: Adam's step size, in units of each variable's search-box width.
+      step_floor: smallest step magnitude r as a fraction of the even spacing |start - goal| / N,
+        in [0, 2]; 0 (default) is the reference's box. In dynamic planning a floor keeps the
+        UAV moving: with r free down to 0, a re-plan whose first step is (nearly) zero leaves it
+        where it is (see the README).
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the best particle's steps.
@@ -96,4 +101,5 @@ def spso(
         update_groups=update_groups,
         polish_steps=polish_steps,
         polish_learning_rate=polish_learning_rate,
+        step_floor=step_floor,
     )

@@ -189,6 +189,7 @@ def plan_with_swarm(
     azimuth_window: str = "bearing",
     polish_steps: int = 0,
     polish_learning_rate: float = 1e-3,
+    step_floor: float = 0.0,
 ) -> PlanResult:
     """Checks the settings eagerly, then plans with the jit-compiled swarm.
 
@@ -212,12 +213,13 @@ def plan_with_swarm(
     check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
     if azimuth_window not in AZIMUTH_WINDOWS:
         raise ValueError(f"azimuth_window must be one of {', '.join(AZIMUTH_WINDOWS)}, got {azimuth_window!r}")
+    check_range("step_floor", step_floor, 0.0, 2.0)
     check_int("polish_steps", polish_steps, 0)
     check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)
     validate_scenario(scenario)
     dtype = jnp.result_type(float)
     coefficients = tuple(jnp.asarray(v, dtype) for v in (inertia, cognitive, social, velocity_fraction, angle_range,
-                                                           polish_learning_rate))
+                                                           polish_learning_rate, step_floor))
     return _plan_with_swarm(
         key,
         scenario,
@@ -240,11 +242,13 @@ def plan_with_swarm(
     static_argnames=("encoding", "n_nodes", "population", "iterations", "inertia_damping", "inertia_schedule",
                      "azimuth_window", "max_init_draws", "update_groups", "polish_steps"),
 )
-def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fraction, angle_range, polish_learning_rate, *,
+def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fraction, angle_range, polish_learning_rate,
+                     step_floor, *,
                      encoding, n_nodes, population, iterations, inertia_damping, inertia_schedule, azimuth_window,
                      max_init_draws, update_groups, polish_steps):
     if encoding == "spherical":
-        box = spherical_search_box(scenario, n_nodes, angle_range=angle_range, azimuth_window=azimuth_window)
+        box = spherical_search_box(scenario, n_nodes, angle_range=angle_range, azimuth_window=azimuth_window,
+                                   step_floor=step_floor)
 
         def decode(omega):
             return decode_spherical(omega, scenario)

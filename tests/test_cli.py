@@ -91,8 +91,8 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
         assert f"wrote {tmp_path / name}" in done.stdout
     assert np.asarray(imread(tmp_path / "mean_costs_averaged.png")).std() > 0.05  # not blank
     assert "spso: compiling 10 flights" in done.stdout  # progress by phase, then by checkpoint
-    assert [line.split(":")[1].split()[1] for line in done.stdout.splitlines() if line.startswith("ga: checkpoint")] == [
-        f"{k}/8" for k in range(1, 9)]
+    reported = [line.split()[3] for line in done.stdout.splitlines() if line.startswith("ga: planning checkpoint")]
+    assert sorted(reported) == [f"{k}/8" for k in range(1, 9)]  # each once; a tiny run may report out of order
 
 
 def test_static_plan_on_the_paper_map_with_scenario_overrides(tmp_path, environment):
