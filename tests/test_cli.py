@@ -144,6 +144,16 @@ def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, envir
     assert missing.returncode == 2 and "no such directory" in missing.stderr
 
 
+def test_joblib_multirun_in_local_processes(tmp_path, environment):
+    done = _spso_jax("experiment=plan", "seed=0,1", "population=6", "iterations=1", "n_nodes=3", "plots=false",
+                     "progress=false", "hydra/launcher=local_processes", cwd=tmp_path, environment=environment,
+                     multirun=True)
+    assert done.returncode == 0, done.stderr
+    assert "Joblib.Parallel(n_jobs=2" in done.stdout + done.stderr
+    seeds = sorted(read_results(path)["runs"][0]["seed"] for path in tmp_path.glob("*/results.json"))
+    assert seeds == [0, 1]
+
+
 def test_config_groups_compose():
     with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
         config = compose(config_name="config", overrides=["case=reference", "terrain=christmas", "runs=3"])
@@ -173,8 +183,9 @@ def test_every_config_group_is_packaged():
     import tomllib
 
     setup = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    groups = {p.name for p in (ROOT / "configs").iterdir() if p.is_dir() and not p.name.startswith("__")}
-    assert groups == {"algorithm", "case", "experiment", "terrain"}
+    groups = {str(p.parent.relative_to(ROOT / "configs")).replace("/", ".") for p in (ROOT / "configs").rglob("*.yaml")}
+    assert groups == {".", "algorithm", "case", "experiment", "terrain", "hydra.launcher"}
+    groups.discard(".")
     for group in groups:
         assert f"spso_jax.configs.{group}" in setup["packages"], group
         assert setup["package-data"][f"spso_jax.configs.{group}"] == ["*.yaml"], group
