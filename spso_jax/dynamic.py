@@ -8,10 +8,14 @@ import jax
 import jax.numpy as jnp
 
 from .cost import cost_terms
-from .motion import move_threats
+from .motion import drift_threats, initial_headings, move_threats
 from .optimizers import OPTIMIZERS
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_range
+
+
+MOTION_MODELS = ("random_walk", "drifting")
+HEADING_STREAM = 1  # fold_in tag of the drifting model's initial headings
 
 
 class DynamicResult(NamedTuple):
@@ -75,6 +79,8 @@ def plan_dynamic(
     n_waypoints: int = 10,
     motion_key: jax.Array | None = None,
     motion_candidates: int = 64,
+    motion_model: str = "random_walk",
+    turn_noise: float = 0.2,
     on_checkpoint: Callable[[jax.Array], None] | None = None,
     **optimizer_settings,
 ) -> DynamicResult:
@@ -97,6 +103,12 @@ def plan_dynamic(
       motion_key: PRNG key of the threat motion (the same key gives the same motion whatever the
         optimiser); default: derived from ``key``.
       motion_candidates: draws per threat move, static.
+      motion_model: ``"random_walk"`` (the paper's: a uniform draw in the disc of
+        ``motion_radius``, :func:`move_threats`) or ``"drifting"`` (each threat keeps a heading,
+        drawn from the motion key, and moves ``motion_radius`` per checkpoint with
+        ``turn_noise`` radians of heading noise, turning away at the map's edge:
+        :func:`drift_threats`). Static.
+      turn_noise: heading noise of the drifting model, radians, >= 0.
       on_checkpoint: called on the host with the 1-based checkpoint index when its plan starts
         (progress of a long jitted flight); under ``vmap`` it is called once for the whole batch,
         not per flight. Calls are not ordered effects: a very short flight may report out of
@@ -109,6 +121,9 @@ def plan_dynamic(
     check_int("n_waypoints", n_waypoints, 3)
     check_int("motion_candidates", motion_candidates, 1)
     check_range("motion_radius", motion_radius, 0.0, float("inf"))
+    check_range("turn_noise", turn_noise, 0.0, float("inf"))
+    if motion_model not in MOTION_MODELS:
+        raise ValueError(f"motion_model must be one of {', '.join(MOTION_MODELS)}, got {motion_model!r}")
     if isinstance(optimizer, str):
         if optimizer not in OPTIMIZERS:
             raise ValueError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
@@ -124,7 +139,7 @@ def plan_dynamic(
     index = jnp.arange(n_waypoints)[:, None]
 
     def checkpoint(carry, inputs):
-        waypoints, threats, planned = carry
+        waypoints, threats, headings, planned = carry
         if on_checkpoint is not None:
             # runs when this step starts, once the previous plans are done; `planned` is carried,
             # not batched, so a vmapped batch calls once
@@ -134,13 +149,19 @@ def plan_dynamic(
         result = optimizer(plan_key, here, n_nodes=checkpoints, **optimizer_settings)
         plan = jnp.where(index <= k, waypoints, result.best_points.astype(dtype))
         waypoints = waypoints.at[k + 1].set(plan[k + 1])
-        moved = move_threats(move_key, here, plan[k + 1], motion_radius, candidates=motion_candidates)
+        if motion_model == "drifting":
+            moved, headings = drift_threats(move_key, here, plan[k + 1], headings, motion_radius,
+                                            turn_noise=turn_noise, candidates=motion_candidates)
+        else:
+            moved = move_threats(move_key, here, plan[k + 1], motion_radius, candidates=motion_candidates)
         outputs = (result.best_cost, result.best_terms, plan, threats, result.history, result.evaluations)
-        return (waypoints, moved, planned + 1), outputs
+        return (waypoints, moved, headings, planned + 1), outputs
 
+    # the headings' own stream, leaving the random walk's draws from motion_key as they are
+    headings = initial_headings(jax.random.fold_in(motion_key, HEADING_STREAM), scenario.threats.shape[0], dtype)
     steps = (jnp.arange(checkpoints), jax.random.split(key, checkpoints), jax.random.split(motion_key, checkpoints))
-    (waypoints, last_layout, _), (costs, terms, plans, layouts, histories, evaluations) = jax.lax.scan(
-        checkpoint, (waypoints, scenario.threats, jnp.int32(0)), steps
+    (waypoints, last_layout, _, _), (costs, terms, plans, layouts, histories, evaluations) = jax.lax.scan(
+        checkpoint, (waypoints, scenario.threats, headings, jnp.int32(0)), steps
     )
     layouts = jnp.concatenate([layouts, last_layout[None]])
     clearance = segment_clearance(waypoints, layouts, jnp.asarray(scenario.drone_size, dtype))

@@ -10,7 +10,7 @@ import jax.numpy as jnp
 
 from .cost import cost_terms, path_cost
 from .paths import cartesian_search_box, encode_spherical, with_endpoints
-from .population import finite_or_inf, initial_population, philox_stream
+from .population import finite_or_inf, initial_population
 from .result import PlanResult
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
@@ -136,7 +136,6 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
     init_key, loop_key = jax.random.split(key)
     genomes, costs, draws = initial_population(init_key, box, population, evaluate, max_init_draws)
     pairs = (population + 1) // 2
-    stream = philox_stream(loop_key)
 
     def survive(genomes, costs, children, child_costs, best_genome, best_cost):
         """The next population (children, the elites replacing the worst) and the best ever."""
@@ -169,12 +168,12 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
     def generation(carry, index):
         population_now, pending = carry
         genomes, costs, best_genome, best_cost = survive(*population_now, *pending)
-        children = breed(jax.random.fold_in(stream, index), genomes, costs)
+        children = breed(jax.random.fold_in(loop_key, index), genomes, costs)
         return ((genomes, costs), (children, evaluate(children), best_genome, best_cost)), best_cost
 
     first = jnp.argmin(costs)
     # generation 0 starts from the initial population as if it had just survived
-    children = breed(jax.random.fold_in(stream, 0), genomes, costs)
+    children = breed(jax.random.fold_in(loop_key, 0), genomes, costs)
     carry = ((genomes, costs), (children, evaluate(children), genomes[first], costs[first]))
     (population_now, pending), history = jax.lax.scan(generation, carry, jnp.arange(1, generations))
     _, _, best_genome, best_cost = survive(*population_now, *pending)

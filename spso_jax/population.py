@@ -47,11 +47,39 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
     return position, costs, draws
 
 
-def philox_stream(key: jax.Array) -> jax.Array:
-    """A philox4x32 key seeded from ``key`` (of any implementation) for an optimiser's loop.
+def stream_seed(key: jax.Array) -> jax.Array:
+    """(2,) uint32 seed words of :func:`hashed_uniform`, drawn from ``key`` (any implementation)."""
+    return jax.random.bits(key, (2,), jnp.uint32)
 
-    The swarm draws 2 x P x N x 3 uniforms every iteration and the GA as many; threefry, the
-    default, takes about six times as long as philox for them on the CPU, as long as the cost
-    evaluations themselves. Works under ``vmap`` over keys.
+
+def _mix(x: jax.Array) -> jax.Array:
+    """murmur3's 32-bit finaliser: a bijective avalanche of every bit into every bit."""
+    x = x ^ (x >> 16)
+    x = x * jnp.uint32(0x85EBCA6B)
+    x = x ^ (x >> 13)
+    x = x * jnp.uint32(0xC2B2AE35)
+    return x ^ (x >> 16)
+
+
+def hashed_uniform(seed: jax.Array, counter: jax.Array, shape: tuple[int, ...], dtype=jnp.float32) -> jax.Array:
+    """Uniforms in [0, 1) from a counter-based hash of (seed, counter, element index).
+
+    The swarm draws 2 x P x N x 3 uniforms every iteration: threefry, JAX's default, costs about
+    as much as the cost evaluations for them on a CPU, and philox does not lower under sharding.
+    Two rounds of an avalanche mix of plain 32-bit integer arithmetic cost a fraction of either,
+    vectorise, and run everywhere; the swarm's random coefficients need no more.
+
+    Args:
+      seed: (2,) uint32 from :func:`stream_seed`.
+      counter: () int, e.g. the iteration.
+      shape: static output shape.
+      dtype: float dtype of the output.
     """
-    return jax.random.wrap_key_data(jax.random.bits(key, (2,), jnp.uint32), impl="philox4x32")
+    size = 1
+    for extent in shape:
+        size *= extent
+    index = jnp.arange(size, dtype=jnp.uint32)
+    base = _mix(jnp.asarray(counter).astype(jnp.uint32) ^ seed[1])
+    x = _mix(index * jnp.uint32(0x9E3779B9) + base)
+    x = _mix(x ^ seed[0])
+    return ((x >> 8).astype(dtype) * jnp.asarray(2.0**-24, dtype)).reshape(shape)

@@ -21,7 +21,7 @@ from .paths import (
     with_endpoints,
 )
 from .polish import polish
-from .population import finite_or_inf, initial_population, philox_stream
+from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed
 from .result import PlanResult
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
@@ -94,7 +94,7 @@ def run_swarm(
     position = position.reshape((update_groups, group_size) + position.shape[1:])
     state = SwarmState(position, jnp.zeros_like(position), position, costs.reshape(update_groups, group_size),
                        position[best // group_size, best % group_size], costs[best])
-    stream = philox_stream(loop_key)
+    seed = stream_seed(loop_key)
 
     # Each group step moves and evaluates one group and takes the previous group's costs into the
     # bests, so that the costs cross the loop boundary before they are used. Used in the step that
@@ -136,7 +136,7 @@ def run_swarm(
 
     def step(state: SwarmState, iteration):
         """One iteration: every group in turn; returns the best cost after it."""
-        r1, r2 = jax.random.uniform(jax.random.fold_in(stream, iteration), (2,) + state.position.shape, dtype)
+        r1, r2 = hashed_uniform(seed, iteration, (2,) + state.position.shape, dtype)
         inertia = jnp.asarray(inertia_schedule(iteration), dtype)
         # Nothing is pending before the first group: +inf costs change no best.
         nothing = (jnp.full((group_size,), jnp.inf, dtype), state.position[0], state.position[0],

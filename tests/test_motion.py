@@ -77,3 +77,48 @@ def test_vmap_over_radii(scenario):
     np.testing.assert_array_equal(batched[0], scenario.threats)  # radius 0 keeps every threat
     for i in (1, 2):
         np.testing.assert_allclose(batched[i], move_threats(jax.random.key(1), scenario, uav, radii[i]), rtol=1e-6)
+
+
+def _open_field():
+    from spso_jax import make_scenario, synthetic_terrain
+
+    threats = [(300.0, 300.0, 150.0, 20.0), (700.0, 300.0, 150.0, 20.0)]
+    return make_scenario(synthetic_terrain(), (100.0, 800.0, 150.0), (1000.0, 800.0, 150.0), threats)
+
+
+def test_noiseless_drift_is_constant_velocity():
+    from spso_jax.motion import drift_threats
+
+    scenario = _open_field()
+    headings = jnp.asarray([0.3, 2.0])
+    layouts = [scenario.threats]
+    drift = jax.jit(lambda key, threats: drift_threats(key, scenario._replace(threats=threats),
+                                                       jnp.asarray([100.0, 800.0]), headings, 12.0, turn_noise=0.0))
+    for step in range(5):
+        moved, new_headings = drift(jax.random.key(step), layouts[-1])
+        np.testing.assert_allclose(new_headings, headings, atol=1e-5)
+        layouts.append(moved)
+    steps = np.diff(np.asarray([layout[:, :2] for layout in layouts]), axis=0)  # (5, K, 2)
+    expected = 12.0 * np.stack([np.cos(headings), np.sin(headings)], axis=-1)
+    np.testing.assert_allclose(steps, np.broadcast_to(expected, steps.shape), atol=1e-3)
+
+
+def test_drift_turns_away_at_the_edge_and_keeps_the_invariants():
+    from spso_jax.motion import drift_threats
+
+    scenario = _open_field()
+    threats = scenario.threats.at[0, :2].set(jnp.asarray([1040.0, 300.0]))  # heading into the east edge
+    moved, headings = drift_threats(jax.random.key(0), scenario._replace(threats=threats), jnp.asarray([100.0, 800.0]),
+                                    jnp.asarray([0.0, 1.0]), 30.0, turn_noise=0.0)
+    assert float(moved[0, 0]) == pytest.approx(1010.0, abs=1e-3)  # reflected: moved west
+    assert abs(float(jnp.cos(headings[0])) + 1.0) < 1e-5
+    layout, heading = scenario.threats, jnp.asarray([0.5, -2.0])
+    uav = jnp.asarray([500.0, 600.0])
+    drift = jax.jit(lambda key, threats, heading: drift_threats(key, scenario._replace(threats=threats), uav, heading,
+                                                                  60.0))
+    for step in range(300):
+        layout, heading = drift(jax.random.key(step), layout, heading)
+        xy, r = np.asarray(layout[:, :2]), np.asarray(layout[:, 3])
+        assert (xy >= 1).all() and (xy[:, 0] <= 1045).all() and (xy[:, 1] <= 879).all()
+        assert np.hypot(*(xy[0] - xy[1])) >= r[0] + r[1]
+        assert (np.hypot(*(xy - np.asarray(uav)).T) > r + 1.0).all()
