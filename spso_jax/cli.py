@@ -134,7 +134,8 @@ def run(config: DictConfig, output_dir: Path) -> str:
     records, timing, examples = run_experiment(
         scenario, tests, algorithms, seed=int(config.seed),
         motion_seed=None if config.motion_seed is None else int(config.motion_seed),
-        n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), progress=say,
+        n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), motion_model=str(config.motion_model),
+        progress=say,
     )
     sha256 = heights_sha256(terrain)
     document = dict(
@@ -171,6 +172,21 @@ def _hydra_main(config: DictConfig) -> None:
         print(run(config, Path(HydraConfig.get().runtime.output_dir)))
 
 
+def use_every_core() -> None:
+    """Makes each CPU core a JAX CPU device, so that the batched flights are split across them.
+
+    XLA runs one device's program on about one core; as many devices as cores run the shards
+    side by side (2 cores: twice as fast, see benchmarks/README.md). Called before anything
+    starts JAX's backend; left alone when ``XLA_FLAGS`` already sets a device count. GPUs are
+    unaffected (the flag only shapes the CPU platform).
+    """
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_force_host_platform_device_count" in flags:
+        return
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={cores}".strip()
+
+
 def short_message(error: BaseException, limit: int = 8) -> str:
     """An error and its causes in a few lines, without Hydra's search paths and object dumps."""
     lines, seen = [], set()
@@ -192,6 +208,7 @@ def main() -> None:
     ``SPSO_JAX_DEBUG=1`` shows the full traceback instead.
     """
     os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # Hydra raises instead of printing, so errors land here
+    use_every_core()
     with _reported_errors():
         _hydra_main()
 

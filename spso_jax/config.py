@@ -70,6 +70,7 @@ class Config:
     n_nodes: int = 10
     n_waypoints: int = 10
     motion_radius: List[float] = field(default_factory=lambda: [50.0])
+    motion_model: str = "random_walk"
     scenario: ScenarioConf = field(default_factory=ScenarioConf)
     plots: bool = True
     progress: bool = True
@@ -129,6 +130,9 @@ def check_config(config) -> None:
                 raise ValueError(f"{where}.motion_radius must list at least one radius")
             for radius in test.motion_radius:
                 check_range(f"{where}.motion_radius", radius, 0.0, math.inf)
+    from .dynamic import MOTION_MODELS
+
+    _choices("motion_model", config.motion_model, MOTION_MODELS)
     for radius in config.motion_radius:
         check_range("motion_radius", radius, 0.0, math.inf)
 

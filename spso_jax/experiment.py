@@ -150,6 +150,7 @@ def run_experiment(
     motion_seed: int | None = None,
     n_nodes: int = 10,
     n_waypoints: int = 10,
+    motion_model: str = "random_walk",
     progress: Callable[[str], None] | None = print,
 ) -> ExperimentOutcome:
     """Runs every test with every algorithm; each algorithm's flights are one compiled call.
@@ -166,6 +167,7 @@ def run_experiment(
       motion_seed: motion seed of run 0; default ``seed + MOTION_SEED_OFFSET``.
       n_nodes: free nodes of a static plan.
       n_waypoints: way-points of a dynamic flight.
+      motion_model: the threats' motion (see :func:`~spso_jax.plan_dynamic`).
       progress: called with one line per phase and per checkpoint; ``None`` for silence.
         Checkpoint reports are host callbacks, which keep those programs out of JAX's
         persistent compilation cache.
@@ -199,7 +201,8 @@ def run_experiment(
                 radii = np.asarray([job[1] for job in jobs])
                 report = None if progress is None else CheckpointProgress(say, algorithm, n_waypoints - 2)
                 compiled, arguments = compile_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
-                                                      n_waypoints=n_waypoints, on_checkpoint=report, **settings)
+                                                      n_waypoints=n_waypoints, motion_model=motion_model,
+                                                      on_checkpoint=report, **settings)
             else:
                 compiled, arguments = compile_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes,
                                                     **settings)
@@ -227,6 +230,6 @@ def run_experiment(
                     examples[(entry[0], algorithm)] = (np.asarray(entry[2]), one)
             for (test, case, weights, radius, run, run_seed, run_motion_seed), result in zip(entries, outcomes):
                 records.append(dict(test=test, algorithm=algorithm, case=case, weights=list(weights),
-                                    motion_radius=radius, run=run, seed=run_seed, motion_seed=run_motion_seed,
-                                    **result))
+                                    motion_radius=radius, motion_model=None if radius is None else motion_model,
+                                    run=run, seed=run_seed, motion_seed=run_motion_seed, **result))
     return ExperimentOutcome(records, timing, examples)

@@ -47,6 +47,7 @@ SETTINGS = [
     (("algorithm.settings.inertia=-1",), ("inertia must be in [0, inf], got -1",)),
     (("+algorithm.settings.speed=3",), ("algorithm.settings.speed is not a setting of spso", "inertia")),
     (("experiment.tests.averaged.cases=[bold]",), ("experiment.tests.averaged.cases must be one of base",)),
+    (("motion_model=zigzag",), ("motion_model must be one of random_walk, drifting, got 'zigzag'",)),
     (("terrain=file",), ("terrain.path must name a GeoTIFF file",)),
 ]
 
