@@ -6,6 +6,7 @@ from .cost import weighted_cost as weighted_cost
 from .dynamic import DynamicResult as DynamicResult
 from .dynamic import plan_dynamic as plan_dynamic
 from .ga import ga as ga
+from .motion import drift_threats as drift_threats
 from .motion import move_threats as move_threats
 from .optimizers import OPTIMIZERS as OPTIMIZERS
 from .paths import SearchBox as SearchBox
@@ -21,6 +22,8 @@ from .scenario import paper_scenario as paper_scenario
 from .scenario import validate_scenario as validate_scenario
 from .spso import spso as spso
 from .study import PAPER_TESTS as PAPER_TESTS
+from .study import run_flights as run_flights
+from .study import run_plans as run_plans
 from .study import run_study as run_study
 from .terrain import Terrain as Terrain
 from .terrain import fetch_christmas as fetch_christmas
