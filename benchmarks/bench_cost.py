@@ -45,7 +45,7 @@ def main() -> None:
     n_nodes = 10
     box = spherical_search_box(scenario, n_nodes)
     rows = []
-    for batch in (500, 5_000, 50_000):
+    for batch in (500, 5_000, 50_000, 500_000):
         omega = jax.random.uniform(jax.random.key(0), (batch, n_nodes, 3), minval=box.lower, maxval=box.upper)
         points = decode_spherical(omega, scenario)
         compile_s, call_s = timed(lambda p: path_cost(p, scenario), points, repeats=args.repeats)
