@@ -121,14 +121,13 @@ def _flight_records(flights, indices):
 
 
 def _plan_records(plans, scenario: Scenario, indices):
-    points = np.asarray(plans.best_points)
-    threats = np.asarray(scenario.threats)
+    points = plans.best_points  # (F, M, 3)
+    layouts = jnp.broadcast_to(scenario.threats, (points.shape[1] - 1,) + scenario.threats.shape)
+    clearances = np.asarray(jax.vmap(lambda path: segment_clearance(path, layouts, scenario.drone_size))(
+        jnp.asarray(points)))  # (F, M - 1, K), once for every distinct plan
     records = []
     for index in indices:
-        layouts = np.broadcast_to(threats, (points.shape[1] - 1,) + threats.shape)
-        clearance = np.asarray(segment_clearance(jnp.asarray(points[index]), jnp.asarray(layouts),
-                                                 jnp.asarray(scenario.drone_size)))
-        min_clearance = _float(clearance.min()) if clearance.size else math.inf
+        min_clearance = _float(clearances[index].min()) if clearances[index].size else math.inf
         cost = _float(plans.best_cost[index])
         records.append(dict(
             checkpoint_costs=[cost],
@@ -219,11 +218,11 @@ def run_experiment(
             say(f"{algorithm}: {what} in {finished - compiled_at:.1f} s "
                 f"({evaluations / max(finished - compiled_at, 1e-9) / 1e6:.2f}M evaluations/s)")
             indices = [unique[(w, r, s, m)] for _, _, w, r, _, s, m in entries]
+            outcome = jax.tree_util.tree_map(np.asarray, outcome)  # one transfer, then NumPy indexing
             if kind == "dynamic":
                 outcomes = _flight_records(outcome, indices)
             else:
                 outcomes = _plan_records(outcome, scenario, indices)
-            outcome = jax.tree_util.tree_map(np.asarray, outcome)
             for entry, index in zip(entries, indices):
                 if (entry[0], algorithm) not in examples:
                     one = jax.tree_util.tree_map(lambda leaf: leaf[index], outcome)

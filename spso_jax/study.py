@@ -38,10 +38,8 @@ def case_weights(cases) -> list[tuple[float, ...]]:
     return weights
 
 
-def _check_flights(scenario, weights, motion_radii, n_waypoints):
-    check_int("n_waypoints", n_waypoints, 3)
-    for radius in motion_radii:
-        check_range("motion_radius", radius, 0.0, float("inf"))
+def _check_weights(scenario, weights) -> None:
+    """Validates the scenario with each row of ``weights`` (F, 4) in place of its own."""
     for row in weights:
         validate_scenario(scenario._replace(weights=jnp.asarray(row, scenario.start.dtype)))
 
@@ -97,7 +95,10 @@ def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optim
 
 def _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer, n_waypoints, settings):
     _check_optimizer(optimizer)
-    _check_flights(scenario, weights, motion_radii, n_waypoints)
+    check_int("n_waypoints", n_waypoints, 3)
+    for radius in motion_radii:
+        check_range("motion_radius", radius, 0.0, float("inf"))
+    _check_weights(scenario, weights)
     dtype = scenario.start.dtype
     batch, count = spread_over_devices((keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype)))
     static = dict(optimizer=optimizer, n_waypoints=int(n_waypoints), settings=tuple(sorted(settings.items())))
@@ -193,8 +194,7 @@ def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_sett
 
 def _plan_arguments(keys, weights, scenario, optimizer, settings):
     _check_optimizer(optimizer)
-    for row in weights:
-        validate_scenario(scenario._replace(weights=jnp.asarray(row, scenario.start.dtype)))
+    _check_weights(scenario, weights)
     batch, count = spread_over_devices((keys, jnp.asarray(weights, scenario.start.dtype)))
     return (*batch, replicated(scenario)), dict(optimizer=optimizer, settings=tuple(sorted(settings.items()))), count
 
