@@ -108,11 +108,20 @@ def _sbx(uniform, first, second, rate, eta):
     """
     u = uniform(0, first.shape)
     exponent = 1.0 / (eta + 1.0)
-    beta = jnp.where(u <= 0.5, (2.0 * u) ** exponent, (0.5 / (1.0 - u)) ** exponent)
+    beta = jnp.where(u <= 0.5, 2.0 * u, 0.5 / (1.0 - u)) ** exponent  # one power a variable
     crossed = (uniform(1, first.shape[:1]) < rate)[:, None, None] & (uniform(2, first.shape) < 0.5)
     beta = jnp.where(crossed, beta, 1.0)  # beta = 1 leaves both parents as they are
     mean, half_gap = 0.5 * (first + second), 0.5 * (second - first)
     return mean - beta * half_gap, mean + beta * half_gap
+
+
+def _elites_and_worst(costs, child_costs, elites: int):
+    """``argsort(costs)[:elites]`` and ``argsort(child_costs)[-elites:]`` (stable sorts: equal
+    costs in index order), without sorting the population: ``top_k`` takes the lower index first
+    among equal values, so the worst are taken from the reversed costs."""
+    elite = jax.lax.top_k(-costs, elites)[1]
+    worst = (child_costs.shape[0] - 1 - jax.lax.top_k(child_costs[::-1], elites)[1])[::-1]
+    return elite, worst
 
 
 def _polynomial_mutation(uniform, genomes, lower, upper, rate, eta):
@@ -122,7 +131,9 @@ def _polynomial_mutation(uniform, genomes, lower, upper, rate, eta):
     """
     u = uniform(3, genomes.shape)
     exponent = 1.0 / (eta + 1.0)
-    delta = jnp.where(u < 0.5, (2.0 * u) ** exponent - 1.0, 1.0 - (2.0 * (1.0 - u)) ** exponent)
+    below = u < 0.5
+    power = jnp.where(below, 2.0 * u, 2.0 * (1.0 - u)) ** exponent  # one power a variable
+    delta = jnp.where(below, power - 1.0, 1.0 - power)
     mutate = uniform(4, genomes.shape) < rate
     return jnp.where(mutate, genomes + delta * (upper - lower), genomes)
 
@@ -139,21 +150,25 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
         return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
 
     init_key, loop_key = jax.random.split(key)
-    genomes, costs, draws = initial_population(init_key, box, population, evaluate, max_init_draws)
+    genomes, costs, init_draws = initial_population(init_key, box, population, evaluate, max_init_draws)
     pairs = (population + 1) // 2
     seed = stream_seed(loop_key)
     dtype = box.lower.dtype
 
-    def uniforms(generation):
-        """The generation's draws: ``uniform(stream, shape)``, streams 0-5, from the counter hash
+    # (stream, shape) of every draw of a generation, in the order the operators take them
+    draw_shapes = ((0, (pairs, n_nodes, 3)), (1, (pairs,)), (2, (pairs, n_nodes, 3)), (3, (population, n_nodes, 3)),
+                   (4, (population, n_nodes, 3)), (5, (2 * pairs, tournament_size)))
+
+    def draws(generation):
+        """The generation's uniforms, one array a stream (streams 0-5), from the counter hash
         (threefry's draws cost about three times the generation's evaluations on a CPU)."""
-        return lambda stream, shape: hashed_uniform(seed, generation * GA_STREAMS + stream, shape, dtype)
+        return tuple(hashed_uniform(seed, generation * GA_STREAMS + stream, shape, dtype)
+                     for stream, shape in draw_shapes)
 
     def survive(genomes, costs, children, child_costs, best_genome, best_cost):
         """The next population (children, the elites replacing the worst) and the best ever."""
         if elites:
-            elite = jnp.argsort(costs)[:elites]
-            worst = jnp.argsort(child_costs)[population - elites:]
+            elite, worst = _elites_and_worst(costs, child_costs, elites)
             children = children.at[worst].set(genomes[elite])
             child_costs = child_costs.at[worst].set(costs[elite])
         champion = jnp.argmin(child_costs)
@@ -162,9 +177,13 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
         best_cost = jnp.where(better, child_costs[champion], best_cost)
         return children, child_costs, best_genome, best_cost
 
-    def breed(generation, genomes, costs):
+    def breed(generation_draws, genomes, costs):
         """Tournament selection, SBX and polynomial mutation: (P, N, 3) children, clamped."""
-        uniform = uniforms(generation)
+
+        def uniform(stream, shape):
+            assert generation_draws[stream].shape == shape
+            return generation_draws[stream]
+
         picks = jnp.floor(uniform(5, (2 * pairs, tournament_size)) * population).astype(jnp.int32)
         entrants = jnp.minimum(picks, population - 1)  # u * P may round up to P
         winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
@@ -178,17 +197,20 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
     # next ones, so that their costs cross the loop boundary before the sorts and selects use
     # them: used in the step that computes them, they would have XLA copy the cost kernel's tail
     # into every consumer (see swarm.run_swarm).
+    # The draws are made one generation ahead for the same reason: consumed in the step that makes
+    # them, the hash is copied into each of the operators' loops and computed several times over.
     def generation(carry, index):
-        population_now, pending = carry
+        population_now, pending, generation_draws = carry
         genomes, costs, best_genome, best_cost = survive(*population_now, *pending)
-        children = breed(index, genomes, costs)
-        return ((genomes, costs), (children, evaluate(children), best_genome, best_cost)), best_cost
+        children = breed(generation_draws, genomes, costs)
+        pending = (children, evaluate(children), best_genome, best_cost)
+        return ((genomes, costs), pending, draws(index + 1)), best_cost
 
     first = jnp.argmin(costs)
     # generation 0 starts from the initial population as if it had just survived
-    children = breed(0, genomes, costs)
-    carry = ((genomes, costs), (children, evaluate(children), genomes[first], costs[first]))
-    (population_now, pending), history = jax.lax.scan(generation, carry, jnp.arange(1, generations))
+    children = breed(draws(0), genomes, costs)
+    carry = ((genomes, costs), (children, evaluate(children), genomes[first], costs[first]), draws(1))
+    (population_now, pending, _), history = jax.lax.scan(generation, carry, jnp.arange(1, generations))
     _, _, best_genome, best_cost = survive(*population_now, *pending)
     history = jnp.concatenate([history, best_cost[None]])
     points = with_endpoints(best_genome, scenario)
@@ -198,5 +220,5 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
         best_cost=best_cost,
         best_terms=cost_terms(points, scenario),
         history=history,
-        evaluations=((draws + generations) * population).astype(jnp.int32),
+        evaluations=((init_draws + generations) * population).astype(jnp.int32),
     )

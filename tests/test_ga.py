@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spso_jax import ga, paper_scenario, synthetic_terrain
-from spso_jax.ga import _polynomial_mutation, _sbx
+from spso_jax.ga import _elites_and_worst, _polynomial_mutation, _sbx
 
 
 def _uniform(seed):
@@ -33,6 +33,18 @@ def test_polynomial_mutation_rate_and_reach():
     assert abs(changed.mean() - 0.1) < 0.01
     delta = np.abs(np.asarray(mutated - genomes))[changed]
     assert delta.max() <= 100.0 and np.median(delta) < 10.0  # eta = 20 keeps most steps small
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_elites_and_worst_equal_the_stable_argsort_with_ties(seed):
+    rng = np.random.default_rng(seed)
+    # few distinct values, infeasible ones among them: many ties at both ends
+    values = np.array([3.0, 1.0, 7.0, np.inf], np.float32)
+    costs, child_costs = (jnp.asarray(rng.choice(values, 40)) for _ in range(2))
+    for elites in (1, 2, 5):
+        elite, worst = _elites_and_worst(costs, child_costs, elites)
+        np.testing.assert_array_equal(elite, np.argsort(np.asarray(costs), kind="stable")[:elites])
+        np.testing.assert_array_equal(worst, np.argsort(np.asarray(child_costs), kind="stable")[40 - elites:])
 
 
 def test_generations_and_iterations_are_synonyms():
