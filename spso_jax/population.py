@@ -42,8 +42,10 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
         draw_key, sub = jax.random.split(draw_key)
         return (draws + 1, draw_key, *draw(sub))
 
-    key, sub = jax.random.split(key)
-    draws, _, position, costs = jax.lax.while_loop(needs_redraw, redraw, (jnp.int32(1), key, *draw(sub)))
+    # The first draw is the loop's first trip (nothing drawn, no cost finite), so that the program
+    # holds one copy of the cost kernel here, not two.
+    nothing = (jnp.zeros(shape, box.lower.dtype), jnp.full(shape[:1], jnp.inf, box.lower.dtype))
+    draws, _, position, costs = jax.lax.while_loop(needs_redraw, redraw, (jnp.int32(0), key, *nothing))
     return position, costs, draws
 
 
