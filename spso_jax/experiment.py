@@ -197,9 +197,9 @@ def run_experiment(
 
     Runs that several tests share (same kind, planner, motion model, seeds, radius and weights)
     are computed once. For each algorithm there is one program for the static plans and one for
-    the dynamic flights of each planner and motion model. All programs are compiled first, in
-    parallel threads (one a core), then run one after another; compiling and running are timed
-    apart.
+    the dynamic flights of each planner and motion model. Each program starts compiling in a
+    thread (one a core) as soon as it is traced, while the next one is traced; when all are
+    compiled they run one after another. Compiling and running are timed apart.
 
     Args:
       scenario: the problem; each case replaces its weights.
@@ -233,42 +233,45 @@ def run_experiment(
 
     variants = list(dict.fromkeys(variant(test) for test in sorted(tests, key=lambda test: KINDS.index(test.kind))))
     several_flight_variants = sum(variant[0] == "dynamic" for variant in variants) > 1
-    phases = []
+    phases, compiling = [], []
     started = time.perf_counter()
-    for algorithm, settings in algorithms.items():
-        for kind, planner, model in variants:
-            entries = [(test.name, *entry) for test in tests if variant(test) == (kind, planner, model)
-                       for entry in _entries(test, seed, motion_seed)]
-            unique = {}
-            for _, _, weights, radius, _, run_seed, run_motion_seed in entries:
-                unique.setdefault((weights, radius, run_seed, run_motion_seed), len(unique))
-            jobs = list(unique)
-            keys = jax.vmap(jax.random.key)(jnp.asarray([job[2] for job in jobs]))
-            weights = np.asarray([job[0] for job in jobs])
-            label = f"{algorithm} {planner} {model}" if kind == "dynamic" and several_flight_variants else algorithm
-            phase = _Phase(algorithm, kind, planner, model, label,
-                           f"{len(jobs)} {'flights' if kind == 'dynamic' else 'plans'}", entries, unique)
-            say(f"{label}: tracing {phase.what} ...")
-            if kind == "dynamic":
-                motion_keys = jax.vmap(jax.random.key)(jnp.asarray([job[3] for job in jobs]))
-                radii = np.asarray([job[1] for job in jobs])
-                phase.report = None if progress is None else CheckpointProgress(say, label, n_waypoints - 2)
-                phase.batch = lower_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
-                                            n_waypoints=n_waypoints, motion_model=model, planner=planner,
-                                            prediction_window=prediction_window, on_checkpoint=phase.report,
-                                            **settings)
-            else:
-                phase.batch = lower_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes, **settings)
-            phases.append(phase)
 
     def compile_phase(phase):
         phase.run = phase.batch.compile()
         say(f"{phase.label}: compiled ({time.perf_counter() - started:.1f} s)")
 
-    # XLA releases Python's lock while it compiles: one program a core at a time
-    say(f"compiling {len(phases)} program{'s' * (len(phases) > 1)} ...")
-    with ThreadPoolExecutor(max_workers=min(len(phases), usable_cores())) as pool:
-        list(pool.map(compile_phase, phases))
+    # XLA releases Python's lock while it compiles, so tracing the next program (Python) and
+    # compiling the previous ones share the cores: one compiling thread a core
+    with ThreadPoolExecutor(max_workers=usable_cores()) as pool:
+        for algorithm, settings in algorithms.items():
+            for kind, planner, model in variants:
+                entries = [(test.name, *entry) for test in tests if variant(test) == (kind, planner, model)
+                           for entry in _entries(test, seed, motion_seed)]
+                unique = {}
+                for _, _, weights, radius, _, run_seed, run_motion_seed in entries:
+                    unique.setdefault((weights, radius, run_seed, run_motion_seed), len(unique))
+                jobs = list(unique)
+                keys = jax.vmap(jax.random.key)(jnp.asarray([job[2] for job in jobs]))
+                weights = np.asarray([job[0] for job in jobs])
+                label = f"{algorithm} {planner} {model}" if kind == "dynamic" and several_flight_variants else algorithm
+                phase = _Phase(algorithm, kind, planner, model, label,
+                               f"{len(jobs)} {'flights' if kind == 'dynamic' else 'plans'}", entries, unique)
+                say(f"{label}: tracing {phase.what} ...")
+                if kind == "dynamic":
+                    motion_keys = jax.vmap(jax.random.key)(jnp.asarray([job[3] for job in jobs]))
+                    radii = np.asarray([job[1] for job in jobs])
+                    phase.report = None if progress is None else CheckpointProgress(say, label, n_waypoints - 2)
+                    phase.batch = lower_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
+                                                n_waypoints=n_waypoints, motion_model=model, planner=planner,
+                                                prediction_window=prediction_window, on_checkpoint=phase.report,
+                                                **settings)
+                else:
+                    phase.batch = lower_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes, **settings)
+                phases.append(phase)
+                say(f"{label}: compiling ...")
+                compiling.append(pool.submit(compile_phase, phase))
+        for done in compiling:
+            done.result()  # re-raises a compile error here
     timing.compile_s = time.perf_counter() - started
 
     for phase in phases:

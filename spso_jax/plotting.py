@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 import os
@@ -326,9 +327,21 @@ def _map_ratio(scenario: Scenario) -> float:
 
 
 def _relief(scenario: Scenario) -> np.ndarray:
-    """(H, W, 4) RGBA shaded relief of the terrain."""
+    """(H, W, 4) uint8 RGBA shaded relief of the terrain, computed once per map.
+
+    Shading takes about half a second on the paper's map and an experiment draws it in several
+    figures; matplotlib also resamples 8-bit images faster than float ones.
+    """
     heights = np.asarray(scenario.terrain.heights, np.float64)
-    return LightSource(azdeg=315, altdeg=45).shade(heights, cmap=colormaps[TERRAIN_CMAP], blend_mode="soft")
+    key = hashlib.sha256(heights.tobytes()).hexdigest()
+    if key not in _RELIEFS:
+        shaded = LightSource(azdeg=315, altdeg=45).shade(heights, cmap=colormaps[TERRAIN_CMAP], blend_mode="soft")
+        _RELIEFS.clear()  # one map at a time: an experiment has one
+        _RELIEFS[key] = np.round(np.clip(shaded, 0.0, 1.0) * 255).astype(np.uint8)
+    return _RELIEFS[key]
+
+
+_RELIEFS: dict[str, np.ndarray] = {}
 
 
 def _draw_map(ax, relief: np.ndarray, scenario: Scenario) -> None:

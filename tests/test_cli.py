@@ -94,7 +94,7 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     for name in figures:
         assert f"wrote {tmp_path / name}" in done.stdout
     assert np.asarray(imread(tmp_path / "mean_costs_averaged.png")).std() > 0.05  # not blank
-    assert "spso: tracing 10 flights" in done.stdout and "compiling 3 programs" in done.stdout  # by phase, then checkpoint
+    assert "spso: tracing 10 flights" in done.stdout and "spso: compiling" in done.stdout  # by phase, then checkpoint
     reported = [line.split()[3] for line in done.stdout.splitlines() if line.startswith("ga: planning checkpoint")]
     assert sorted(reported) == [f"{k}/8" for k in range(1, 9)]  # each once; a tiny run may report out of order
 
