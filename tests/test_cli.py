@@ -151,7 +151,7 @@ def test_static_plan_on_the_paper_map_with_scenario_overrides(tmp_path, environm
 
 def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, environment):
     done = _spso_jax(*TINY, "algorithm=spso,ga", "experiment=radius_sweep", "runs=1", "motion_radius=[50,100]",
-                     "plots=false", cwd=tmp_path, environment=environment, multirun=True)
+                     "n_waypoints=5", "plots=false", cwd=tmp_path, environment=environment, multirun=True)
     assert done.returncode == 0, done.stderr
     assert not list(tmp_path.rglob("*.png"))
     jobs = sorted(tmp_path.glob("*/results.json"))

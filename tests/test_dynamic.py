@@ -9,6 +9,7 @@ from spso_jax import OPTIMIZERS, paper_scenario, path_cost, synthetic_terrain
 from spso_jax.dynamic import plan_dynamic, segment_clearance
 
 TINY = dict(population=20, iterations=6)
+SHORT = dict(TINY, n_waypoints=5)  # 3 checkpoints: batching does not depend on the count
 
 
 @pytest.fixture(scope="module")
@@ -65,11 +66,11 @@ def test_batched_flight_equals_the_single_one(scenario):
     radii = jnp.array([50.0, 200.0])
     motion = jax.random.key(11)
     study = jax.jit(jax.vmap(jax.vmap(
-        lambda k, r: plan_dynamic(k, scenario, motion_radius=r, motion_key=motion, **TINY), in_axes=(None, 0)
+        lambda k, r: plan_dynamic(k, scenario, motion_radius=r, motion_key=motion, **SHORT), in_axes=(None, 0)
     ), in_axes=(0, None)))
     batched = study(keys, radii)
-    assert batched.checkpoint_costs.shape == (2, 2, 8)
-    single = plan_dynamic(keys[1], scenario, motion_radius=radii[0], motion_key=motion, **TINY)
+    assert batched.checkpoint_costs.shape == (2, 2, 3)
+    single = plan_dynamic(keys[1], scenario, motion_radius=radii[0], motion_key=motion, **SHORT)
     np.testing.assert_allclose(batched.checkpoint_costs[1, 0], single.checkpoint_costs, rtol=1e-5)
     np.testing.assert_allclose(batched.waypoints[1, 0], single.waypoints, rtol=1e-5, atol=1e-3)
     keys_again = jax.random.split(jax.random.key(4), 2)

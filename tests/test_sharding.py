@@ -17,10 +17,10 @@ SCRIPT = textwrap.dedent("""
     sharded, count = spread_over_devices((keys, radii))
     assert count == 3 and sharded[1].shape == (4,)  # padded to a multiple of the devices
     assert len(sharded[1].sharding.device_set) == 2
-    flights = run_flights(keys, motion, radii, weights, scenario, population=10, iterations=3)
-    assert flights.checkpoint_costs.shape == (3, 8)
-    single = jax.jit(lambda k, m, r: plan_dynamic(k, scenario, motion_key=m, motion_radius=r, population=10,
-                                                  iterations=3))
+    flights = run_flights(keys, motion, radii, weights, scenario, n_waypoints=5, population=10, iterations=3)
+    assert flights.checkpoint_costs.shape == (3, 3)
+    single = jax.jit(lambda k, m, r: plan_dynamic(k, scenario, motion_key=m, motion_radius=r, n_waypoints=5,
+                                                  population=10, iterations=3))
     for i in range(3):
         alone = single(keys[i], motion[i], radii[i])
         np.testing.assert_allclose(flights.checkpoint_costs[i], alone.checkpoint_costs, rtol=1e-5)

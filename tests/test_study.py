@@ -8,7 +8,7 @@ from spso_jax import paper_scenario, synthetic_terrain
 from spso_jax.dynamic import plan_dynamic
 from spso_jax.study import PAPER_TESTS, _flights, run_study
 
-TINY = dict(population=10, iterations=3)
+TINY = dict(population=10, iterations=3, n_waypoints=5)  # 3 checkpoints
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +20,7 @@ def test_member_equals_its_flight_and_compiles_once(scenario):
     key, motion = jax.random.key(0), jax.random.key(1)
     study = run_study(key, scenario, cases=("base", "safest"), motion_radii=(50.0, 200.0), runs=2,
                       motion_key=motion, **TINY)
-    assert study.checkpoint_costs.shape == (2, 2, 2, 8)
+    assert study.checkpoint_costs.shape == (2, 2, 2, 3)
     keys, motion_keys = jax.random.split(key, 2), jax.random.split(motion, 2)
     alone = plan_dynamic(keys[1], paper_scenario(synthetic_terrain(), "safest"), motion_radius=200.0,
                          motion_key=motion_keys[1], **TINY)
