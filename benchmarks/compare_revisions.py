@@ -1,0 +1,103 @@
+"""A/B of this checkout's spso_jax against the package at another git revision, calls alternating.
+
+Both versions are imported into one process (the other one as ``spso_rev``, from ``git archive``),
+each compiles the same batch of static plans (``study.compile_plans``) or dynamic flights
+(``study.compile_flights``), and then their calls alternate, so that the machine's drift falls
+on both alike. Prints compile time, the median wall time of each, their ratio, and whether every
+output leaf is bitwise the same.
+
+Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso] [--flights]
+     [--runs 30] [--population 500] [--iterations 50] [--repeats 7] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+CHRISTMAS = ROOT.parent / "shared" / "ChrismasTerrain.tif"
+
+
+def import_revision(revision: str, folder: Path):
+    """The package at ``revision``, imported as ``spso_rev`` from an archive in ``folder``."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "spso_jax"], capture_output=True,
+                             check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    (folder / "spso_jax").rename(folder / "spso_rev")
+    sys.path.insert(0, str(folder))
+    return importlib.import_module("spso_rev")
+
+
+def compiled_batch(package, args):
+    """(run, arguments, compile seconds) of the batch on the paper's map, base weights."""
+    study = importlib.import_module(package.__name__ + ".study")
+    scenario = package.paper_scenario(package.load_geotiff(CHRISTMAS))
+    keys = jax.random.split(jax.random.key(0), args.runs)
+    weights = jnp.tile(scenario.weights[None], (args.runs, 1))
+    started = time.perf_counter()
+    if args.flights:
+        motion_keys = jax.random.split(jax.random.key(1), args.runs)
+        run, arguments = study.compile_flights(keys, motion_keys, jnp.full((args.runs,), 50.0), weights, scenario,
+                                               optimizer=args.optimizer, population=args.population,
+                                               iterations=args.iterations)
+    else:
+        run, arguments = study.compile_plans(keys, weights, scenario, optimizer=args.optimizer, n_nodes=10,
+                                             population=args.population, iterations=args.iterations)
+    return run, arguments, time.perf_counter() - started
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("revision")
+    parser.add_argument("--optimizer", default="spso")
+    parser.add_argument("--flights", action="store_true", help="dynamic flights instead of static plans")
+    parser.add_argument("--runs", type=int, default=30)
+    parser.add_argument("--population", type=int, default=500)
+    parser.add_argument("--iterations", type=int, default=50)
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--json")
+    args = parser.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    with tempfile.TemporaryDirectory() as folder:
+        packages = {"checkout": importlib.import_module("spso_jax"),
+                    args.revision: import_revision(args.revision, Path(folder))}
+        batches = {name: compiled_batch(package, args) for name, package in packages.items()}
+    outputs = {name: jax.block_until_ready(run(*arguments)) for name, (run, arguments, _) in batches.items()}
+    samples = {name: [] for name in batches}
+    for _ in range(args.repeats):
+        for name, (run, arguments, _) in batches.items():
+            started = time.perf_counter()
+            jax.block_until_ready(run(*arguments))
+            samples[name].append(time.perf_counter() - started)
+    first, second = (jax.tree.leaves(out) for out in outputs.values())
+    identical = len(first) == len(second) and all(np.array_equal(a, b) for a, b in zip(first, second))
+    medians = {name: statistics.median(times) for name, times in samples.items()}
+    what = f"{args.runs} {'flights' if args.flights else 'plans'}, {args.optimizer}, {args.population} x {args.iterations}"
+    print(f"{what}, jax {jax.__version__}, {jax.local_device_count()} {jax.default_backend()} devices, "
+          f"{time.strftime('%Y-%m-%d %H:%M')}\n")
+    print("| version | compile s | wall s (median) |\n|---|---|---|")
+    for name, (_, _, compile_s) in batches.items():
+        print(f"| {name} | {compile_s:.1f} | {medians[name]:.3f} |")
+    speedup = medians[args.revision] / medians["checkout"]
+    print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}; outputs bitwise the same: {identical}")
+    result = dict(what=what, compile_s={n: b[2] for n, b in batches.items()}, samples=samples, medians=medians,
+                  speedup=speedup, identical=identical)
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    main()
