@@ -13,7 +13,6 @@ import time
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
 
 from spso_jax import decode_spherical, load_geotiff, paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
 
