@@ -329,8 +329,8 @@ def _map_ratio(scenario: Scenario) -> float:
 def _relief(scenario: Scenario) -> np.ndarray:
     """(H, W, 4) uint8 RGBA shaded relief of the terrain, computed once per map.
 
-    Shading takes about half a second on the paper's map and an experiment draws it in several
-    figures; matplotlib also resamples 8-bit images faster than float ones.
+    Shading takes about half a second on the paper's map, and an experiment draws the map in
+    several figures; 8-bit channels hold an eighth of the float64 image's memory.
     """
     heights = np.asarray(scenario.terrain.heights, np.float64)
     key = hashlib.sha256(heights.tobytes()).hexdigest()
