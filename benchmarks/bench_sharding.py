@@ -20,21 +20,14 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from spso_jax import load_geotiff, paper_scenario, plan_dynamic, study, synthetic_terrain
+from spso_jax import load_geotiff, paper_scenario, study, synthetic_terrain
 
 SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 
 
 def measure(scenario, optimizer: str, runs: int, iterations: int, repeats: int) -> list[dict]:
     """Rows for the partitioner's program and the shard_map one, timed alternately."""
-
-    def flights(keys, motion_keys, radii, weights, scenario):
-        def flight(key, motion_key, radius, flight_weights):
-            return plan_dynamic(key, scenario._replace(weights=flight_weights), optimizer=optimizer,
-                                motion_radius=radius, motion_key=motion_key, population=500, iterations=iterations)
-
-        return jax.vmap(flight)(keys, motion_keys, radii, weights)
-
+    flights = study._vmapped_flights(optimizer, 10, (("iterations", iterations), ("population", 500)))
     keys, motion_keys = jax.random.split(jax.random.key(0), runs), jax.random.split(jax.random.key(1), runs)
     batch, _ = study.spread_over_devices((keys, motion_keys, jnp.full((runs,), 50.0),
                                           jnp.tile(scenario.weights, (runs, 1))))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import threading
@@ -243,33 +244,32 @@ def run_experiment(
     # XLA releases Python's lock while it compiles, so tracing the next program (Python) and
     # compiling the previous ones share the cores: one compiling thread a core
     with ThreadPoolExecutor(max_workers=usable_cores()) as pool:
-        for algorithm, settings in algorithms.items():
-            for kind, planner, model in variants:
-                entries = [(test.name, *entry) for test in tests if variant(test) == (kind, planner, model)
-                           for entry in _entries(test, seed, motion_seed)]
-                unique = {}
-                for _, _, weights, radius, _, run_seed, run_motion_seed in entries:
-                    unique.setdefault((weights, radius, run_seed, run_motion_seed), len(unique))
-                jobs = list(unique)
-                keys = jax.vmap(jax.random.key)(jnp.asarray([job[2] for job in jobs]))
-                weights = np.asarray([job[0] for job in jobs])
-                label = f"{algorithm} {planner} {model}" if kind == "dynamic" and several_flight_variants else algorithm
-                phase = _Phase(algorithm, kind, planner, model, label,
-                               f"{len(jobs)} {'flights' if kind == 'dynamic' else 'plans'}", entries, unique)
-                say(f"{label}: tracing {phase.what} ...")
-                if kind == "dynamic":
-                    motion_keys = jax.vmap(jax.random.key)(jnp.asarray([job[3] for job in jobs]))
-                    radii = np.asarray([job[1] for job in jobs])
-                    phase.report = None if progress is None else CheckpointProgress(say, label, n_waypoints - 2)
-                    phase.batch = lower_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
-                                                n_waypoints=n_waypoints, motion_model=model, planner=planner,
-                                                prediction_window=prediction_window, on_checkpoint=phase.report,
-                                                **settings)
-                else:
-                    phase.batch = lower_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes, **settings)
-                phases.append(phase)
-                say(f"{label}: compiling ...")
-                compiling.append(pool.submit(compile_phase, phase))
+        for (algorithm, settings), (kind, planner, model) in itertools.product(algorithms.items(), variants):
+            entries = [(test.name, *entry) for test in tests if variant(test) == (kind, planner, model)
+                       for entry in _entries(test, seed, motion_seed)]
+            unique = {}
+            for _, _, weights, radius, _, run_seed, run_motion_seed in entries:
+                unique.setdefault((weights, radius, run_seed, run_motion_seed), len(unique))
+            jobs = list(unique)
+            keys = jax.vmap(jax.random.key)(jnp.asarray([job[2] for job in jobs]))
+            weights = np.asarray([job[0] for job in jobs])
+            label = f"{algorithm} {planner} {model}" if kind == "dynamic" and several_flight_variants else algorithm
+            phase = _Phase(algorithm, kind, planner, model, label,
+                           f"{len(jobs)} {'flights' if kind == 'dynamic' else 'plans'}", entries, unique)
+            say(f"{label}: tracing {phase.what} ...")
+            if kind == "dynamic":
+                motion_keys = jax.vmap(jax.random.key)(jnp.asarray([job[3] for job in jobs]))
+                radii = np.asarray([job[1] for job in jobs])
+                phase.report = None if progress is None else CheckpointProgress(say, label, n_waypoints - 2)
+                phase.batch = lower_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
+                                            n_waypoints=n_waypoints, motion_model=model, planner=planner,
+                                            prediction_window=prediction_window, on_checkpoint=phase.report,
+                                            **settings)
+            else:
+                phase.batch = lower_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes, **settings)
+            phases.append(phase)
+            say(f"{label}: compiling ...")
+            compiling.append(pool.submit(compile_phase, phase))
         for done in compiling:
             done.result()  # re-raises a compile error here
     timing.compile_s = time.perf_counter() - started

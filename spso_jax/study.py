@@ -199,8 +199,12 @@ def _per_device(batched: Callable, batch_arguments: int) -> Callable:
     return sharded
 
 
-@functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
-def _flights(keys, motion_keys, radii, weights, scenario, *, optimizer, n_waypoints, settings):
+def _vmapped_flights(optimizer, n_waypoints: int, settings: tuple) -> Callable:
+    """``(keys, motion_keys, radii, weights, scenario) -> DynamicResult``: the batch's flights, vmapped.
+
+    ``settings`` holds the optimiser's settings as ``(name, value)`` pairs.
+    """
+
     def flights(keys, motion_keys, radii, weights, scenario):
         def flight(key, motion_key, radius, flight_weights):
             return plan_dynamic(key, scenario._replace(weights=flight_weights), optimizer=optimizer,
@@ -209,6 +213,12 @@ def _flights(keys, motion_keys, radii, weights, scenario, *, optimizer, n_waypoi
 
         return jax.vmap(flight)(keys, motion_keys, radii, weights)
 
+    return flights
+
+
+@functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
+def _flights(keys, motion_keys, radii, weights, scenario, *, optimizer, n_waypoints, settings):
+    flights = _vmapped_flights(optimizer, n_waypoints, settings)
     return _per_device(flights, 4)(keys, motion_keys, radii, weights, scenario)
 
 
