@@ -327,3 +327,8 @@ def path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     # without moving the terms to the last axis (a fused transpose there costs more than the
     # whole kernel on CPU: its loop would run over (..., 4) with one branch per element).
     return _weighted_rows(list(_terms_of_points(points, scenario)), scenario.weights)
+
+
+def cost_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) -> jax.Array:
+    """:func:`path_cost` of paths given by axis: x, y, z of shape (M, ...); returns (...)."""
+    return _weighted_rows(list(terms_by_axis(x, y, z, scenario)), scenario.weights)

@@ -7,10 +7,67 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .scenario import Scenario
 
 AZIMUTH_WINDOWS = ("bearing", "reference")
+
+
+def _sin_cos_coefficients(degree: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """p and q with sin r ~ r + r^3 p(r^2) and cos r ~ 1 - r^2 / 2 + r^4 q(r^2) on [0, pi/4].
+
+    Both interpolate at the Chebyshev points of z = r^2 in [0, (pi/4)^2]; lowest coefficient first.
+    """
+    nodes = (np.polynomial.chebyshev.chebpts1(degree + 1) + 1) * (np.pi / 4) ** 2 / 2
+    root = np.sqrt(nodes)
+    sine = np.polynomial.Polynomial.fit(nodes, (np.sin(root) / root - 1) / nodes, degree)
+    cosine = np.polynomial.Polynomial.fit(nodes, (np.cos(root) - 1 + nodes / 2) / nodes**2, degree)
+    return tuple(float(c) for c in sine.convert().coef), tuple(float(c) for c in cosine.convert().coef)
+
+
+# Degree 2 is within float32 rounding on [0, pi/4] (about 2e-9 from sin and cos).
+_SIN_COEFFICIENTS, _COS_COEFFICIENTS = _sin_cos_coefficients(2)
+# pi/2 in three parts, the first two with 12 significant bits: k times either is exact in float32
+# for quadrant counts |k| < 2^12, angles up to about 6400 radians.
+_HALF_PI_PARTS = (1.5703125, 4.837512969970703e-04, 7.549790126404332e-08)
+
+
+def _polynomial(z, coefficients):
+    """sum_k coefficients[k] z^k by Horner's rule."""
+    total = jnp.full_like(z, coefficients[-1])
+    for c in coefficients[-2::-1]:
+        total = total * z + c
+    return total
+
+
+def sin_cos(angle: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """sin and cos of float32 angles in plain arithmetic that vectorises (float64: ``jnp``).
+
+    XLA on CPU evaluates ``jnp.sin`` and ``jnp.cos`` with a scalar library call per element, most
+    of the decoder's time inside the swarm; this quadrant reduction and polynomial pair runs in
+    the SIMD loop. Within 1e-7 of the true values for |angle| <= 1000 radians (jnp: 3.3e-8).
+
+    Args:
+      angle: radians, any shape.
+
+    Returns:
+      (sin, cos), each of the shape and dtype of ``angle``.
+    """
+    angle = jnp.asarray(angle)
+    if angle.dtype == jnp.float64:
+        return jnp.sin(angle), jnp.cos(angle)
+    quadrant = jnp.round(angle * (2 / np.pi))
+    reduced = angle
+    for part in _HALF_PI_PARTS:
+        reduced = reduced - quadrant * part
+    z = reduced * reduced
+    sine = reduced + reduced * z * _polynomial(z, _SIN_COEFFICIENTS)
+    cosine = 1.0 - 0.5 * z + z * z * _polynomial(z, _COS_COEFFICIENTS)
+    turn = quadrant.astype(jnp.int32) & 3  # angle = turn x pi/2 + reduced
+    sin = jnp.where(turn == 0, sine, jnp.where(turn == 1, cosine, jnp.where(turn == 2, -sine, -cosine)))
+    cos = jnp.where(turn == 0, cosine, jnp.where(turn == 1, -sine, jnp.where(turn == 2, -cosine, sine)))
+    return sin, cos
 
 
 class SearchBox(NamedTuple):
@@ -112,22 +169,48 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
       (..., N + 2, 3) way-points x, y, z (z above ground) from start to goal.
     """
     omega = jnp.asarray(omega)
-    r, psi, phi = omega[..., 0], omega[..., 1], omega[..., 2]
-    horizontal = r * jnp.cos(psi)
-    steps = (horizontal * jnp.sin(phi), horizontal * jnp.cos(phi), r * jnp.sin(psi))  # (..., N) each
+    by_axis = tuple(jnp.moveaxis(omega[..., k], -1, 0) for k in range(3))  # r, psi, phi: (N, ...)
+    return jnp.stack([jnp.moveaxis(c, 0, -1) for c in decode_by_axis(by_axis, scenario)], axis=-1)
+
+
+def decode_by_axis(omega, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """:func:`decode_spherical` by axis: steps r, psi, phi (3 arrays (N, ...)) to x, y, z (N + 2, ...).
+
+    This is the layout :func:`~spso_jax.cost.terms_by_axis` takes; in a jitted program the rows
+    go straight into the cost kernel's loop, with no (..., N + 2, 3) array in between.
+    """
+    r, (sin_psi, cos_psi), (sin_phi, cos_phi) = omega[0], sin_cos(omega[1]), sin_cos(omega[2])
+    horizontal = r * cos_psi
+    steps = (horizontal * sin_phi, horizontal * cos_phi, r * sin_psi)  # (N, ...) each
     # Coordinate by coordinate, node by node (N is small and static: unrolled chains of clamps).
-    # Stacked on a last axis of 3 first, the steps would leave XLA a loop over that axis that does
-    # not vectorise (each lane a different formula), several times slower than these (..., N) rows.
     coordinates = []
     for axis, step in enumerate(steps):
         lower, upper = scenario.lower[axis].astype(step.dtype), scenario.upper[axis].astype(step.dtype)
-        current = jnp.broadcast_to(scenario.start[axis].astype(step.dtype), step.shape[:-1])
+        node = jnp.broadcast_to(scenario.start[axis].astype(step.dtype), step.shape[1:])
         nodes = []
-        for i in range(step.shape[-1]):
-            current = jnp.clip(current + step[..., i], lower, upper)
-            nodes.append(current)
-        coordinates.append(jnp.stack(nodes, axis=-1))
-    return with_endpoints(jnp.stack(coordinates, axis=-1), scenario)
+        for i in range(step.shape[0]):
+            node = jnp.clip(node + step[i], lower, upper)
+            nodes.append(node)
+        coordinates.append(with_ends_by_axis(_stack_rows(nodes), scenario, axis))
+    return tuple(coordinates)
+
+
+def _stack_rows(rows):
+    """jnp.stack(rows), in blocks of at most 8 rows.
+
+    XLA on CPU does not fuse a concatenation of more than 8 arrays: each node of the chain of
+    clamps would then be a loop of its own, recomputing the chain before it.
+    """
+    if len(rows) <= 8:
+        return jnp.stack(rows)
+    return jnp.concatenate([jnp.stack(rows[i:i + 8]) for i in range(0, len(rows), 8)])
+
+
+def with_ends_by_axis(nodes: jax.Array, scenario: Scenario, axis: int) -> jax.Array:
+    """Coordinate ``axis`` of the start and goal around (N, ...) free nodes: (N + 2, ...)."""
+    start = jnp.broadcast_to(scenario.start[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
+    goal = jnp.broadcast_to(scenario.goal[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
+    return jnp.concatenate([start, nodes, goal])
 
 
 def encode_spherical(points: jax.Array) -> jax.Array:

@@ -10,15 +10,17 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from .cost import cost_terms, path_cost
+from .cost import cost_by_axis, cost_terms
 from .paths import (
     AZIMUTH_WINDOWS,
     SearchBox,
     cartesian_search_box,
+    decode_by_axis,
     decode_spherical,
     encode_spherical,
     spherical_search_box,
     with_endpoints,
+    with_ends_by_axis,
 )
 from .polish import polish
 from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed
@@ -29,14 +31,23 @@ from .validation import check_int, check_plan_sizes, check_range
 ENCODINGS = ("spherical", "cartesian")
 
 
-class SwarmState(NamedTuple):
-    """State of a swarm of P particles in G groups of P / G, over V = N x 3 variables."""
+Rows = tuple  # one (..., N, B) array per variable kind: positions by kind, particles last
 
-    position: jax.Array  # (G, P / G, N, 3)
-    velocity: jax.Array  # (G, P / G, N, 3)
-    personal_best: jax.Array  # (G, P / G, N, 3)
+
+class SwarmState(NamedTuple):
+    """State of a swarm of P particles in G groups of P / G, over V = N x 3 variables.
+
+    Positions, velocities and personal bests are stored by variable kind (a tuple of 3 arrays,
+    for example r, psi and phi), each with the particles on its last axis: the decoder and the
+    cost kernel read a kind as contiguous rows. In one stacked (..., 3, N, B) array, XLA on CPU
+    would fuse the velocity update into each reader of a slice of it and run several times slower.
+    """
+
+    position: Rows  # 3 x (G, N, P / G)
+    velocity: Rows  # 3 x (G, N, P / G)
+    personal_best: Rows  # 3 x (G, N, P / G)
     personal_best_cost: jax.Array  # (G, P / G)
-    global_best: jax.Array  # (N, 3)
+    global_best: Rows  # 3 x (N,)
     global_best_cost: jax.Array  # ()
 
 
@@ -49,10 +60,15 @@ class SwarmOutcome(NamedTuple):
     evaluations: jax.Array  # () int32
 
 
+def by_kind(particles: jax.Array) -> Rows:
+    """(..., B, N, 3) particles to their 3 variable kinds, each (..., N, B)."""
+    return tuple(jnp.swapaxes(particles[..., k], -1, -2) for k in range(particles.shape[-1]))
+
+
 def run_swarm(
     key: jax.Array,
     box: SearchBox,
-    evaluate: Callable[[jax.Array], jax.Array],
+    evaluate: Callable[[Rows], jax.Array],
     *,
     population: int,
     iterations: int,
@@ -76,7 +92,8 @@ def run_swarm(
     Args:
       key: PRNG key.
       box: (N, 3) bounds of the variables.
-      evaluate: maps (P, N, 3) positions to (P,) costs (+inf infeasible).
+      evaluate: maps B positions by kind (3 arrays of shape (N, B): ``rows[k][i, b]`` is variable
+        k of node i of particle b) to (B,) costs (+inf infeasible).
       population, iterations: P >= 2 and T >= 1, static.
       inertia_schedule: iteration index (0-based) -> inertia weight.
       cognitive, social: c1 and c2.
@@ -85,15 +102,19 @@ def run_swarm(
       update_groups: number of groups G, a divisor of P, static.
     """
     dtype = box.lower.dtype
-    lower, upper = box.lower[None], box.upper[None]
-    velocity_limit = jnp.asarray(velocity_fraction, dtype) * (upper - lower)
+    kinds = box.lower.shape[-1]
+    lower, upper = (tuple(bound[:, k, None] for k in range(kinds)) for bound in box)  # 3 x (N, 1)
+    fraction = jnp.asarray(velocity_fraction, dtype)
+    velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper))
     init_key, loop_key = jax.random.split(key)
-    position, costs, draws = initial_population(init_key, box, population, evaluate, max_init_draws)
+    position, costs, draws = initial_population(init_key, box, population, lambda drawn: evaluate(by_kind(drawn)),
+                                                max_init_draws)
     best = jnp.argmin(costs)
     group_size = population // update_groups
-    position = position.reshape((update_groups, group_size) + position.shape[1:])
-    state = SwarmState(position, jnp.zeros_like(position), position, costs.reshape(update_groups, group_size),
-                       position[best // group_size, best % group_size], costs[best])
+    grouped_shape = (update_groups, group_size) + position.shape[1:]  # (G, P / G, N, 3)
+    position_by_kind = by_kind(position.reshape(grouped_shape))
+    state = SwarmState(position_by_kind, jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind,
+                       costs.reshape(update_groups, group_size), tuple(position[best].T), costs[best])
     seed = stream_seed(loop_key)
 
     # Each group step moves and evaluates one group and takes the previous group's costs into the
@@ -107,54 +128,57 @@ def run_swarm(
         global_best, global_best_cost = best
         costs, position, personal_best, personal_best_cost = group
         improved = costs < personal_best_cost
-        personal_best = jnp.where(improved[:, None, None], position, personal_best)
+        personal_best = tuple(jnp.where(improved, x, kept) for x, kept in zip(position, personal_best))
         personal_best_cost = jnp.where(improved, costs, personal_best_cost)
         best = jnp.argmin(personal_best_cost)
         better = personal_best_cost[best] < global_best_cost
-        global_best = jnp.where(better, personal_best[best], global_best)
+        global_best = tuple(jnp.where(better, kept[:, best], g) for kept, g in zip(personal_best, global_best))
         global_best_cost = jnp.where(better, personal_best_cost[best], global_best_cost)
         return (global_best, global_best_cost), (personal_best, personal_best_cost)
+
+    def move(inertia, x, v, personal, best, r1, r2, low, high, limit):
+        """One kind's (N, P / G) velocities and positions after the update."""
+        v = (inertia * v + jnp.asarray(cognitive, dtype) * r1 * (personal - x)
+             + jnp.asarray(social, dtype) * r2 * (best[:, None] - x))
+        v = jnp.clip(v, -limit, limit)
+        x = x + v
+        outside = (x < low) | (x > high)
+        return jnp.clip(x, low, high), jnp.where(outside, -v, v)
 
     def group_step(inertia, carry, group):
         """Absorbs the pending (previous) group, then moves and evaluates this one."""
         best, pending = carry
         position, velocity, personal_best, personal_best_cost, r1, r2 = group
         best, absorbed = absorb(best, pending)
-        global_best = best[0]
-        velocity = (
-            inertia * velocity
-            + jnp.asarray(cognitive, dtype) * r1 * (personal_best - position)
-            + jnp.asarray(social, dtype) * r2 * (global_best[None] - position)
-        )
-        velocity = jnp.clip(velocity, -velocity_limit, velocity_limit)
-        position = position + velocity
-        outside = (position < lower) | (position > upper)
-        velocity = jnp.where(outside, -velocity, velocity)
-        position = jnp.clip(position, lower, upper)
+        moved = [move(inertia, *kind) for kind in zip(position, velocity, personal_best, best[0], r1, r2, lower, upper,
+                                                       velocity_limit)]
+        position, velocity = tuple(x for x, _ in moved), tuple(v for _, v in moved)
         pending = (finite_or_inf(evaluate(position)), position, personal_best, personal_best_cost)
         return (best, pending), (position, velocity) + absorbed
 
     def step(state: SwarmState, iteration):
         """One iteration: every group in turn; returns the best cost after it."""
-        r1, r2 = hashed_uniform(seed, iteration, (2,) + state.position.shape, dtype)
+        # drawn per particle-major element index, as the particles are numbered, then laid by kind
+        r1, r2 = (by_kind(r) for r in hashed_uniform(seed, iteration, (2,) + grouped_shape, dtype))
         inertia = jnp.asarray(inertia_schedule(iteration), dtype)
         # Nothing is pending before the first group: +inf costs change no best.
-        nothing = (jnp.full((group_size,), jnp.inf, dtype), state.position[0], state.position[0],
-                   state.personal_best_cost[0])
+        first = tuple(x[0] for x in state.position)
+        nothing = (jnp.full((group_size,), jnp.inf, dtype), first, first, state.personal_best_cost[0])
         best = (state.global_best, state.global_best_cost)
         (best, pending), (position, velocity, personal_best, personal_best_cost) = jax.lax.scan(
             functools.partial(group_step, inertia), (best, nothing), (*state[:4], r1, r2)
         )
         best, last = absorb(best, pending)
         # the absorbed groups come out one step late: group g - 1 at step g
-        personal_best = jnp.concatenate([personal_best[1:], last[0][None]])
-        personal_best_cost = jnp.concatenate([personal_best_cost[1:], last[1][None]])
+        personal_best, personal_best_cost = jax.tree.map(lambda done, tail: jnp.concatenate([done[1:], tail[None]]),
+                                                         (personal_best, personal_best_cost), last)
         state = SwarmState(position, velocity, personal_best, personal_best_cost, *best)
         return state, state.global_best_cost
 
     state, history = jax.lax.scan(step, state, jnp.arange(iterations))
     evaluations = (draws + iterations) * population
-    return SwarmOutcome(state.global_best, state.global_best_cost, history, evaluations.astype(jnp.int32))
+    return SwarmOutcome(jnp.stack(state.global_best, axis=-1), state.global_best_cost, history,
+                        evaluations.astype(jnp.int32))
 
 
 GROUP_SIZE = 10
@@ -252,16 +276,22 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
 
         def decode(omega):
             return decode_spherical(omega, scenario)
+
+        def evaluate(steps):
+            return cost_by_axis(*decode_by_axis(steps, scenario), scenario)
     else:
         box = cartesian_search_box(scenario, n_nodes)
 
         def decode(nodes):
             return with_endpoints(nodes, scenario)
 
+        def evaluate(nodes):
+            return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(nodes)), scenario)
+
     outcome = run_swarm(
         key,
         box,
-        lambda position: path_cost(decode(position), scenario),
+        evaluate,
         population=population,
         iterations=iterations,
         inertia_schedule=inertia_schedule or optax.exponential_decay(inertia, 1, inertia_damping),

@@ -7,6 +7,7 @@ import pytest
 
 import reference_loop
 from spso_jax import cost_terms, decode_spherical, make_scenario, path_cost, paper_scenario, weighted_cost
+from spso_jax.paths import sin_cos
 
 
 def _scenario(terrain, row):
@@ -183,3 +184,17 @@ def test_pinned_nodes_cost_as_the_shorter_path(christmas, pinned):
             _assert_terms_match(ours, cost_terms(jnp.asarray(shorter), scenario), 1e-9)
             expected = reference_loop.cost_terms(nodes[pinned:], start, goal, threats, heights, 100.0, 200.0)
             _assert_terms_match(ours, expected, 1e-9)
+
+
+def test_sin_cos_within_1e_7_of_float64():
+    """The decoder's vectorised sin and cos: within 1e-7 of float64 on [-1000, 1000] radians, and
+    exactly jnp's in float64."""
+    angles = np.concatenate([np.linspace(-1000, 1000, 400_001), np.linspace(-7, 7, 100_001)]).astype(np.float32)
+    sine, cosine = jax.jit(sin_cos)(angles)
+    exact = angles.astype(np.float64)
+    assert np.abs(np.asarray(sine, np.float64) - np.sin(exact)).max() <= 1e-7
+    assert np.abs(np.asarray(cosine, np.float64) - np.cos(exact)).max() <= 1e-7
+    assert np.all(np.abs(np.asarray(sine)) <= 1) and np.all(np.abs(np.asarray(cosine)) <= 1)
+    with jax.enable_x64(True):
+        wide = jnp.asarray(exact)
+        assert all(np.array_equal(a, b) for a, b in zip(sin_cos(wide), (jnp.sin(wide), jnp.cos(wide))))

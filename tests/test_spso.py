@@ -89,10 +89,15 @@ def test_bad_settings_raise_before_tracing(scenario, setting, value, message):
 
 
 def test_christmas_reference_weights_reach_the_reference_program(christmas):
-    """10 seeds of the paper-size plan in one vmapped call: mean best cost <= 4800 (reference 4755)."""
+    """20 seeds of the paper-size plan in one vmapped call: median best cost <= 4800 (reference 4755).
+
+    The costs are bimodal: about one run in eight takes the longer western route (about 5460), so
+    a 10-seed mean crosses 4800 for 2 to 4 seed sets in 10 (README). The median of 20 exceeds 4800
+    only when 10 runs do: at the measured share of runs above 4800 (0.13), about 1 time in 5000.
+    """
     scenario = paper_scenario(christmas, "reference")
-    keys = jax.random.split(jax.random.key(0), 10)
+    keys = jax.random.split(jax.random.key(0), 20)
     results = jax.vmap(lambda k: spso(k, scenario, n_nodes=10, population=500, iterations=200))(keys)
     costs = np.asarray(results.best_cost)
     assert np.isfinite(costs).all()
-    assert costs.mean() <= 4800.0, costs
+    assert np.median(costs) <= 4800.0, costs
