@@ -191,11 +191,11 @@ def decode_by_axis(omega, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax
         for i in range(step.shape[0]):
             node = jnp.clip(node + step[i], lower, upper)
             nodes.append(node)
-        coordinates.append(with_ends_by_axis(_stack_rows(nodes), scenario, axis))
+        coordinates.append(with_ends_by_axis(stack_rows(nodes), scenario, axis))
     return tuple(coordinates)
 
 
-def _stack_rows(rows):
+def stack_rows(rows):
     """jnp.stack(rows), in blocks of at most 8 rows.
 
     XLA on CPU does not fuse a concatenation of more than 8 arrays: each node of the chain of

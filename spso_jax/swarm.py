@@ -19,6 +19,7 @@ from .paths import (
     decode_spherical,
     encode_spherical,
     spherical_search_box,
+    stack_rows,
     with_endpoints,
     with_ends_by_axis,
 )
@@ -31,7 +32,7 @@ from .validation import check_int, check_plan_sizes, check_range
 ENCODINGS = ("spherical", "cartesian")
 
 
-Rows = tuple  # one (..., N, B) array per variable kind: positions by kind, particles last
+Rows = tuple[jax.Array, ...]  # one (..., N, B) array per variable kind, particles last
 
 
 class SwarmState(NamedTuple):
@@ -286,7 +287,9 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
             return with_endpoints(nodes, scenario)
 
         def evaluate(nodes):
-            return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(nodes)), scenario)
+            # node by node, so that under vmap the nodes, not the batch, lead (see paths.stack_rows)
+            rows = (stack_rows([row[i] for i in range(n_nodes)]) for row in nodes)
+            return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(rows)), scenario)
 
     outcome = run_swarm(
         key,

@@ -93,7 +93,7 @@ def test_christmas_reference_weights_reach_the_reference_program(christmas):
 
     The costs are bimodal: about one run in eight takes the longer western route (about 5460), so
     a 10-seed mean crosses 4800 for 2 to 4 seed sets in 10 (README). The median of 20 exceeds 4800
-    only when 10 runs do: at the measured share of runs above 4800 (0.13), about 1 time in 5000.
+    only when 10 runs do: at the measured share of runs above 4800 (0.13), about once in 14 000.
     """
     scenario = paper_scenario(christmas, "reference")
     keys = jax.random.split(jax.random.key(0), 20)
