@@ -80,8 +80,23 @@ def hashed_uniform(seed: jax.Array, counter: jax.Array, shape: tuple[int, ...], 
     size = 1
     for extent in shape:
         size *= extent
-    index = jnp.arange(size, dtype=jnp.uint32)
+    return uniform_at(seed, counter, jnp.arange(size, dtype=jnp.uint32).reshape(shape), dtype)
+
+
+def uniform_at(seed: jax.Array, counter: jax.Array, index: jax.Array, dtype=jnp.float32) -> jax.Array:
+    """The uniforms of :func:`hashed_uniform` at given element indices, in the shape of ``index``.
+
+    ``hashed_uniform(seed, c, shape)`` is ``uniform_at(seed, c, arange(size).reshape(shape))``;
+    with an index array laid out otherwise, the same numbers come out in that layout with no
+    transpose (a transpose fused into a consumer's loop can cost more than the consumer).
+
+    Args:
+      seed: (2,) uint32 from :func:`stream_seed`.
+      counter: () int, e.g. the iteration.
+      index: uint32 element indices, any shape.
+      dtype: float dtype of the output.
+    """
     base = _mix(jnp.asarray(counter).astype(jnp.uint32) ^ seed[1])
-    x = _mix(index * jnp.uint32(0x9E3779B9) + base)
+    x = _mix(index.astype(jnp.uint32) * jnp.uint32(0x9E3779B9) + base)
     x = _mix(x ^ seed[0])
-    return ((x >> 8).astype(dtype) * jnp.asarray(2.0**-24, dtype)).reshape(shape)
+    return (x >> 8).astype(dtype) * jnp.asarray(2.0**-24, dtype)

@@ -24,7 +24,7 @@ from .paths import (
     with_ends_by_axis,
 )
 from .polish import polish
-from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed
+from .population import finite_or_inf, initial_population, stream_seed, uniform_at
 from .result import PlanResult
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
@@ -114,6 +114,11 @@ def run_swarm(
     group_size = population // update_groups
     grouped_shape = (update_groups, group_size) + position.shape[1:]  # (G, P / G, N, 3)
     position_by_kind = by_kind(position.reshape(grouped_shape))
+    # element (g, i, b) of a kind's (G, N, P / G) rows is variable kind of node i of particle
+    # g x P / G + b: its index in the particle-major numbering of a (G, P / G, N, 3) array
+    group, node, member = (jax.lax.broadcasted_iota(jnp.uint32, position_by_kind[0].shape, axis) for axis in range(3))
+    numbered = ((group * group_size + member) * position.shape[1] + node) * kinds
+    size = population * position.shape[1] * kinds
     state = SwarmState(position_by_kind, jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind,
                        costs.reshape(update_groups, group_size), tuple(position[best].T), costs[best])
     seed = stream_seed(loop_key)
@@ -159,8 +164,9 @@ def run_swarm(
 
     def step(state: SwarmState, iteration):
         """One iteration: every group in turn; returns the best cost after it."""
-        # drawn per particle-major element index, as the particles are numbered, then laid by kind
-        r1, r2 = (by_kind(r) for r in hashed_uniform(seed, iteration, (2,) + grouped_shape, dtype))
+        # the uniforms of hashed_uniform(seed, iteration, (2, G, P / G, N, 3)), drawn by kind
+        r1, r2 = ((tuple(uniform_at(seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
+                  for draw in range(2))
         inertia = jnp.asarray(inertia_schedule(iteration), dtype)
         # Nothing is pending before the first group: +inf costs change no best.
         first = tuple(x[0] for x in state.position)
