@@ -293,7 +293,8 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
             return with_endpoints(nodes, scenario)
 
         def evaluate(nodes):
-            # node by node, so that under vmap the nodes, not the batch, lead (see paths.stack_rows)
+            # restacked node by node: under vmap the nodes then lead the batch, and the cost kernel
+            # reads each node's row contiguously (the state's rows keep the batch in front)
             rows = (stack_rows([row[i] for i in range(n_nodes)]) for row in nodes)
             return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(rows)), scenario)
 
