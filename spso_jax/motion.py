@@ -5,7 +5,12 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from .geometry import point_segment_distance
 from .scenario import Scenario
+
+# Extra distance, grid units, by which a moved threat's collision zone clears the UAV's segment:
+# the cost kernel computes the same distance with other roundings, and must see it clear too.
+CLEARANCE_MARGIN = 1e-2
 
 
 def move_threats(
@@ -14,6 +19,7 @@ def move_threats(
     uav: jax.Array,
     motion_radius: jax.Array,
     *,
+    segment_end: jax.Array | None = None,
     candidates: int = 64,
 ) -> jax.Array:
     """Moves every threat once, each in turn, to a random valid place near where it stands.
@@ -21,8 +27,10 @@ def move_threats(
     Threat k draws ``candidates`` centres uniformly in the disc of radius ``motion_radius``
     around its centre and takes the first that is valid: the centre inside the map bounds,
     apart from every other threat (centre distance >= R_k + R_j, the others where they stand
-    now, earlier movers already moved), and clear of the UAV and of the goal (horizontal
-    distance > R_k + D). If none is valid the threat stays. Heights and radii do not change.
+    now, earlier movers already moved), clear of the UAV's current segment, from ``uav`` to
+    ``segment_end`` (horizontal distance > R_k + D + :data:`CLEARANCE_MARGIN`), and clear of the
+    goal (> R_k + D): the paper's "threats never jump onto the UAV". If none is valid the threat
+    stays. Heights and radii do not change.
 
     Args:
       key: PRNG key of the motion, separate from the optimiser's.
@@ -30,6 +38,8 @@ def move_threats(
         ``drone_size`` constrain the move.
       uav: (2,) or (3,) the UAV's position (x, y used).
       motion_radius: () radius of the disc of candidates, grid units, >= 0.
+      segment_end: (2,) or (3,) the far end of the segment the UAV flies next (x, y used);
+        default: the UAV itself.
       candidates: number of draws per threat, static, >= 1.
 
     Returns:
@@ -46,7 +56,7 @@ def move_threats(
         distance, angle = radius * jnp.sqrt(u[0]), 2.0 * jnp.pi * u[1]
         x = layout[k, 0] + distance * jnp.cos(angle)
         y = layout[k, 1] + distance * jnp.sin(angle)
-        valid = _valid_centres(layout, k, x, y, scenario, uav)
+        valid = _valid_centres(layout, k, x, y, scenario, uav, segment_end)
         first = jnp.argmax(valid)
         found = valid[first]
         centre = jnp.where(found, jnp.stack([x[first], y[first]]), layout[k, :2])
@@ -59,7 +69,7 @@ def move_threats(
     return moved
 
 
-def _valid_centres(layout, k, x, y, scenario, uav):
+def _valid_centres(layout, k, x, y, scenario, uav, segment_end):
     """Which candidate centres (x, y) of threat k are valid (see :func:`move_threats`)."""
     dtype = layout.dtype
     lower, upper = scenario.lower.astype(dtype), scenario.upper.astype(dtype)
@@ -69,9 +79,11 @@ def _valid_centres(layout, k, x, y, scenario, uav):
     gaps = jnp.hypot(x[:, None] - layout[None, :, 0], y[:, None] - layout[None, :, 1])
     others = jnp.arange(layout.shape[0]) != k
     apart = jnp.all((gaps >= size + layout[None, :, 3]) | ~others[None, :], axis=1)
-    clear_uav = jnp.hypot(x - uav[0], y - uav[1]) > size + drone
+    end = uav if segment_end is None else segment_end
+    segment = (jnp.asarray(uav[:2], dtype)[None], jnp.asarray(end[:2], dtype)[None])  # (1, 2) each
+    clear_segment = point_segment_distance(jnp.stack([x, y], axis=-1), *segment) > size + drone + CLEARANCE_MARGIN
     clear_goal = jnp.hypot(x - scenario.goal[0], y - scenario.goal[1]) > size + drone
-    return inside & apart & clear_uav & clear_goal
+    return inside & apart & clear_segment & clear_goal
 
 
 def initial_headings(key: jax.Array, count: int, dtype=jnp.float32) -> jax.Array:
@@ -86,6 +98,7 @@ def drift_threats(
     headings: jax.Array,
     speed: jax.Array,
     *,
+    segment_end: jax.Array | None = None,
     turn_noise: float = 0.2,
     candidates: int = 64,
 ) -> tuple[jax.Array, jax.Array]:
@@ -95,7 +108,8 @@ def drift_threats(
     radians, the noise widening from candidate to candidate (by up to 8x) so that a blocked
     threat finds a way round. A step that would leave the map is reflected off the edge (the
     heading mirrored). It takes the first candidate whose centre is valid, as in
-    :func:`move_threats`, and keeps that heading; if none is valid it stays and turns back.
+    :func:`move_threats` (clear of the UAV's current segment and of the goal), and keeps that
+    heading; if none is valid it stays and turns back.
     With ``turn_noise=0`` and nothing in the way the motion is exactly constant-velocity.
 
     Args:
@@ -104,6 +118,8 @@ def drift_threats(
       uav: (2,) or (3,) the UAV's position.
       headings: (K,) radians.
       speed: () distance moved per checkpoint, grid units, >= 0.
+      segment_end: (2,) or (3,) the far end of the UAV's current segment, kept clear as in
+        :func:`move_threats`; default: the UAV itself.
       turn_noise: standard deviation of the heading noise, radians.
       candidates: headings tried per threat, static.
 
@@ -130,7 +146,7 @@ def drift_threats(
         off_y = (y < lower[1]) | (y > upper[1])
         dx, dy = jnp.where(off_x, -dx, dx), jnp.where(off_y, -dy, dy)
         x, y = layout[k, 0] + dx, layout[k, 1] + dy
-        valid = _valid_centres(layout, k, x, y, scenario, uav)
+        valid = _valid_centres(layout, k, x, y, scenario, uav, segment_end)
         first = jnp.argmax(valid)
         found = valid[first]
         centre = jnp.where(found, jnp.stack([x[first], y[first]]), layout[k, :2])

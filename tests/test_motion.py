@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from spso_jax import paper_scenario, synthetic_terrain
-from spso_jax.motion import move_threats
+from spso_jax.geometry import point_segment_distance
+from spso_jax.motion import drift_threats, initial_headings, move_threats
 
 
 @pytest.fixture(scope="module")
@@ -122,3 +123,52 @@ def test_drift_turns_away_at_the_edge_and_keeps_the_invariants():
         assert (xy >= 1).all() and (xy[:, 0] <= 1045).all() and (xy[:, 1] <= 879).all()
         assert np.hypot(*(xy[0] - xy[1])) >= r[0] + r[1]
         assert (np.hypot(*(xy - np.asarray(uav)).T) > r + 1.0).all()
+
+
+def _segment_clearances(layout, a, b, drone=1.0):
+    """(K,) horizontal distance of each threat's collision zone (R + D) from the segment a-b."""
+    centres = np.asarray(layout)[:, :2]
+    distance = np.asarray(point_segment_distance(jnp.asarray(centres), jnp.asarray(a)[None], jnp.asarray(b)[None]))
+    return distance - (np.asarray(layout)[:, 3] + drone)
+
+
+@pytest.mark.parametrize("model", ["random_walk", "drifting"])
+@pytest.mark.parametrize("radius", [50.0, 200.0])
+def test_moves_keep_the_uavs_current_segment_clear(scenario, model, radius):
+    """Over random UAV segments: a threat that moves lands clear of the segment the UAV is flying
+    (and of the goal); one that stays was clear before, so nothing ever jumps onto the segment."""
+
+    def step(carry, inputs):
+        threats, headings = carry
+        key, uav, end = inputs
+        here = scenario._replace(threats=threats)
+        if model == "drifting":
+            moved, headings = drift_threats(key, here, uav, headings, radius, segment_end=end)
+        else:
+            moved = move_threats(key, here, uav, radius, segment_end=end)
+        return (moved, headings), moved
+
+    steps = 1500
+    uav_key, end_key, motion_key = jax.random.split(jax.random.key(int(radius) + len(model)), 3)
+    low, high = jnp.array([1.0, 1.0]), jnp.array([1045.0, 879.0])
+    uavs = jax.random.uniform(uav_key, (steps, 2), minval=low, maxval=high)
+    ends = jnp.clip(uavs + jax.random.normal(end_key, (steps, 2)) * 150.0, low, high)
+    headings = initial_headings(jax.random.key(0), scenario.threats.shape[0])
+    _, layouts = jax.jit(lambda: jax.lax.scan(step, (scenario.threats, headings),
+                                              (jax.random.split(motion_key, steps), uavs, ends)))()
+    before = np.concatenate([np.asarray(scenario.threats)[None], np.asarray(layouts)[:-1]])
+    after = np.asarray(layouts)
+    moved = np.hypot(*(after[..., :2] - before[..., :2]).transpose(2, 0, 1)) > 0  # (steps, K)
+    assert moved.mean() > 0.5, "threats hardly ever found a valid place"
+    goal = np.asarray(scenario.goal)
+    checked = 0
+    for t in range(steps):
+        clear_before = _segment_clearances(before[t], uavs[t], ends[t]) > 0
+        clear_after = _segment_clearances(after[t], uavs[t], ends[t])
+        # a moved threat clears the segment by the motion's margin; a staying one is where it was
+        assert np.all(clear_after[moved[t]] > 0)
+        assert np.all(clear_after[clear_before] > 0)
+        goal_gap = np.hypot(after[t, :, 0] - goal[0], after[t, :, 1] - goal[1]) - (after[t, :, 3] + 1.0)
+        assert np.all(goal_gap[moved[t]] > 0)
+        checked += int(moved[t].sum())
+    assert checked > steps
