@@ -149,7 +149,7 @@ def _check_settings(algorithm: str, settings) -> None:
     from .optimizers import OPTIMIZERS
 
     parameters = inspect.signature(OPTIMIZERS[algorithm]).parameters
-    reserved = {"key", "scenario", "n_nodes", "population", "iterations", "generations"}
+    reserved = {"key", "scenario", "n_nodes", "population", "iterations", "generations", "initial_path"}
     allowed = sorted(name for name in parameters if name not in reserved and name != "inertia_schedule")
     for name in settings:
         if name not in allowed:

@@ -10,8 +10,8 @@ import jax.numpy as jnp
 
 from .cost import cost_terms, path_cost
 from .paths import cartesian_search_box, encode_spherical, with_endpoints
-from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed
-from .result import PlanResult
+from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed, warm_start
+from .result import PlanResult, known_path, prefer_known_path
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
 
@@ -31,6 +31,7 @@ def ga(
     mutation_eta: float = 20.0,
     elites: int = 2,
     max_init_draws: int = 20,
+    initial_path: jax.Array | None = None,
 ) -> PlanResult:
     """Plans a path with a real-coded GA searching the free nodes' (x, y, z) in the bounds.
 
@@ -61,6 +62,9 @@ def ga(
       crossover_eta, mutation_eta: distribution indices >= 0 (larger: children nearer parents).
       elites: in [0, P - 1].
       max_init_draws: bound on draws of the initial population while it is wholly infeasible.
+      initial_path: (N + 2, 3) a known path (a warm start), or None: its free nodes become one
+        genome of the initial population, and the result is never worse than the path. Ignored
+        where its cost is not finite.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
@@ -84,10 +88,12 @@ def ga(
     check_range("crossover_eta", crossover_eta, 0.0, math.inf)
     check_range("mutation_eta", mutation_eta, 0.0, math.inf)
     validate_scenario(scenario)
+    initial_path = known_path(initial_path, n_nodes)
     dtype = jnp.result_type(float)
     return _ga(
         key,
         scenario,
+        initial_path,
         *(jnp.asarray(v, dtype) for v in (crossover_rate, crossover_eta, mutation_rate, mutation_eta)),
         n_nodes=int(n_nodes),
         population=int(population),
@@ -141,7 +147,7 @@ def _polynomial_mutation(uniform, genomes, lower, upper, rate, eta):
 @functools.partial(
     jax.jit, static_argnames=("n_nodes", "population", "generations", "tournament_size", "elites", "max_init_draws")
 )
-def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_eta, *, n_nodes, population,
+def _ga(key, scenario, initial_path, crossover_rate, crossover_eta, mutation_rate, mutation_eta, *, n_nodes, population,
         generations, tournament_size, elites, max_init_draws):
     box = cartesian_search_box(scenario, n_nodes)
     lower, upper = box.lower[None], box.upper[None]
@@ -149,8 +155,12 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
     def evaluate(nodes):
         return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
 
+    known = None
+    if initial_path is not None:
+        initial_path, known_cost, known = warm_start(initial_path, scenario, box,
+                                                     lambda path, box: jnp.clip(path[1:-1], box.lower, box.upper))
     init_key, loop_key = jax.random.split(key)
-    genomes, costs, init_draws = initial_population(init_key, box, population, evaluate, max_init_draws)
+    genomes, costs, init_draws = initial_population(init_key, box, population, evaluate, max_init_draws, known)
     pairs = (population + 1) // 2
     seed = stream_seed(loop_key)
     dtype = box.lower.dtype
@@ -214,7 +224,7 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
     _, _, best_genome, best_cost = survive(*population_now, *pending)
     history = jnp.concatenate([history, best_cost[None]])
     points = with_endpoints(best_genome, scenario)
-    return PlanResult(
+    result = PlanResult(
         best_omega=encode_spherical(points),
         best_points=points,
         best_cost=best_cost,
@@ -222,3 +232,6 @@ def _ga(key, scenario, crossover_rate, crossover_eta, mutation_rate, mutation_et
         history=history,
         evaluations=((init_draws + generations) * population).astype(jnp.int32),
     )
+    if initial_path is None:
+        return result
+    return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))

@@ -89,12 +89,13 @@ def spherical_search_box(
     angle_range: float = math.pi / 4,
     azimuth_window: str = "bearing",
     step_floor: float = 0.0,
+    azimuth_range: float | None = None,
 ) -> SearchBox:
     """The box of spherical steps (r, psi, phi) for ``n_nodes`` free nodes from the start.
 
     r in [0, 2 |start - goal| / N] (3-D distance with z above ground), the elevation psi in
-    [-angle_range, angle_range] and the azimuth phi within ``angle_range`` of phi0, the direction
-    to the goal. With ``azimuth_window="bearing"`` phi0 = atan2(dx, dy), the bearing in the
+    [-angle_range, angle_range] and the azimuth phi within ``azimuth_range`` (default
+    ``angle_range``) of phi0, the direction to the goal. With ``azimuth_window="bearing"`` phi0 = atan2(dx, dy), the bearing in the
     decoder's convention (x uses sin(phi)); ``"reference"`` uses the MATLAB program's
     atan2(dy, dx), which mixes the conventions. With ``scenario.pinned_nodes`` = p the first p
     steps are fixed at r = 0 (the nodes stay on the start) and r_max uses the N - p free nodes.
@@ -108,6 +109,7 @@ def spherical_search_box(
       angle_range: half-width of the psi and phi windows, radians.
       azimuth_window: ``"bearing"`` or ``"reference"``, static.
       step_floor: lower bound of r as a fraction of r_max / 2, in [0, 2].
+      azimuth_range: half-width of the phi window, radians, in (0, pi]; None: ``angle_range``.
 
     Returns:
       A :class:`SearchBox` with (N, 3) bounds in the order r (grid units), psi, phi (radians).
@@ -122,8 +124,9 @@ def spherical_search_box(
     else:
         phi0 = jnp.arctan2(delta[1], delta[0])
     r_min = 0.5 * step_floor * r_max
-    lower = jnp.stack([r_min, -angle_range + jnp.zeros_like(r_max), phi0 - angle_range])
-    upper = jnp.stack([r_max, angle_range + jnp.zeros_like(r_max), phi0 + angle_range])
+    azimuth_range = angle_range if azimuth_range is None else azimuth_range
+    lower = jnp.stack([r_min, -angle_range + jnp.zeros_like(r_max), phi0 - azimuth_range])
+    upper = jnp.stack([r_max, angle_range + jnp.zeros_like(r_max), phi0 + azimuth_range])
     pinned_step = jnp.stack([jnp.zeros_like(r_max), jnp.zeros_like(r_max), phi0])  # r = 0: stays put
     return _pin(lower, upper, pinned_step, scenario.pinned_nodes, n_nodes)
 
@@ -211,6 +214,26 @@ def with_ends_by_axis(nodes: jax.Array, scenario: Scenario, axis: int) -> jax.Ar
     start = jnp.broadcast_to(scenario.start[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
     goal = jnp.broadcast_to(scenario.goal[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
     return jnp.concatenate([start, nodes, goal])
+
+
+def steps_in_box(points: jax.Array, box: SearchBox) -> jax.Array:
+    """A path's free nodes as spherical steps inside a search box: a warm start for SPSO.
+
+    Each azimuth is taken on the branch nearest the box's window (phi and phi + 2 pi k are the
+    same direction), then every step is clamped into the box; a path found inside the box comes
+    back unchanged, up to rounding.
+
+    Args:
+      points: (N + 2, 3) a path from the box's start to the goal.
+      box: (N, 3) bounds of the steps r, psi, phi.
+
+    Returns:
+      (N, 3) steps inside ``box``.
+    """
+    steps = encode_spherical(points)
+    centre = 0.5 * (box.lower[:, 2] + box.upper[:, 2])
+    phi = centre + jnp.remainder(steps[:, 2] - centre + jnp.pi, 2 * jnp.pi) - jnp.pi
+    return jnp.clip(steps.at[:, 2].set(phi), box.lower, box.upper)
 
 
 def encode_spherical(points: jax.Array) -> jax.Array:

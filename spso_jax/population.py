@@ -5,7 +5,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from .paths import SearchBox
+from .cost import path_cost
+from .paths import SearchBox, with_endpoints
 
 
 def finite_or_inf(costs: jax.Array) -> jax.Array:
@@ -13,7 +14,25 @@ def finite_or_inf(costs: jax.Array) -> jax.Array:
     return jnp.where(jnp.isnan(costs), jnp.inf, costs)
 
 
-def initial_population(key, box: SearchBox, population: int, evaluate, max_draws: int):
+def warm_start(initial_path: jax.Array, scenario, box: SearchBox, into_box):
+    """A known path prepared as a warm start of an initial population.
+
+    Args:
+      initial_path: (N + 2, 3) the path; its ends are replaced by the scenario's start and goal.
+      scenario: the problem.
+      box: the (N, 3) search box.
+      into_box: ``(path, box) -> (N, 3)`` the path as a position inside the box.
+
+    Returns:
+      ``(path, cost, known)``: the path, its cost (NaN or +inf where infeasible) and the
+      ``known`` argument of :func:`initial_population` (used only where the cost is finite).
+    """
+    path = with_endpoints(initial_path[1:-1].astype(box.lower.dtype), scenario)
+    cost = path_cost(path, scenario)
+    return path, cost, (into_box(path, box), jnp.isfinite(cost))
+
+
+def initial_population(key, box: SearchBox, population: int, evaluate, max_draws: int, known=None):
     """Uniform positions in the box, redrawn (at most ``max_draws`` draws in all) while every
     member is infeasible, as the reference loops until one is feasible.
 
@@ -23,6 +42,8 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
       population: P, static.
       evaluate: (P, N, 3) -> (P,) costs.
       max_draws: bound on the draws, static.
+      known: None, or ``(position, use)``: an (N, 3) position inside the box that replaces member
+        0 of every draw where the () bool ``use`` is true (a warm start).
 
     Returns:
       (P, N, 3) positions, their (P,) costs (NaN mapped to +inf) and the int32 number of draws.
@@ -31,6 +52,8 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
 
     def draw(draw_key):
         position = jax.random.uniform(draw_key, shape, box.lower.dtype, box.lower[None], box.upper[None])
+        if known is not None:
+            position = position.at[0].set(jnp.where(known[1], known[0].astype(position.dtype), position[0]))
         return position, finite_or_inf(evaluate(position))
 
     def needs_redraw(carry):

@@ -26,6 +26,7 @@ def pso(
     velocity_fraction: float = 0.5,
     max_init_draws: int = 20,
     update_groups: int | None = None,
+    initial_path: jax.Array | None = None,
 ) -> PlanResult:
     """Plans a path with the classic PSO searching the free nodes' Cartesian (x, y, z).
 
@@ -38,6 +39,9 @@ def pso(
       key, scenario, n_nodes, population, iterations, inertia, inertia_damping,
       inertia_schedule, cognitive, social, velocity_fraction, max_init_draws, update_groups:
         as for :func:`spso_jax.spso`.
+      initial_path: (N + 2, 3) a known path (a warm start), or None: its free nodes become one
+        particle of the initial swarm, and the result is never worse than the path. Ignored
+        where its cost is not finite.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
@@ -58,4 +62,5 @@ def pso(
         velocity_fraction=velocity_fraction,
         max_init_draws=max_init_draws,
         update_groups=update_groups,
+        initial_path=initial_path,
     )

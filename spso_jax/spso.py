@@ -32,6 +32,8 @@ def spso(
     polish_steps: int = 0,
     polish_learning_rate: float = 1e-3,
     step_floor: float = 0.0,
+    azimuth_range: float | None = None,
+    initial_path: jax.Array | None = None,
 ) -> PlanResult:
     """Plans a path with the spherical-vector PSO (reference settings by default).
 
@@ -75,6 +77,13 @@ def spso(
         in [0, 2]; 0 (default) is the reference's box. In dynamic planning a floor keeps the
         UAV moving: with r free down to 0, a re-plan whose first step is (nearly) zero leaves it
         where it is (see the README).
+      azimuth_range: half-width of the azimuth window alone, radians, in (0, pi]; None (default):
+        ``angle_range``. Dynamic planning widens it when no feasible plan is found.
+      initial_path: (N + 2, 3) a known path from the start to the goal (a warm start, e.g. the
+        previous plan's remainder), or None. Its free nodes, re-encoded as steps inside the box
+        (:func:`~spso_jax.paths.steps_in_box`), become one particle of the initial swarm, and
+        the result is never worse than the path itself: if the search ends above its cost, the
+        path is returned. Ignored where its cost is not finite. Costs one more evaluation.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the best particle's steps.
@@ -102,4 +111,6 @@ def spso(
         polish_steps=polish_steps,
         polish_learning_rate=polish_learning_rate,
         step_floor=step_floor,
+        azimuth_range=azimuth_range,
+        initial_path=initial_path,
     )

@@ -20,12 +20,13 @@ from .paths import (
     encode_spherical,
     spherical_search_box,
     stack_rows,
+    steps_in_box,
     with_endpoints,
     with_ends_by_axis,
 )
 from .polish import polish
-from .population import finite_or_inf, initial_population, stream_seed, uniform_at
-from .result import PlanResult
+from .population import finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
+from .result import PlanResult, known_path, prefer_known_path
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
 
@@ -79,6 +80,7 @@ def run_swarm(
     velocity_fraction: jax.Array,
     max_init_draws: int,
     update_groups: int = 1,
+    known: tuple[jax.Array, jax.Array] | None = None,
 ) -> SwarmOutcome:
     """Runs the reference PSO loop (SPSO_MAIN.m), updating the global best group by group.
 
@@ -101,6 +103,8 @@ def run_swarm(
       velocity_fraction: velocity limit as a fraction of the box width.
       max_init_draws: bound on initial draws while every particle is infeasible, static.
       update_groups: number of groups G, a divisor of P, static.
+      known: None, or ``(position, use)``: an (N, 3) position in the box that becomes particle 0
+        of the initial swarm where the () bool ``use`` is true (a warm start).
     """
     dtype = box.lower.dtype
     kinds = box.lower.shape[-1]
@@ -109,7 +113,7 @@ def run_swarm(
     velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper))
     init_key, loop_key = jax.random.split(key)
     position, costs, draws = initial_population(init_key, box, population, lambda drawn: evaluate(by_kind(drawn)),
-                                                max_init_draws)
+                                                max_init_draws, known)
     best = jnp.argmin(costs)
     group_size = population // update_groups
     grouped_shape = (update_groups, group_size) + position.shape[1:]  # (G, P / G, N, 3)
@@ -221,12 +225,15 @@ def plan_with_swarm(
     polish_steps: int = 0,
     polish_learning_rate: float = 1e-3,
     step_floor: float = 0.0,
+    azimuth_range: float | None = None,
+    initial_path: jax.Array | None = None,
 ) -> PlanResult:
     """Checks the settings eagerly, then plans with the jit-compiled swarm.
 
     ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
     nodes (PSO). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
-    ``angle_range``, ``azimuth_window`` and the polish (spherical steps only).
+    ``angle_range``, ``azimuth_range``, ``azimuth_window``, ``step_floor`` and the polish
+    (spherical steps only).
     """
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding must be one of {', '.join(ENCODINGS)}, got {encoding!r}")
@@ -242,18 +249,23 @@ def plan_with_swarm(
     check_range("social", social, 0.0, math.inf)
     check_range("velocity_fraction", velocity_fraction, 0.0, 1.0, low_open=True)
     check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
+    if azimuth_range is None:
+        azimuth_range = angle_range
+    check_range("azimuth_range", azimuth_range, 0.0, math.pi, low_open=True)
     if azimuth_window not in AZIMUTH_WINDOWS:
         raise ValueError(f"azimuth_window must be one of {', '.join(AZIMUTH_WINDOWS)}, got {azimuth_window!r}")
     check_range("step_floor", step_floor, 0.0, 2.0)
     check_int("polish_steps", polish_steps, 0)
     check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)
     validate_scenario(scenario)
+    initial_path = known_path(initial_path, n_nodes)
     dtype = jnp.result_type(float)
     coefficients = tuple(jnp.asarray(v, dtype) for v in (inertia, cognitive, social, velocity_fraction, angle_range,
-                                                           polish_learning_rate, step_floor))
+                                                           azimuth_range, polish_learning_rate, step_floor))
     return _plan_with_swarm(
         key,
         scenario,
+        initial_path,
         *coefficients,
         encoding=encoding,
         n_nodes=int(n_nodes),
@@ -273,13 +285,14 @@ def plan_with_swarm(
     static_argnames=("encoding", "n_nodes", "population", "iterations", "inertia_damping", "inertia_schedule",
                      "azimuth_window", "max_init_draws", "update_groups", "polish_steps"),
 )
-def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fraction, angle_range, polish_learning_rate,
-                     step_floor, *,
+def _plan_with_swarm(key, scenario, initial_path, inertia, cognitive, social, velocity_fraction, angle_range,
+                     azimuth_range, polish_learning_rate, step_floor, *,
                      encoding, n_nodes, population, iterations, inertia_damping, inertia_schedule, azimuth_window,
                      max_init_draws, update_groups, polish_steps):
     if encoding == "spherical":
         box = spherical_search_box(scenario, n_nodes, angle_range=angle_range, azimuth_window=azimuth_window,
-                                   step_floor=step_floor)
+                                   step_floor=step_floor, azimuth_range=azimuth_range)
+        into_box = steps_in_box
 
         def decode(omega):
             return decode_spherical(omega, scenario)
@@ -288,6 +301,9 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
             return cost_by_axis(*decode_by_axis(steps, scenario), scenario)
     else:
         box = cartesian_search_box(scenario, n_nodes)
+
+        def into_box(points, box):
+            return jnp.clip(points[1:-1], box.lower, box.upper)
 
         def decode(nodes):
             return with_endpoints(nodes, scenario)
@@ -298,6 +314,9 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
             rows = (stack_rows([row[i] for i in range(n_nodes)]) for row in nodes)
             return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(rows)), scenario)
 
+    known = None
+    if initial_path is not None:
+        initial_path, known_cost, known = warm_start(initial_path, scenario, box, into_box)
     outcome = run_swarm(
         key,
         box,
@@ -310,6 +329,7 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
         velocity_fraction=velocity_fraction,
         max_init_draws=max_init_draws,
         update_groups=update_groups,
+        known=known,
     )
     best_position, best_cost, evaluations = outcome.best_position, outcome.best_cost, outcome.evaluations
     if polish_steps:
@@ -317,7 +337,7 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
                                           learning_rate=polish_learning_rate)
         evaluations = evaluations + 1
     points = decode(best_position)
-    return PlanResult(
+    result = PlanResult(
         best_omega=best_position if encoding == "spherical" else encode_spherical(points),
         best_points=points,
         best_cost=best_cost,
@@ -325,3 +345,6 @@ def _plan_with_swarm(key, scenario, inertia, cognitive, social, velocity_fractio
         history=outcome.history,
         evaluations=evaluations,
     )
+    if initial_path is None:
+        return result
+    return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))

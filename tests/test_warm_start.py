@@ -1,0 +1,72 @@
+"""Warm starts: a known path in the initial population, and a result never worse than that path."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from spso_jax import OPTIMIZERS, paper_scenario, path_cost, spherical_search_box, synthetic_terrain
+from spso_jax.paths import decode_spherical, steps_in_box
+
+BUDGET = dict(n_nodes=4, population=10, iterations=2)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return paper_scenario(synthetic_terrain(), "base")
+
+
+@pytest.fixture(scope="module")
+def good_path(scenario):
+    """A feasible path found with a larger budget than the warm-started runs below."""
+    result = OPTIMIZERS["spso"](jax.random.key(0), scenario, n_nodes=4, population=60, iterations=30)
+    assert np.isfinite(float(result.best_cost))
+    return result.best_points
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_a_warm_start_never_ends_worse_than_its_path(scenario, good_path, name):
+    known = float(path_cost(good_path, scenario))
+    for seed in range(3):
+        cold = OPTIMIZERS[name](jax.random.key(seed + 10), scenario, **BUDGET)
+        warm = OPTIMIZERS[name](jax.random.key(seed + 10), scenario, initial_path=good_path, **BUDGET)
+        assert float(warm.best_cost) <= known
+        assert float(warm.history[0]) <= known  # the known path is there from the first iteration
+        np.testing.assert_allclose(path_cost(warm.best_points, scenario), warm.best_cost, rtol=1e-5)
+        assert int(warm.evaluations) == int(cold.evaluations) + 1 or float(cold.best_cost) > known
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_an_infeasible_warm_path_is_ignored(scenario, name):
+    through_a_threat = jnp.asarray([[200.0, 100.0, 150.0], [400.0, 500.0, 150.0], [400.0, 500.0, 150.0],
+                                    [400.0, 500.0, 150.0], [400.0, 500.0, 150.0], [800.0, 800.0, 150.0]])
+    assert np.isinf(float(path_cost(through_a_threat, scenario)))
+    cold = OPTIMIZERS[name](jax.random.key(3), scenario, **BUDGET)
+    warm = OPTIMIZERS[name](jax.random.key(3), scenario, initial_path=through_a_threat, **BUDGET)
+    np.testing.assert_array_equal(warm.best_cost, cold.best_cost)  # the same search, bitwise
+
+
+def test_steps_in_box_reencode_a_path_of_the_box_exactly(scenario):
+    box = spherical_search_box(scenario, 4)
+    omega = jax.random.uniform(jax.random.key(1), (4, 3), minval=box.lower, maxval=box.upper)
+    path = decode_spherical(omega, scenario)
+    again = steps_in_box(path, box)
+    assert np.all(np.asarray(again) >= np.asarray(box.lower) - 1e-6)
+    assert np.all(np.asarray(again) <= np.asarray(box.upper) + 1e-6)
+    np.testing.assert_allclose(decode_spherical(again, scenario), path, atol=2e-3)
+
+
+def test_steps_in_box_take_the_azimuth_on_the_windows_branch():
+    # heading south, the window straddles +-180 degrees: a step's atan2 of +174 degrees is -186 in it
+    south = paper_scenario(synthetic_terrain(), start=(500.0, 800.0, 150.0), goal=(490.0, 100.0, 150.0))
+    box = spherical_search_box(south, 1)
+    path = jnp.asarray([[500.0, 800.0, 150.0], [510.0, 700.0, 150.0], [490.0, 100.0, 150.0]])
+    steps = steps_in_box(path, box)
+    np.testing.assert_allclose(steps[0, 2], np.arctan2(10.0, -100.0) - 2 * np.pi, rtol=1e-6)
+    np.testing.assert_allclose(decode_spherical(steps, south), path, atol=1e-3)
+
+
+def test_a_warm_path_of_the_wrong_shape_is_refused(scenario, good_path):
+    with pytest.raises(ValueError, match=r"initial_path must have shape \(n_nodes \+ 2, 3\) = \(8, 3\)"):
+        OPTIMIZERS["spso"](jax.random.key(0), scenario, n_nodes=6, population=10, iterations=2,
+                           initial_path=good_path)
