@@ -74,6 +74,8 @@ class Config:
     motion_radius: List[float] = field(default_factory=lambda: [50.0])
     motion_model: str = "random_walk"
     prediction_window: int = 2
+    motion_at_start: bool = True
+    warm_start: bool = True
     scenario: ScenarioConf = field(default_factory=ScenarioConf)
     plots: bool = True
     progress: bool = True

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import inspect
+import math
 from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
 
 from .cost import cost_terms, weighted_cost
+from .geometry import segment_clearance
 from .motion import drift_threats, initial_headings, move_threats
 from .optimizers import OPTIMIZERS
 from .prediction import estimate_velocities, observe
@@ -17,7 +20,15 @@ from .validation import check_int, check_range
 
 MOTION_MODELS = ("random_walk", "drifting")
 PLANNERS = ("reactive", "predictive")
+# What a checkpoint's plan needed, by its code in DynamicResult.fallbacks: 0 the plain search;
+# 1 and 2 fresh searches (spherical optimisers: azimuth windows of +-90 and +-180 degrees);
+# 3 no finite plan at all, so the UAV holds position for one segment.
+FALLBACKS = ("none", "wide", "full", "hold")
+HOLD = 3
+WIDER_AZIMUTHS = (math.pi / 2, math.pi)  # half-windows of fallbacks 1 and 2, radians
 HEADING_STREAM = 1  # fold_in tag of the drifting model's initial headings
+START_STREAM = 2  # fold_in tag of the move before the first plan
+MOTION_STREAM = 3  # fold_in tag of the default motion key, drawn from the optimiser's key
 
 
 class DynamicResult(NamedTuple):
@@ -43,7 +54,10 @@ class DynamicResult(NamedTuple):
       flown_terms: (4,) J1..J4 of the flown path, each segment's J2 against the threats as they
         stood while it was flown: the same yardstick for every planner.
       flown_cost: () the weighted ``flown_terms``; +inf after a collision.
-      evaluations: () int32 cost evaluations of all plans.
+      evaluations: () int32 cost evaluations of all plans, fallback searches included.
+      fallbacks: (C,) int32 what each checkpoint's plan needed: an index of :data:`FALLBACKS`
+        (0 the plain search, 1 and 2 fresh searches with a wider azimuth window, 3 holding
+        position: no finite plan was found, so the UAV flew a zero-length step).
     """
 
     checkpoint_costs: jax.Array
@@ -59,29 +73,10 @@ class DynamicResult(NamedTuple):
     flown_terms: jax.Array
     flown_cost: jax.Array
     evaluations: jax.Array
+    fallbacks: jax.Array
 
 
-def segment_clearance(waypoints: jax.Array, layouts: jax.Array, drone_size: jax.Array) -> jax.Array:
-    """Horizontal clearance of each flown segment from each threat's collision zone.
-
-    Args:
-      waypoints: (W, 3) flown path.
-      layouts: (W - 1, K, 4) threats while each segment was flown.
-      drone_size: () D.
-
-    Returns:
-      (W - 1, K) point-to-segment distance minus (R + D); negative inside a collision zone.
-    """
-    a, b = waypoints[:-1, None, :2], waypoints[1:, None, :2]  # (W - 1, 1, 2)
-    centre, radius = layouts[..., :2], layouts[..., 3]
-    along = b - a
-    length_sq = jnp.sum(along * along, axis=-1)
-    t = jnp.clip(jnp.sum((centre - a) * along, axis=-1) / jnp.where(length_sq > 0, length_sq, 1.0), 0.0, 1.0)
-    nearest = a + t[..., None] * along
-    return jnp.linalg.norm(centre - nearest, axis=-1) - (radius + drone_size)
-
-
-def flown_path_terms(waypoints: jax.Array, layouts: jax.Array, scenario: Scenario) -> jax.Array:
+def flown_path_terms(waypoints: jax.Array, layouts: jax.Array, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
     """J1..J4 of a flown path, each segment's threat cost against the threats of its own flight.
 
     Args:
@@ -90,14 +85,16 @@ def flown_path_terms(waypoints: jax.Array, layouts: jax.Array, scenario: Scenari
       scenario: the problem (terrain, bounds, D and S; its own threats are not used).
 
     Returns:
-      (4,) J1 length, J2 summed over the segments, J3 altitude, J4 smoothness (+inf marks a
-      collision or a node below ground).
+      ``(terms, segment_threat_costs)``: (4,) J1 length, J2 summed over the segments, J3
+      altitude, J4 smoothness (+inf marks a collision or a node below ground), and the (W - 1,)
+      J2 of each segment, +inf where it crossed a collision zone: the test every plan passes.
     """
     still = scenario._replace(threats=layouts[0], pinned_nodes=0, threat_velocities=None)
     terms = cost_terms(waypoints, still)
     segments = jnp.stack([waypoints[:-1], waypoints[1:]], axis=1)  # (W - 1, 2, 3)
     per_segment = jax.vmap(lambda segment, layout: cost_terms(segment, still._replace(threats=layout))[1])
-    return terms.at[1].set(jnp.sum(per_segment(segments, layouts)))
+    segment_threat_costs = per_segment(segments, layouts)
+    return terms.at[1].set(jnp.sum(segment_threat_costs)), segment_threat_costs
 
 
 def plan_dynamic(
@@ -113,18 +110,36 @@ def plan_dynamic(
     turn_noise: float = 0.2,
     planner: str = "reactive",
     prediction_window: int = 2,
+    motion_at_start: bool = True,
+    warm_start: bool = True,
     on_checkpoint: Callable[[jax.Array], None] | None = None,
     **optimizer_settings,
 ) -> DynamicResult:
     """Flies from start to goal, re-planning at each of the W - 2 checkpoints (SPSO-DPP).
 
-    At checkpoint k (1-based) the UAV is at way-point k and the optimiser plans the remaining
-    W - 1 - k free nodes to the goal, against the threats as they stand; the first planned node
-    becomes way-point k + 1 and is flown; then every threat moves once (:func:`move_threats`).
-    The segment from way-point W - 1 to the goal is flown without planning. The plan at
-    checkpoint 1 sees the scenario's threats unmoved. Shapes are fixed: every plan has W - 2
-    nodes, of which the first k - 1 are pinned on the UAV (``Scenario.pinned_nodes``), so the
-    flight is one ``lax.scan`` and vmaps over keys, motion radii and scenario leaves.
+    The threats move at every way-point, the first included: once before the plan at
+    checkpoint 1 (unless ``motion_at_start`` is false, the earlier protocol), then after each
+    flown segment. At checkpoint k (1-based) the UAV is at way-point k and the optimiser plans
+    the remaining W - 1 - k free nodes to the goal, against the threats as they stand; the first
+    planned node becomes way-point k + 1 and is flown. The segment from way-point W - 1 to the
+    goal is flown without planning. Shapes are fixed: every plan has W - 2 nodes, of which the
+    first k - 1 are pinned on the UAV (``Scenario.pinned_nodes``), so the flight is one
+    ``lax.scan`` and vmaps over keys, motion radii and scenario leaves.
+
+    Safety, by construction:
+
+    - A plan is flown only if its cost is finite. When the search finds no finite plan (a
+      threat beside the UAV can block the whole +-45 degree azimuth window), fresh searches
+      follow with their own keys: for optimisers with an azimuth window (SPSO) the window
+      widens to +-90, then +-180 degrees; the Cartesian ones search their whole box again. If
+      none is finite the UAV holds position for one segment (a zero-length step: the motion
+      keeps every threat off the UAV). ``fallbacks`` records each checkpoint's step on this
+      ladder; the extra searches' evaluations are counted. Under ``vmap`` a fallback search
+      runs, masked, for the whole batch whenever one member needs it.
+    - Each move keeps every collision zone clear of the UAV's current segment, from the UAV to
+      the next node of the plan it flies (the final segment to the goal included), and of the
+      goal (:func:`~spso_jax.move_threats`). The flown segment is clear of the threats of its
+      plan, so a threat that finds no valid place and stays is clear of it too.
 
     Args:
       key: PRNG key of the optimiser.
@@ -133,7 +148,7 @@ def plan_dynamic(
       motion_radius: radius of each threat's random move, grid units, >= 0 (traced).
       n_waypoints: W >= 3, start and goal included, static.
       motion_key: PRNG key of the threat motion (the same key gives the same motion whatever the
-        optimiser); default: derived from ``key``.
+        optimiser); default: derived from ``key`` without changing the optimiser's draws.
       motion_candidates: draws per threat move, static.
       motion_model: ``"random_walk"`` (the paper's: a uniform draw in the disc of
         ``motion_radius``, :func:`move_threats`) or ``"drifting"`` (each threat keeps a heading,
@@ -144,12 +159,19 @@ def plan_dynamic(
       planner: ``"reactive"`` (the paper's: each plan sees the threats where they stand) or
         ``"predictive"``: at each checkpoint every threat's velocity is estimated from its
         centres observed at the last ``prediction_window`` checkpoints
-        (:func:`~spso_jax.prediction.estimate_velocities`; zero at checkpoint 1), and each
-        planned segment's threat cost is taken against the centres predicted for when the UAV
-        flies it, the segment's index ahead times one velocity (``Scenario.threat_velocities``).
+        (:func:`~spso_jax.prediction.estimate_velocities`; the scenario's own layout counts as
+        an observation when the threats move before the first plan), and each planned
+        segment's threat cost is taken against the centres predicted for when the UAV flies
+        it, the segment's index ahead times one velocity (``Scenario.threat_velocities``).
         Static.
       prediction_window: observations the velocity estimate uses, >= 2 (2: the last
         displacement), static.
+      motion_at_start: the threats move once before the first plan (the paper's "at each path
+        way-point", the first included); false: the first plan sees the scenario's threats
+        unmoved. Static.
+      warm_start: each re-plan starts from the previous plan's remainder (the optimiser's
+        ``initial_path``): one particle of the new search, and the plan is never worse than
+        that remainder against the threats as they stand now. Static.
       on_checkpoint: called on the host with the 1-based checkpoint index when its plan starts
         (progress of a long jitted flight); under ``vmap`` it is called once for the whole batch,
         not per flight. Calls are not ordered effects: a very short flight may report out of
@@ -172,18 +194,28 @@ def plan_dynamic(
         if optimizer not in OPTIMIZERS:
             raise ValueError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
         optimizer = OPTIMIZERS[optimizer]
-    if "n_nodes" in optimizer_settings:
-        raise ValueError("n_nodes is set by n_waypoints (n_nodes = n_waypoints - 2)")
+    for name in ("n_nodes", "initial_path"):
+        if name in optimizer_settings:
+            raise ValueError(f"{name} is set by the planner, not by the optimizer settings")
     validate_scenario(scenario)
     if motion_key is None:
-        key, motion_key = jax.random.split(key)
+        motion_key = jax.random.fold_in(key, MOTION_STREAM)
     checkpoints = n_waypoints - 2
     dtype = scenario.start.dtype
     waypoints = jnp.zeros((n_waypoints, 3), dtype).at[0].set(scenario.start).at[-1].set(scenario.goal)
     index = jnp.arange(n_waypoints)[:, None]
+    plan_with_fallbacks = _fallback_ladder(optimizer, checkpoints, optimizer_settings)
+
+    def move(move_key, here, uav, segment_end, headings):
+        """The threats after one move, and the drifting model's headings."""
+        if motion_model == "drifting":
+            return drift_threats(move_key, here, uav, headings, motion_radius, segment_end=segment_end,
+                                 turn_noise=turn_noise, candidates=motion_candidates)
+        return move_threats(move_key, here, uav, motion_radius, segment_end=segment_end,
+                            candidates=motion_candidates), headings
 
     def checkpoint(carry, inputs):
-        waypoints, threats, headings, observed, observations, planned = carry
+        waypoints, threats, headings, observed, observations, planned, previous = carry
         if on_checkpoint is not None:
             # runs when this step starts, once the previous plans are done; `planned` is carried,
             # not batched, so a vmapped batch calls once
@@ -192,32 +224,39 @@ def plan_dynamic(
         here = scenario._replace(start=waypoints[k], threats=threats, pinned_nodes=k)
         if planner == "predictive":  # the reactive planner carries the empty window untouched
             observed, observations = observe(observed, observations, threats[:, :2])
-            velocities = estimate_velocities(observed, observations)
-            result = optimizer(plan_key, here._replace(threat_velocities=velocities), n_nodes=checkpoints,
-                               **optimizer_settings)
-        else:
-            result = optimizer(plan_key, here, n_nodes=checkpoints, **optimizer_settings)
+            here = here._replace(threat_velocities=estimate_velocities(observed, observations))
+        # the previous plan's remainder from here (none before the first plan: NaN is ignored)
+        remainder = jnp.where(k > 0, jnp.where(index <= k, waypoints[k], previous), jnp.nan) if warm_start else None
+        result, fallback = plan_with_fallbacks(plan_key, here, remainder)
+        hold = fallback == HOLD
         plan = jnp.where(index <= k, waypoints, result.best_points.astype(dtype))
+        plan = plan.at[k + 1].set(jnp.where(hold, waypoints[k], plan[k + 1]))  # a zero-length step
         waypoints = waypoints.at[k + 1].set(plan[k + 1])
-        if motion_model == "drifting":
-            moved, headings = drift_threats(move_key, here, plan[k + 1], headings, motion_radius,
-                                            turn_noise=turn_noise, candidates=motion_candidates)
-        else:
-            moved = move_threats(move_key, here, plan[k + 1], motion_radius, candidates=motion_candidates)
-        outputs = (result.best_cost, result.best_terms, plan, threats, result.history, result.evaluations)
-        return (waypoints, moved, headings, observed, observations, planned + 1), outputs
+        # the segment the UAV flies next: the plan's (after the last checkpoint, the final one to
+        # the goal); after a hold, no plan says where it goes, so only its position
+        segment_end = jnp.where(hold & (k < checkpoints - 1), plan[k + 1], plan[k + 2])
+        moved, headings = move(move_key, here, plan[k + 1], segment_end, headings)
+        outputs = (result.best_cost, result.best_terms, plan, threats, result.history, result.evaluations, fallback)
+        return (waypoints, moved, headings, observed, observations, planned + 1, plan), outputs
 
     # the headings' own stream, leaving the random walk's draws from motion_key as they are
     headings = initial_headings(jax.random.fold_in(motion_key, HEADING_STREAM), scenario.threats.shape[0], dtype)
-    steps = (jnp.arange(checkpoints), jax.random.split(key, checkpoints), jax.random.split(motion_key, checkpoints))
     observed = jnp.zeros((prediction_window,) + scenario.threats[:, :2].shape, dtype)
-    (waypoints, last_layout, *_), (costs, terms, plans, layouts, histories, evaluations) = jax.lax.scan(
-        checkpoint, (waypoints, scenario.threats, headings, observed, jnp.int32(0), jnp.int32(0)), steps
-    )
+    observations = jnp.int32(0)
+    threats = scenario.threats
+    if motion_at_start:
+        if planner == "predictive":
+            observed, observations = observe(observed, observations, threats[:, :2])
+        threats, headings = move(jax.random.fold_in(motion_key, START_STREAM), scenario, scenario.start,
+                                 scenario.start, headings)
+    steps = (jnp.arange(checkpoints), jax.random.split(key, checkpoints), jax.random.split(motion_key, checkpoints))
+    carry = (waypoints, threats, headings, observed, observations, jnp.int32(0), waypoints)
+    (waypoints, last_layout, *_), outputs = jax.lax.scan(checkpoint, carry, steps)
+    costs, terms, plans, layouts, histories, evaluations, fallbacks = outputs
     layouts = jnp.concatenate([layouts, last_layout[None]])
     clearance = segment_clearance(waypoints, layouts, jnp.asarray(scenario.drone_size, dtype))
-    min_clearance = jnp.min(clearance, initial=jnp.inf)
-    flown_terms = flown_path_terms(waypoints, layouts, scenario)
+    flown_terms, segment_threat_costs = flown_path_terms(waypoints, layouts, scenario)
+    collisions = jnp.sum(jnp.isinf(segment_threat_costs)).astype(jnp.int32)
     return DynamicResult(
         checkpoint_costs=costs,
         checkpoint_terms=terms,
@@ -225,11 +264,53 @@ def plan_dynamic(
         plans=plans,
         threat_layouts=layouts,
         histories=histories,
-        feasible=jnp.all(jnp.isfinite(costs)) & (min_clearance >= 0),
+        feasible=jnp.all(jnp.isfinite(costs)) & (collisions == 0),
         flown_length=flown_terms[0],
-        min_clearance=min_clearance,
-        collisions=jnp.sum(jnp.any(clearance < 0, axis=1)).astype(jnp.int32),
+        min_clearance=jnp.min(clearance, initial=jnp.inf),
+        collisions=collisions,
         flown_terms=flown_terms,
         flown_cost=weighted_cost(flown_terms, scenario.weights),
         evaluations=jnp.sum(evaluations).astype(jnp.int32),
+        fallbacks=fallbacks,
     )
+
+
+def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Callable:
+    """``(key, scenario, remainder) -> (PlanResult, fallback)``: a plan, searched again until finite.
+
+    Search 0 is the plain one; searches 1 and 2 follow only while no finite plan is found, each
+    with its own key (``fold_in(key, search)``) and, for optimisers with an azimuth window, the
+    windows of :data:`WIDER_AZIMUTHS`. The fallback code is the last search made, or
+    :data:`HOLD` if none was finite. All searches are one ``while_loop`` body, so the program
+    holds the optimiser once; the result's evaluations are those of every search.
+    """
+    widens = "azimuth_range" in inspect.signature(optimizer).parameters
+    first_window = settings.get("azimuth_range") or settings.get("angle_range", math.pi / 4)
+    windows = (first_window,) + tuple(max(first_window, window) for window in WIDER_AZIMUTHS)
+
+    def plan(key, scenario, remainder):
+        def search(index):
+            extra = {} if remainder is None else dict(initial_path=remainder)
+            if widens:
+                extra["azimuth_range"] = jnp.asarray(windows, scenario.start.dtype)[index]
+            return optimizer(jax.random.fold_in(key, index), scenario, n_nodes=n_nodes, **settings, **extra)
+
+        def unfinished(carry):
+            index, result, _ = carry
+            return (index < 0) | ((index < len(WIDER_AZIMUTHS)) & ~jnp.isfinite(result.best_cost))
+
+        def next_search(carry):
+            index, _, evaluations = carry
+            result = search(index + 1)
+            return index + 1, result, evaluations + result.evaluations
+
+        shapes = jax.eval_shape(lambda: search(jnp.int32(0)))
+        nothing = jax.tree.map(lambda shape: jnp.full(shape.shape, jnp.inf, shape.dtype)
+                               if jnp.issubdtype(shape.dtype, jnp.floating) else jnp.zeros(shape.shape, shape.dtype),
+                               shapes)
+        index, result, evaluations = jax.lax.while_loop(unfinished, next_search,
+                                                        (jnp.int32(-1), nothing, jnp.int32(0)))
+        fallback = jnp.where(jnp.isfinite(result.best_cost), index, HOLD).astype(jnp.int32)
+        return result._replace(evaluations=evaluations), fallback
+
+    return plan

@@ -15,7 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .dynamic import segment_clearance
+from .geometry import segment_clearance
 from .scenario import Scenario
 from .study import LoweredBatch, lower_flights, lower_plans
 
@@ -116,8 +116,14 @@ def _entries(test: Test, seed: int, motion_seed: int):
                 yield case, weights, radius, run, seed + run, None if radius is None else motion_seed + run
 
 
+def _step_lengths(waypoints) -> list:
+    """(..., W - 1) 3-D lengths of the flown steps of (..., W, 3) way-points (z above ground)."""
+    return np.linalg.norm(np.diff(np.asarray(waypoints, np.float64), axis=-2), axis=-1)
+
+
 def _flight_records(flights, indices):
     records = []
+    steps = _step_lengths(flights.waypoints)
     for index in indices:
         records.append(dict(
             checkpoint_costs=_floats(flights.checkpoint_costs[index]),
@@ -130,6 +136,8 @@ def _flight_records(flights, indices):
             collisions=int(flights.collisions[index]),
             flown_cost=_float(flights.flown_cost[index]),
             flown_terms=_floats(flights.flown_terms[index]),
+            fallbacks=[int(code) for code in flights.fallbacks[index]],
+            step_lengths=_floats(steps[index]),
         ))
     return records
 
@@ -140,6 +148,7 @@ def _plan_records(plans, scenario: Scenario, indices):
     clearances = np.asarray(jax.vmap(lambda path: segment_clearance(path, layouts, scenario.drone_size))(
         jnp.asarray(points)))  # (F, M - 1, K), once for every distinct plan
     records = []
+    steps = _step_lengths(points)
     for index in indices:
         min_clearance = _float(clearances[index].min()) if clearances[index].size else math.inf
         collisions = int(np.any(clearances[index] < 0, axis=-1).sum())
@@ -155,6 +164,8 @@ def _plan_records(plans, scenario: Scenario, indices):
             collisions=collisions,
             flown_cost=cost,
             flown_terms=_floats(plans.best_terms[index]),
+            fallbacks=[0],
+            step_lengths=_floats(steps[index]),
         ))
     return records
 
@@ -192,6 +203,8 @@ def run_experiment(
     n_waypoints: int = 10,
     motion_model: str = "random_walk",
     prediction_window: int = 2,
+    motion_at_start: bool = True,
+    warm_start: bool = True,
     progress: Callable[[str], None] | None = print,
 ) -> ExperimentOutcome:
     """Runs every test with every algorithm; each algorithm's flights are one compiled call.
@@ -213,6 +226,7 @@ def run_experiment(
       motion_model: the threats' motion (see :func:`~spso_jax.plan_dynamic`), for the tests
         that name none.
       prediction_window: observations of the predictive planner's velocity estimate.
+      motion_at_start, warm_start: the dynamic protocol (see :func:`~spso_jax.plan_dynamic`).
       progress: called with one line per phase and per checkpoint; ``None`` for silence.
         Checkpoint reports are host callbacks, which keep those programs out of JAX's
         persistent compilation cache.
@@ -263,7 +277,8 @@ def run_experiment(
                 phase.report = None if progress is None else CheckpointProgress(say, label, n_waypoints - 2)
                 phase.batch = lower_flights(keys, motion_keys, radii, weights, scenario, optimizer=algorithm,
                                             n_waypoints=n_waypoints, motion_model=model, planner=planner,
-                                            prediction_window=prediction_window, on_checkpoint=phase.report,
+                                            prediction_window=prediction_window, motion_at_start=motion_at_start,
+                                            warm_start=warm_start, on_checkpoint=phase.report,
                                             **settings)
             else:
                 phase.batch = lower_plans(keys, weights, scenario, optimizer=algorithm, n_nodes=n_nodes, **settings)

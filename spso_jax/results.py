@@ -1,4 +1,4 @@
-"""The ``results.json`` document (schema ``spso_jax.results/2``): building, checking, reading, writing."""
+"""The ``results.json`` document (schema ``spso_jax.results/3``): building, checking, reading, writing."""
 
 from __future__ import annotations
 
@@ -10,14 +10,14 @@ import jax
 
 from .files import write_atomic
 
-SCHEMA = "spso_jax.results/2"
+SCHEMA = "spso_jax.results/3"
 TOP_LEVEL = ("schema", "experiment", "config", "terrain", "environment", "timing", "runs")
 TERRAIN_KEYS = ("source", "path", "shape", "sha256")
 ENVIRONMENT_KEYS = ("jax", "backend", "devices", "x64")
 TIMING_KEYS = ("compile_s", "run_s", "evaluations", "evaluations_per_s")
 RUN_KEYS = ("algorithm", "case", "weights", "motion_radius", "motion_model", "planner", "run", "seed", "motion_seed",
             "checkpoint_costs", "checkpoint_terms", "waypoints", "feasible", "min_clearance", "collided", "collisions",
-            "flown_length", "flown_cost")
+            "flown_length", "flown_cost", "fallbacks", "step_lengths")
 
 
 def environment() -> dict:

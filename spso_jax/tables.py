@@ -63,9 +63,11 @@ def summarize_costs(costs: np.ndarray) -> list[tuple[float, float, int]]:
 
 
 def _cell(mean: float, std: float, runs: int, infeasible: int) -> str:
+    """Mean ± standard error of the finite runs, and how many were infinite."""
     if not math.isfinite(mean):
         return "inf"
-    text = f"{mean:.1f}" if runs == 1 else f"{mean:.1f} ± {std:.1f}"
+    finite = runs - infeasible
+    text = f"{mean:.1f}" if finite <= 1 else f"{mean:.1f} ± {std / math.sqrt(finite):.1f}"
     return text + (f" ({infeasible} inf)" if infeasible else "")
 
 
@@ -99,7 +101,8 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
         width = max(len(record["checkpoint_costs"]) for record in groups[test])
         lines += [f"## {test}", "",
                   "Cost k: the cost of the plan made at way-point k, from there to the goal; mean ± standard "
-                  "deviation over the runs, infeasible runs (inf) left out of the mean.", "",
+                  "error over the runs, infeasible runs (inf) left out of the mean. On the paper's map the "
+                  "published row follows ours, then ours as a percentage of it.", "",
                   "| case | R | method | runs | feasible | min clearance | " +
                   " | ".join(str(k) for k in range(1, width + 1)) + " |",
                   "|---|---|---|---|---|---|" + "---|" * width]
@@ -119,8 +122,12 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
             if published is not None:
                 lines.append(f"| {case} | {radius_text} | {method} (paper) | | | | " +
                              " | ".join(f"{value:g}" for value in published) + " |")
+                ratios = [mean / value for (mean, _, _), value in zip(summarize_costs(costs), published)]
+                lines.append(f"| {case} | {radius_text} | {method} (ours / paper) | | | | " +
+                             " | ".join(f"{ratio:.0%}" if math.isfinite(ratio) else "inf" for ratio in ratios)
+                             + " |")
         lines.append("")
-    return "\n".join(lines + flown_table(records))
+    return "\n".join(lines + claims_table(records) + flown_table(records) + steps_table(records))
 
 
 def _mean(values) -> float:
@@ -138,10 +145,7 @@ def flown_table(records: list[dict]) -> list[str]:
     flown cost (each segment's threat cost against the threats of its flight) over the flights
     without a collision.
     """
-    rows = defaultdict(list)
-    for record in records:
-        if record.get("planner") is not None:
-            rows[(record.get("test", "runs"), record["case"], record["motion_radius"], record["algorithm"])].append(record)
+    rows = _dynamic_groups(records)
     if not rows:
         return []
     lines = ["## Flown paths", "",
@@ -162,4 +166,84 @@ def flown_table(records: list[dict]) -> list[str]:
         lines.append(f"| {test} | {case} | {radius:g} | {runs[0]['motion_model']} | {runs[0]['planner']} | "
                      f"{METHOD_NAMES.get(algorithm, algorithm)} | {len(runs)} | {collided} | "
                      f"{collisions / segments:.1%} | {clearance:.1f} | {length:.1f} | {cost:.1f} |")
+    return lines + [""]
+
+
+# A flown step shorter than this (grid units, 3-D with z above ground) counts as hovering.
+HOVER_LENGTH = 1.0
+
+
+def _dynamic_groups(records: list[dict]) -> dict:
+    """(test, case, radius, algorithm) -> the dynamic flights' records, in first-seen order."""
+    rows = defaultdict(list)
+    for record in records:
+        if record.get("planner") is not None:
+            rows[(record.get("test", "runs"), record["case"], record["motion_radius"], record["algorithm"])].append(record)
+    return rows
+
+
+def claims_table(records: list[dict]) -> list[str]:
+    """Markdown lines checking the paper's claims on our runs (none without SPSO flights).
+
+    For each test, case and radius flown by SPSO: at how many checkpoints SPSO's mean cost is
+    below PSO's and below GA's (where those ran), and whether SPSO's mean cost never rises from
+    one checkpoint to the next (the checkpoints where it does are listed).
+    """
+    groups = _dynamic_groups(records)
+    means = {key: [mean for mean, _, _ in summarize_costs(np.asarray([r["checkpoint_costs"] for r in runs], float))]
+             for key, runs in groups.items()}
+    lines = []
+    for (test, case, radius, algorithm), spso in means.items():
+        if algorithm != "spso":
+            continue
+        below = []
+        for rival in ("pso", "ga"):
+            other = means.get((test, case, radius, rival))
+            if other is not None:
+                count = sum(ours < theirs for ours, theirs in zip(spso, other))
+                below.append(f"{count}/{len(spso)}")
+            else:
+                below.append("-")
+        rises = [str(k + 2) for k, (a, b) in enumerate(zip(spso, spso[1:])) if b > a]
+        lines.append(f"| {test} | {case} | {radius:g} | {below[0]} | {below[1]} | "
+                     f"{'yes' if not rises else 'no: rises at ' + ', '.join(rises)} |")
+    if not lines:
+        return []
+    return ["## The paper's claims on these runs", "",
+            "Checkpoints where SPSO's mean cost is below PSO's and GA's, and whether SPSO's mean cost never "
+            "rises from one checkpoint to the next.", "",
+            "| test | case | R | SPSO < PSO | SPSO < GA | SPSO non-increasing |",
+            "|---|---|---|---|---|---|", *lines, ""]
+
+
+def steps_table(records: list[dict]) -> list[str]:
+    """Markdown lines on the flown steps and the planners' fallbacks (none without flights).
+
+    One row per test, case, radius and method: the mean number of hovering steps a flight
+    (planned steps shorter than :data:`HOVER_LENGTH`, the final segment excluded), the mean and
+    the longest final segment (flown to the goal without a plan), and how many plans needed a
+    fresh search with a wider window ("wide", "full") or found no finite plan and held position.
+    """
+    from .dynamic import FALLBACKS
+
+    groups = _dynamic_groups(records)
+    if not groups:
+        return []
+    lines = ["## Flown steps and fallbacks", "",
+             f"Hovering: planned steps shorter than {HOVER_LENGTH:g} grid unit, per flight (the final segment "
+             "excluded). Final segment: the one flown to the goal without a plan. Fallbacks: plans that needed "
+             "a fresh search (SPSO: azimuth window +-90 degrees, then +-180) or, with no finite plan, held "
+             "position for one segment.", "",
+             "| test | case | R | method | flights | hovering steps | mean final segment | longest final segment | "
+             + " | ".join(f"{name} fallbacks" for name in FALLBACKS[1:]) + " |",
+             "|---|---|---|---|---|---|---|---|" + "---|" * (len(FALLBACKS) - 1)]
+    for (test, case, radius, algorithm), runs in groups.items():
+        steps = [np.asarray(record["step_lengths"], float) for record in runs]
+        hovering = np.mean([np.sum(step[:-1] < HOVER_LENGTH) for step in steps])
+        final = [step[-1] for step in steps]
+        counts = [sum(code == index for record in runs for code in record["fallbacks"])
+                  for index in range(1, len(FALLBACKS))]
+        lines.append(f"| {test} | {case} | {radius:g} | {METHOD_NAMES.get(algorithm, algorithm)} | {len(runs)} | "
+                     f"{hovering:.2f} | {np.mean(final):.1f} | {np.max(final):.1f} | "
+                     + " | ".join(str(count) for count in counts) + " |")
     return lines + [""]

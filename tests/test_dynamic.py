@@ -5,8 +5,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from spso_jax import OPTIMIZERS, paper_scenario, path_cost, synthetic_terrain
-from spso_jax.dynamic import plan_dynamic, segment_clearance
+import functools
+import math
+
+from spso_jax import OPTIMIZERS, make_scenario, move_threats, paper_scenario, path_cost, synthetic_terrain
+from spso_jax.dynamic import HOLD, START_STREAM, _fallback_ladder, plan_dynamic
+from spso_jax.geometry import segment_clearance
 
 TINY = dict(population=20, iterations=6)
 SHORT = dict(TINY, n_waypoints=5)  # 3 checkpoints: batching does not depend on the count
@@ -32,7 +36,6 @@ def test_checkpoint_protocol(scenario, flight):
         np.testing.assert_array_equal(plans[k, : k + 1], waypoints[: k + 1])  # flown so far
         np.testing.assert_array_equal(plans[k, k + 1], waypoints[k + 1])  # the plan's first node is flown
         np.testing.assert_array_equal(plans[k, -1], scenario.goal)
-    np.testing.assert_array_equal(flight.threat_layouts[0], scenario.threats)  # first plan: unmoved
     assert flight.threat_layouts.shape == (9, 6, 4)
     assert int(flight.evaluations) >= 8 * TINY["population"] * (TINY["iterations"] + 1)
 
@@ -48,17 +51,21 @@ def test_each_checkpoint_cost_is_its_remaining_path_against_the_threats_then(sce
             np.testing.assert_allclose(flight.checkpoint_costs[k], expected, rtol=1e-5)
 
 
-def test_threats_move_within_the_radius_between_checkpoints(flight):
-    step = np.hypot(*np.moveaxis(np.diff(np.asarray(flight.threat_layouts)[..., :2], axis=0), -1, 0))
-    assert np.all(step <= 100.0 + 1e-3) and step.max() > 0
+def test_threats_move_within_the_radius_at_every_way_point_the_first_included(scenario, flight):
+    layouts = np.concatenate([np.asarray(scenario.threats)[None], np.asarray(flight.threat_layouts)])
+    step = np.hypot(*np.moveaxis(np.diff(layouts[..., :2], axis=0), -1, 0))  # (9, K): before plan 1, then after each
+    assert np.all(step <= 100.0 + 1e-3)
+    assert np.all(step.max(axis=1) > 0)  # every move moved some threat, the one before the first plan too
 
 
 def test_clearance_summary(scenario, flight):
     clearance = segment_clearance(flight.waypoints, flight.threat_layouts, scenario.drone_size)
     assert clearance.shape == (9, 6)
     assert float(flight.min_clearance) == pytest.approx(float(clearance.min()))
-    expected = bool(np.isfinite(flight.checkpoint_costs).all() and clearance.min() >= 0)
+    expected = bool(np.isfinite(flight.checkpoint_costs).all() and int(flight.collisions) == 0)
     assert bool(flight.feasible) == expected
+    # every flown segment comes from a finite plan, and the motion keeps the UAV's segment clear
+    assert int(flight.collisions) == 0 and clearance.min() > 0 and bool(flight.feasible)
 
 
 def test_batched_flight_equals_the_single_one(scenario):
@@ -93,3 +100,99 @@ def test_bad_settings(scenario):
         plan_dynamic(jax.random.key(0), scenario, n_waypoints=2)
     with pytest.raises(ValueError, match=r"motion_radius must be in \[0, inf\], got -5"):
         plan_dynamic(jax.random.key(0), scenario, motion_radius=-5.0)
+
+
+# One compiled flight for the protocol checks below: W = 5 (3 checkpoints); the scenario is traced,
+# so every layout of six threats reuses it.
+FLY = dict(population=30, iterations=8, n_waypoints=5)
+
+
+@functools.cache
+def fly(**static):
+    return jax.jit(lambda key, motion_key, radius, scenario: plan_dynamic(
+        key, scenario, motion_radius=radius, motion_key=motion_key, **FLY, **static))
+
+
+def _far_threats(count):
+    """Small threats in the map's north-west corner, out of every path's way."""
+    return [(60.0 + 40.0 * i, 850.0, 100.0, 10.0) for i in range(count)]
+
+
+def test_the_first_plan_sees_the_threats_moved_and_the_old_protocol_does_not(scenario):
+    motion = jax.random.key(7)
+    moved = fly()(jax.random.key(1), motion, 100.0, scenario)
+    expected = move_threats(jax.random.fold_in(motion, START_STREAM), scenario, scenario.start, 100.0)
+    np.testing.assert_allclose(moved.threat_layouts[0], expected, atol=1e-3)
+    assert np.abs(np.asarray(moved.threat_layouts[0] - scenario.threats)).max() > 1.0
+    here = scenario._replace(threats=moved.threat_layouts[0])
+    np.testing.assert_allclose(moved.checkpoint_costs[0], path_cost(moved.plans[0], here), rtol=1e-5)
+    unmoved = fly(motion_at_start=False)(jax.random.key(1), motion, 100.0, scenario)
+    np.testing.assert_array_equal(unmoved.threat_layouts[0], scenario.threats)
+
+
+def _blocked_window():
+    """Threat 1 blocks every step within +-45 degrees of the goal's bearing from the start."""
+    # start (500, 100), goal (500, 800): bearing north; a ray at angle t passes the centre at
+    # 150 sin t < R + D = 121 for every |t| <= 45 degrees, and the last leg to the goal crosses too
+    threats = [(500.0, 250.0, 100.0, 120.0)] + _far_threats(5)
+    return make_scenario(synthetic_terrain(), (500.0, 100.0, 150.0), (500.0, 800.0, 150.0), threats)
+
+
+def _enclosed():
+    """The UAV inside a ring of six touching threats: no path leaves it."""
+    angles = np.arange(6) * np.pi / 3
+    threats = [(500.0 + 120.0 * np.cos(a), 400.0 + 120.0 * np.sin(a), 100.0, 60.0) for a in angles]
+    return make_scenario(synthetic_terrain(), (500.0, 400.0, 150.0), (500.0, 800.0, 150.0), threats)
+
+
+def test_a_blocked_window_falls_back_to_a_wider_one_and_the_flight_stays_clear():
+    blocked = _blocked_window()
+    plain = OPTIMIZERS["spso"](jax.random.key(0), blocked._replace(pinned_nodes=0), n_nodes=3, population=30,
+                               iterations=8)
+    assert np.isinf(plain.best_cost)  # the +-45 degree window has no finite plan
+    flight = fly()(jax.random.key(2), jax.random.key(3), 0.0, blocked)
+    assert int(flight.fallbacks[0]) == 1
+    assert np.isfinite(np.asarray(flight.checkpoint_costs)).all()
+    assert int(flight.collisions) == 0 and bool(flight.feasible)
+    step = np.asarray(flight.waypoints[1] - flight.waypoints[0])
+    assert abs(math.degrees(math.atan2(step[0], step[1]))) > 45.0  # flew outside the narrow window
+    assert int(flight.evaluations) >= 4 * FLY["population"] * (FLY["iterations"] + 1)  # 3 plans + 1 fallback
+
+
+def test_an_enclosed_uav_holds_position_and_reports_what_it_flew():
+    enclosed = _enclosed()
+    flight = fly()(jax.random.key(2), jax.random.key(3), 0.0, enclosed)
+    np.testing.assert_array_equal(np.asarray(flight.fallbacks), [HOLD] * 3)
+    np.testing.assert_array_equal(np.asarray(flight.waypoints[:4]), np.broadcast_to(enclosed.start, (4, 3)))
+    assert np.isinf(np.asarray(flight.checkpoint_costs)).all()
+    # holding is the last resort: the final segment to the goal, flown without a plan, crosses the ring
+    assert int(flight.collisions) == 1 and not bool(flight.feasible)
+    assert int(flight.evaluations) >= 3 * 3 * FLY["population"] * FLY["iterations"]  # every search was made
+
+
+@pytest.mark.parametrize("name", ["pso", "ga"])
+def test_the_cartesian_optimisers_search_again_then_hold(name):
+    ladder = jax.jit(_fallback_ladder(OPTIMIZERS[name], 3, dict(population=10, iterations=3)),
+                     static_argnums=2)
+    enclosed = _enclosed()
+    result, fallback = ladder(jax.random.key(0), enclosed, None)
+    assert int(fallback) == HOLD and np.isinf(float(result.best_cost))
+    assert int(result.evaluations) >= 3 * 10 * 4  # three searches, all counted
+    open_field = enclosed._replace(threats=jnp.asarray(_far_threats(6), enclosed.threats.dtype))
+    result, fallback = ladder(jax.random.key(0), open_field, None)
+    assert int(fallback) == 0 and np.isfinite(float(result.best_cost))
+
+
+def test_a_warm_started_replan_is_never_worse_than_the_previous_remainder(scenario):
+    index = np.arange(FLY["n_waypoints"])[:, None]
+    compared = 0
+    for seed in range(4):  # small moves, so that most remainders stay feasible
+        flight = fly()(jax.random.key(seed), jax.random.key(100 + seed), 20.0, scenario)
+        for k in range(1, FLY["n_waypoints"] - 2):
+            here = scenario._replace(start=flight.waypoints[k], threats=flight.threat_layouts[k], pinned_nodes=k)
+            remainder = jnp.where(index <= k, flight.waypoints[k], flight.plans[k - 1])
+            still = float(path_cost(remainder, here))  # the remainder against the threats as they stand now
+            if np.isfinite(still):
+                assert float(flight.checkpoint_costs[k]) <= still
+                compared += 1
+    assert compared >= 4

@@ -79,7 +79,6 @@ def test_checkpoint_panels_show_each_checkpoints_threats_and_path_parts(scenario
     assert isinstance(fig, Figure)
     assert len(fig.axes) == 8
     assert fig.axes[0].get_subplotspec().get_geometry()[:2] == (2, 4)
-    np.testing.assert_array_equal(flight.threat_layouts[0], scenario.threats)
     for k, ax in enumerate(fig.axes):
         plan, layout = flight.plans[k], flight.threat_layouts[k]
         assert ax.get_title() == f"Checkpoint {k + 1}: cost {flight.checkpoint_costs[k]:.1f}"

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from spso_jax import cost_terms, path_cost, paper_scenario, plan_dynamic, synthetic_terrain
-from spso_jax.dynamic import segment_clearance
 from spso_jax.motion import drift_threats
 from spso_jax.polish import polish
 from spso_jax.paths import decode_spherical, spherical_search_box
@@ -106,13 +105,13 @@ def flights(scenario):
 
 
 def test_predictive_plans_see_the_estimated_motion(scenario, flights):
-    reactive, predictive = flights["reactive"], flights["predictive"]
-    # checkpoint 1 has one observation: no velocity, the same plan as the reactive planner's
-    np.testing.assert_array_equal(predictive.plans[0], reactive.plans[0])
-    layouts = predictive.threat_layouts
-    for k in range(1, predictive.checkpoint_costs.shape[0]):
-        velocities = layouts[k, :, :2] - layouts[k - 1, :, :2]  # the last displacement (window 2)
-        here = scenario._replace(start=predictive.waypoints[k], threats=layouts[k], pinned_nodes=k,
+    predictive = flights["predictive"]
+    # the scenario's own layout is the observation before the first move, so checkpoint 1 already
+    # sees a displacement
+    layouts = jnp.concatenate([scenario.threats[None], predictive.threat_layouts])
+    for k in range(predictive.checkpoint_costs.shape[0]):
+        velocities = layouts[k + 1, :, :2] - layouts[k, :, :2]  # the last displacement (window 2)
+        here = scenario._replace(start=predictive.waypoints[k], threats=layouts[k + 1], pinned_nodes=k,
                                  threat_velocities=velocities)
         plan = predictive.plans[k].at[:k + 1].set(predictive.waypoints[k])  # flown part: pinned on the UAV
         np.testing.assert_allclose(path_cost(plan, here), predictive.checkpoint_costs[k], rtol=1e-5)
@@ -120,10 +119,10 @@ def test_predictive_plans_see_the_estimated_motion(scenario, flights):
 
 def test_flown_summary_counts_collisions_and_costs_each_segment_against_its_threats(scenario, flights):
     for flight in flights.values():
-        clearance = segment_clearance(flight.waypoints, flight.threat_layouts, scenario.drone_size)
-        assert int(flight.collisions) == int(jnp.sum(jnp.any(clearance < 0, axis=1)))
-        j2 = sum(float(cost_terms(flight.waypoints[s:s + 2], scenario._replace(threats=flight.threat_layouts[s]))[1])
-                 for s in range(flight.waypoints.shape[0] - 1))
+        per_segment = [float(cost_terms(flight.waypoints[s:s + 2], scenario._replace(threats=flight.threat_layouts[s]))[1])
+                       for s in range(flight.waypoints.shape[0] - 1)]
+        assert int(flight.collisions) == sum(np.isinf(per_segment))  # the threat cost's own test
+        j2 = sum(per_segment)
         np.testing.assert_allclose(flight.flown_terms[1], j2, rtol=1e-5)
         np.testing.assert_allclose(np.asarray(flight.flown_terms)[[0, 2, 3]], np.asarray(cost_terms(flight.waypoints, scenario))[[0, 2, 3]],
                                    rtol=1e-6)
