@@ -76,7 +76,9 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
     """Algorithm name -> settings: the experiment's list, or the ``algorithm`` group's choice.
 
     Every algorithm gets the top-level ``population`` and ``iterations``; the one chosen in the
-    ``algorithm`` group also gets its ``algorithm.settings``, the others their defaults.
+    ``algorithm`` group also gets its ``algorithm.settings``, the others their defaults. SPSO's
+    ``step_floor`` is the experiment's (``experiment.step_floor``) unless
+    ``algorithm.settings.step_floor`` sets it.
     """
     names = [config.algorithm.name] if config.experiment.algorithms is None else list(config.experiment.algorithms)
     algorithms = {}
@@ -84,6 +86,8 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
         settings = dict(population=int(config.population), iterations=int(config.iterations))
         if name == config.algorithm.name:
             settings.update(OmegaConf.to_container(config.algorithm.settings))
+        if name == "spso" and settings.get("step_floor") is None:
+            settings["step_floor"] = float(config.experiment.step_floor)
         algorithms[str(name)] = settings
     return algorithms
 

@@ -49,6 +49,7 @@ class ExperimentConf:
     name: str = "paper"
     algorithms: Optional[List[str]] = None
     tests: Dict[str, TestConf] = field(default_factory=dict)
+    step_floor: float = 0.0  # SPSO's, where algorithm.settings.step_floor is null
 
 
 @dataclass
@@ -142,6 +143,7 @@ def check_config(config) -> None:
                 check_range(f"{where}.motion_radius", radius, 0.0, math.inf)
     _choices("motion_model", config.motion_model, MOTION_MODELS)
     check_int("prediction_window", config.prediction_window, 2)
+    check_range("experiment.step_floor", config.experiment.step_floor, 0.0, 2.0)
     for radius in config.motion_radius:
         check_range("motion_radius", radius, 0.0, math.inf)
 

@@ -12,4 +12,5 @@ settings:
   update_groups: null              # null: groups of about 10 particles
   polish_steps: 0                  # Adam steps on the best particle after the swarm (0: none)
   polish_learning_rate: 0.001      # in units of each variable's search-box width
-  step_floor: 0.0                  # smallest step r as a fraction of the even spacing (0: the reference's box)
+  step_floor: null                 # smallest step r as a fraction of the even spacing (0: the reference's box);
+                                   # null: the experiment's (experiment.step_floor)
