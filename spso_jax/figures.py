@@ -11,12 +11,15 @@ from . import plotting
 from .scenario import Scenario
 
 
-def mean_cost_figures(records: list[dict], directory: Path) -> list[Path]:
+def mean_cost_figures(records: list[dict], directory: Path, *, on_paper_map: bool = False) -> list[Path]:
     """``mean_costs_TEST.png`` for every dynamic test: mean cost per checkpoint by method.
 
     One panel per weight case, or per motion radius when the test has a single case (both:
-    one panel per case and radius). Static plans are skipped.
+    one panel per case and radius). Static plans are skipped. With ``on_paper_map``, the
+    paper's published means are drawn beside ours where it publishes them for every panel.
     """
+    from .tables import paper_costs
+
     tests = defaultdict(list)
     for record in records:
         if record["motion_radius"] is not None:
@@ -28,8 +31,11 @@ def mean_cost_figures(records: list[dict], directory: Path) -> list[Path]:
         groups = [(c, r) for c in cases for r in radii]
         labels = [f"{c}, R = {r:g}" if len(cases) > 1 and len(radii) > 1 else (c if len(radii) == 1 else f"{r:g}")
                   for c, r in groups]
-        costs = {}
+        costs, published = {}, {}
         for algorithm in dict.fromkeys(r["algorithm"] for r in runs):
+            paper = [paper_costs(test, case, radius, algorithm) for case, radius in groups]
+            if on_paper_map and all(row is not None for row in paper):
+                published[algorithm] = np.asarray(paper, float)
             by_group = [[r["checkpoint_costs"] for r in runs if r["algorithm"] == algorithm
                          and (r["case"], r["motion_radius"]) == group] for group in groups]
             if len({len(g) for g in by_group}) == 1 and by_group[0]:
@@ -37,7 +43,8 @@ def mean_cost_figures(records: list[dict], directory: Path) -> list[Path]:
         if not costs:
             continue
         prefix = "case" if len(radii) == 1 else ("radius" if len(cases) == 1 else "")
-        figure = plotting.plot_mean_costs(costs, labels, title_prefix=prefix)
+        figure = plotting.plot_mean_costs(costs, labels, title_prefix=prefix,
+                                          published={name: published[name] for name in costs if name in published})
         figure.suptitle(f"{test}: mean cost per checkpoint")
         written.append(plotting.save_figure(figure, directory / f"mean_costs_{test}.png"))
     return written
@@ -61,7 +68,11 @@ def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, 
     Returns:
       The files written.
     """
-    written = mean_cost_figures(records, directory)
+    from .tables import CHRISTMAS_HEIGHTS_SHA256
+    from .terrain import heights_sha256
+
+    on_paper_map = heights_sha256(scenario.terrain) == CHRISTMAS_HEIGHTS_SHA256
+    written = mean_cost_figures(records, directory, on_paper_map=on_paper_map)
     tests = list(dict.fromkeys(test for test, _ in examples))
     for test in tests:
         histories = {algorithm: outcome.histories if hasattr(outcome, "histories") else outcome.history

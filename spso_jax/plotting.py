@@ -204,7 +204,8 @@ def plot_convergence(histories: Mapping[str, object]) -> Figure:
 
 
 def plot_mean_costs(
-    costs: Mapping[str, object], group_labels: Sequence, *, title_prefix: str = "case"
+    costs: Mapping[str, object], group_labels: Sequence, *, title_prefix: str = "case",
+    published: Mapping[str, object] | None = None,
 ) -> Figure:
     """Mean cost per checkpoint, with a band of one standard deviation: one panel per group.
 
@@ -218,9 +219,12 @@ def plot_mean_costs(
       costs: method name -> (G, runs, C) checkpoint costs.
       group_labels: G labels; panel g is titled f"{title_prefix} {group_labels[g]}".
       title_prefix: e.g. "case" or "radius".
+      published: method name -> (G, C) published mean costs (the seed paper's), drawn dashed
+        in the method's colour, labelled "NAME (paper)"; methods without them are left out.
 
     Returns:
-      A figure with G axes, each with one line and one band per method.
+      A figure with G axes, each with one line and one band per method (and one dashed line per
+      published method).
     """
     if not costs:
         raise ValueError("costs must name at least one method")
@@ -239,6 +243,10 @@ def plot_mean_costs(
             low, high = mean[g, valid] - std[g, valid], mean[g, valid] + std[g, valid]
             ax.fill_between(checkpoints, low, high, color=colors[name], alpha=0.2, lw=0)
             ax.plot(checkpoints, mean[g, valid], color=colors[name], marker="o", ms=3, label=str(name))
+            if published is not None and name in published:
+                paper = _array(published[name], f"published[{name!r}]", (groups, mean.shape[1]))[g]
+                ax.plot(np.arange(1, paper.size + 1), paper, color=colors[name], ls="--", marker="s", ms=3,
+                        label=f"{name} (paper)", gid="published")
             infinite = arrays[name][g].size - int(count[g].sum())
             if infinite:
                 excluded.append(f"{name} {infinite}/{arrays[name][g].size}")

@@ -226,6 +226,22 @@ def test_mean_costs_exclude_infeasible_runs_without_nan_or_warnings():
         plotting.plot_mean_costs({"spso": costs}, ["only one label"])
 
 
+def test_mean_costs_draw_the_published_means_dashed_beside_ours():
+    costs = np.random.default_rng(1).uniform(200.0, 1000.0, size=(2, 3, 8))
+    paper = np.array([[1032.0, 849.2, 676.6, 562.4, 507.1, 383.9, 343.0, 246.4],
+                      [967.1, 784.4, 665.3, 567.6, 491.9, 411.3, 348.9, 360.0]])
+    fig = plotting.plot_mean_costs({"spso": costs, "pso": costs * 2}, [50, 100], title_prefix="radius",
+                                   published={"spso": paper})
+    for g, ax in enumerate(fig.axes):
+        (line,) = [line for line in ax.lines if line.get_gid() == "published"]  # PSO has none
+        assert line.get_label() == "spso (paper)" and line.get_linestyle() == "--"
+        assert line.get_color() == plotting.METHOD_COLORS["spso"]
+        np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 9))
+        np.testing.assert_array_equal(line.get_ydata(), paper[g])
+    with pytest.raises(ValueError, match="published"):
+        plotting.plot_mean_costs({"spso": costs}, [50, 100], published={"spso": paper[:1]})
+
+
 def test_save_figure_writes_a_non_blank_png_atomically(tmp_path, scenario, flight):
     fig = plotting.plot_checkpoints(flight, scenario)
     target = tmp_path / "figures" / "checkpoints.png"
