@@ -59,6 +59,7 @@ def fake_flight(scenario, checkpoints, costs=None):
         flown_terms=np.zeros(4),
         flown_cost=np.array(0.0),
         evaluations=np.array(1),
+        fallbacks=np.zeros(checkpoints, np.int32),
     )
 
 

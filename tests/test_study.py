@@ -35,8 +35,10 @@ def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):
     motion = jax.random.key(9)
     layouts = [run_study(jax.random.key(i), scenario, optimizer=name, runs=1, motion_key=motion, **TINY).threat_layouts
                for i, name in enumerate(("spso", "ga"))]
-    np.testing.assert_array_equal(layouts[0][0, 0, 0, 0], layouts[1][0, 0, 0, 0])  # the paper's layout
-    # the first move depends on the UAV only through the clearance test; it is mostly the same
+    # the move before the first plan depends on the motion key and the start only: the same for both
+    np.testing.assert_array_equal(layouts[0][0, 0, 0, 0], layouts[1][0, 0, 0, 0])
+    assert np.abs(np.asarray(layouts[0][0, 0, 0, 0] - scenario.threats)).max() > 1.0
+    # the next move depends on the UAV only through the clearance test; it is mostly the same
     same = np.isclose(layouts[0][0, 0, 0, 1], layouts[1][0, 0, 0, 1]).all(axis=-1)
     assert same.mean() >= 0.5
 
