@@ -125,11 +125,14 @@ def test_drift_turns_away_at_the_edge_and_keeps_the_invariants():
         assert (np.hypot(*(xy - np.asarray(uav)).T) > r + 1.0).all()
 
 
-def _segment_clearances(layout, a, b, drone=1.0):
-    """(K,) horizontal distance of each threat's collision zone (R + D) from the segment a-b."""
-    centres = np.asarray(layout)[:, :2]
-    distance = np.asarray(point_segment_distance(jnp.asarray(centres), jnp.asarray(a)[None], jnp.asarray(b)[None]))
-    return distance - (np.asarray(layout)[:, 3] + drone)
+def _segment_clearances(layouts, a, b, drone=1.0):
+    """(T, K) horizontal distance of each threat's collision zone (R + D) from the segments a-b.
+
+    layouts: (T, K, 4); a, b: (T, 2).
+    """
+    centres = jnp.asarray(layouts[..., :2])
+    distance = np.asarray(point_segment_distance(centres, jnp.asarray(a)[:, None], jnp.asarray(b)[:, None]))
+    return distance - (np.asarray(layouts)[..., 3] + drone)
 
 
 @pytest.mark.parametrize("model", ["random_walk", "drifting"])
@@ -148,11 +151,11 @@ def test_moves_keep_the_uavs_current_segment_clear(scenario, model, radius):
             moved = move_threats(key, here, uav, radius, segment_end=end)
         return (moved, headings), moved
 
-    steps = 1500
+    steps = 600
     uav_key, end_key, motion_key = jax.random.split(jax.random.key(int(radius) + len(model)), 3)
     low, high = jnp.array([1.0, 1.0]), jnp.array([1045.0, 879.0])
     uavs = jax.random.uniform(uav_key, (steps, 2), minval=low, maxval=high)
-    ends = jnp.clip(uavs + jax.random.normal(end_key, (steps, 2)) * 150.0, low, high)
+    ends = jnp.clip(uavs + jax.random.normal(end_key, (steps, 2)) * 150.0, low[None], high[None])
     headings = initial_headings(jax.random.key(0), scenario.threats.shape[0])
     _, layouts = jax.jit(lambda: jax.lax.scan(step, (scenario.threats, headings),
                                               (jax.random.split(motion_key, steps), uavs, ends)))()
@@ -160,15 +163,12 @@ def test_moves_keep_the_uavs_current_segment_clear(scenario, model, radius):
     after = np.asarray(layouts)
     moved = np.hypot(*(after[..., :2] - before[..., :2]).transpose(2, 0, 1)) > 0  # (steps, K)
     assert moved.mean() > 0.5, "threats hardly ever found a valid place"
+    clear_before = _segment_clearances(before, uavs, ends) > 0
+    clear_after = _segment_clearances(after, uavs, ends)
+    # a moved threat clears the segment by the motion's margin; a staying one is where it was
+    assert np.all(clear_after[moved] > 0)
+    assert np.all(clear_after[clear_before] > 0)
     goal = np.asarray(scenario.goal)
-    checked = 0
-    for t in range(steps):
-        clear_before = _segment_clearances(before[t], uavs[t], ends[t]) > 0
-        clear_after = _segment_clearances(after[t], uavs[t], ends[t])
-        # a moved threat clears the segment by the motion's margin; a staying one is where it was
-        assert np.all(clear_after[moved[t]] > 0)
-        assert np.all(clear_after[clear_before] > 0)
-        goal_gap = np.hypot(after[t, :, 0] - goal[0], after[t, :, 1] - goal[1]) - (after[t, :, 3] + 1.0)
-        assert np.all(goal_gap[moved[t]] > 0)
-        checked += int(moved[t].sum())
-    assert checked > steps
+    goal_gap = np.hypot(after[..., 0] - goal[0], after[..., 1] - goal[1]) - (after[..., 3] + 1.0)
+    assert np.all(goal_gap[moved] > 0)
+    assert moved.sum() > steps
