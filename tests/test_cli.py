@@ -233,6 +233,8 @@ def test_algorithm_configs_hold_the_library_defaults(name):
         config = compose(config_name="config", overrides=[f"algorithm={name}"])
     defaults = {p.name: p.default for p in inspect.signature(OPTIMIZERS[name]).parameters.values()}
     for setting, value in config.algorithm.settings.items():
+        if (name, setting, value) == ("spso", "step_floor", None):
+            continue  # null: the experiment's floor (experiment.step_floor), see test_experiment_settings.py
         assert defaults[setting] == pytest.approx(value) if isinstance(value, float) else defaults[setting] == value
 
 
