@@ -79,8 +79,9 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
                                                                 "test": "fixed_motion"}
     timing = document["timing"]
     assert timing["evaluations"] > 0 and timing["compile_s"] > 0 and timing["run_s"] > 0
-    # every plan costs P x (T + initial draws) evaluations; 10 unique flights x 8 plans per algorithm
-    assert timing["evaluations"] >= 3 * 10 * 8 * 8 * 3 and timing["evaluations"] % 8 == 0
+    # every plan costs P x (T + initial draws) evaluations and one for the warm start's known path
+    # (10 unique flights x 8 plans per algorithm), fallback searches more
+    assert timing["evaluations"] >= 3 * 10 * 8 * (8 * 3 + 1)
     tables = (tmp_path / "tables.md").read_text()
     for test in PAPER_TESTS:
         assert f"## {test}" in tables
