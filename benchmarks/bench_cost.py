@@ -14,9 +14,8 @@ from pathlib import Path
 
 import jax
 
-from spso_jax import decode_spherical, load_geotiff, paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
+from spso_jax import decode_spherical, open_terrain, paper_scenario, path_cost, spherical_search_box, spso
 
-SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 
 
 def timed(function, *args, repeats: int):
@@ -35,11 +34,12 @@ def timed(function, *args, repeats: int):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default=str(SHARED_MAP), help="GeoTIFF; synthetic if absent")
+    parser.add_argument("--terrain", default="christmas",
+                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json", default=None, help="write the results here as JSON")
     args = parser.parse_args()
-    terrain = load_geotiff(args.terrain) if Path(args.terrain).is_file() else synthetic_terrain()
+    terrain = open_terrain(args.terrain)
     scenario = paper_scenario(terrain, "reference")
     n_nodes = 10
     box = spherical_search_box(scenario, n_nodes)

@@ -20,10 +20,9 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from spso_jax import load_geotiff, paper_scenario, synthetic_terrain
+from spso_jax import open_terrain, paper_scenario
 from spso_jax.study import compile_flights
 
-SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
@@ -57,12 +56,13 @@ def main() -> None:
     parser.add_argument("--population", type=int, default=500)
     parser.add_argument("--iterations", type=int, default=None, help="default 200 (20 with --quick)")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--terrain", default=str(SHARED_MAP), help="GeoTIFF; synthetic if absent")
+    parser.add_argument("--terrain", default="christmas",
+                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
     parser.add_argument("--json", default=None, help="write the results here instead of benchmarks/results/")
     parser.add_argument("--figure", default=None, help="draw the scaling curve into this PNG")
     args = parser.parse_args()
     iterations = args.iterations or (20 if args.quick else 200)
-    terrain = load_geotiff(args.terrain) if Path(args.terrain).is_file() else synthetic_terrain()
+    terrain = open_terrain(args.terrain)
     scenario = paper_scenario(terrain, "base")
     device = jax.devices()[0]
     environment = (f"jax {jax.__version__}, {device.platform} ({device.device_kind}), "

@@ -14,23 +14,23 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from spso_jax import load_geotiff, paper_scenario, synthetic_terrain
+from spso_jax import open_terrain, paper_scenario
 from spso_jax.experiment import CheckpointProgress
 from spso_jax.study import compile_flights
 
-SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default=str(SHARED_MAP), help="GeoTIFF; synthetic if absent")
+    parser.add_argument("--terrain", default="christmas",
+                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
     parser.add_argument("--runs", type=int, default=30)
     parser.add_argument("--population", type=int, default=500)
     parser.add_argument("--iterations", type=int, default=50)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", default=None, help="write the results here as JSON")
     args = parser.parse_args()
-    terrain = load_geotiff(args.terrain) if Path(args.terrain).is_file() else synthetic_terrain()
+    terrain = open_terrain(args.terrain)
     scenario = paper_scenario(terrain, "base")
     keys = jax.random.split(jax.random.key(0), args.runs)
     motion = jax.random.split(jax.random.key(1), args.runs)

@@ -20,9 +20,8 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from spso_jax import load_geotiff, paper_scenario, study, synthetic_terrain
+from spso_jax import open_terrain, paper_scenario, study
 
-SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 
 
 def measure(scenario, optimizer: str, runs: int, iterations: int, repeats: int) -> list[dict]:
@@ -58,10 +57,11 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=30)
     parser.add_argument("--iterations", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=6)
-    parser.add_argument("--terrain", default=str(SHARED_MAP), help="GeoTIFF; synthetic if absent")
+    parser.add_argument("--terrain", default="christmas",
+                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
     parser.add_argument("--json", default=None, help="write the rows here")
     args = parser.parse_args()
-    terrain = load_geotiff(args.terrain) if Path(args.terrain).is_file() else synthetic_terrain()
+    terrain = open_terrain(args.terrain)
     scenario = paper_scenario(terrain)
     rows = [row for name in args.optimizers for row in measure(scenario, name, args.runs, args.iterations,
                                                                args.repeats)]

@@ -16,19 +16,19 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from spso_jax import OPTIMIZERS, load_geotiff, paper_scenario
+from spso_jax import OPTIMIZERS, open_terrain, paper_scenario
 
-SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default=str(SHARED_MAP))
+    parser.add_argument("--terrain", default="christmas",
+                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--case", default="base")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    scenario = paper_scenario(load_geotiff(args.terrain), args.case)
+    scenario = paper_scenario(open_terrain(args.terrain), args.case)
     keys = jax.random.split(jax.random.key(0), args.seeds)
     settings = dict(n_nodes=8, population=500, iterations=200)
     report = {}

@@ -44,7 +44,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from spso_jax import decode_spherical, load_geotiff, paper_scenario, path_cost, spherical_search_box
+from spso_jax import decode_spherical, open_terrain, paper_scenario, path_cost, spherical_search_box
 from spso_jax.study import compile_flights, compile_plans
 from spso_jax.swarm import default_update_groups
 
@@ -53,7 +53,6 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests"))
 import numpy_spso  # noqa: E402
 
-SHARED_MAP = HERE.parent / ".." / "shared" / "ChrismasTerrain.tif"
 DEFAULT_JSON = HERE / "results" / "compare_peers.json"
 N_NODES = 8
 METHODS = ("ours_spso", "ours_spso_sync", "ours_dpp", "numpy_spso", "loop_reference", "evosax_pso", "pyswarms_gbest")
@@ -335,7 +334,8 @@ def fmt(value, spec):
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default=str(SHARED_MAP), help="GeoTIFF of the map (the Christmas map)")
+    parser.add_argument("--terrain", default="christmas",
+                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
     parser.add_argument("--case", default="base", help="weight case of paper_scenario")
     parser.add_argument("--population", type=int, default=500)
     parser.add_argument("--iterations", type=int, default=50)
@@ -348,7 +348,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--only", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run")
     parser.add_argument("--json", default=str(DEFAULT_JSON), help="write the results here ('' for none)")
     args = parser.parse_args(argv)
-    scenario = paper_scenario(load_geotiff(args.terrain), args.case)
+    scenario = paper_scenario(open_terrain(args.terrain), args.case)
     ctx = Context(args, scenario)
 
     device = jax.devices()[0]

@@ -26,8 +26,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from spso_jax import christmas_terrain
+
 ROOT = Path(__file__).resolve().parent.parent
-CHRISTMAS = ROOT.parent / "shared" / "ChrismasTerrain.tif"
 
 
 def import_revision(revision: str, folder: Path):
@@ -43,7 +44,8 @@ def import_revision(revision: str, folder: Path):
 def compiled_batch(package, args):
     """(run, arguments, compile seconds) of the batch on the paper's map, base weights."""
     study = importlib.import_module(package.__name__ + ".study")
-    scenario = package.paper_scenario(package.load_geotiff(CHRISTMAS))
+    # the paper's map from the current package: older revisions may not ship it
+    scenario = package.paper_scenario(package.Terrain(jnp.asarray(christmas_terrain().heights)))
     keys = jax.random.split(jax.random.key(0), args.runs)
     weights = jnp.tile(scenario.weights[None], (args.runs, 1))
     started = time.perf_counter()

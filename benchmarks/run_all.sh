@@ -14,5 +14,5 @@ XLA_FLAGS=--xla_force_host_platform_device_count=2 \
   python benchmarks/bench_dynamic.py --runs 30 --iterations 20 --json "$out/bench_dynamic_2_devices.json"
 python benchmarks/bench_progress.py --json "$out/bench_progress.json"
 python benchmarks/compare_peers.py --json "$out/compare_peers.json"
-SPSO_JAX_CACHE="$(mktemp -d)" /usr/bin/time -f "spso-jax experiment=paper: %e s wall" spso-jax terrain=file \
-  terrain.path=../shared/ChrismasTerrain.tif hydra.run.dir="$out/paper"
+SPSO_JAX_CACHE="$(mktemp -d)" /usr/bin/time -f "spso-jax experiment=paper: %e s wall" spso-jax terrain=christmas \
+  hydra.run.dir="$out/paper"

@@ -14,9 +14,8 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from spso_jax import load_geotiff, paper_scenario, spso
+from spso_jax import open_terrain, paper_scenario, spso
 
-SHARED_MAP = Path(__file__).resolve().parents[1] / ".." / "shared" / "ChrismasTerrain.tif"
 SETTINGS = dict(n_nodes=10, population=500, iterations=200)
 
 
@@ -31,11 +30,12 @@ def plans(scenario, keys, **settings):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default=str(SHARED_MAP))
+    parser.add_argument("--terrain", default="christmas",
+                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
     parser.add_argument("--seeds", type=int, default=100, help="seeds of the update comparison")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    terrain = load_geotiff(args.terrain)
+    terrain = open_terrain(args.terrain)
     report = {}
     print("10 seeds (jax.random.split(jax.random.key(0), 10)), 10 free nodes, 500 x 200, one vmapped call\n")
     print("| weights | mean F | std | best | worst | mean J1 | mean J2 | mean J3 | mean J4 | wall s |")

@@ -2,7 +2,7 @@
 # A bare `spso-jax` runs `experiment=paper`; see configs/experiment/ for the others.
 defaults:
   - config_schema     # the typed schema (spso_jax/config.py): unknown keys and wrong types fail at once
-  - terrain: synthetic
+  - terrain: christmas   # the paper's map, packaged; terrain=synthetic for quick runs
   - case: base
   - algorithm: spso
   - _self_

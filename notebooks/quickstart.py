@@ -57,8 +57,9 @@ if os.environ.get("SPSO_JAX_QUICK") == "1":  # smoke-test budgets
 # ## 1. Terrain and scenario
 #
 # A terrain is a grid of ground heights in metres; x runs along columns and y along rows, in
-# grid cells numbered from 1. `synthetic_terrain()` is a procedural map of the same size and
-# height range as the paper's, built into the package, so this notebook needs no download.
+# grid cells numbered from 1. `christmas_terrain()` is the paper's map, packaged with spso_jax,
+# so this notebook needs no download; `synthetic_terrain()` is a procedural map of the same size
+# and height range, and `load_geotiff(path)` reads a GeoTIFF of your own.
 #
 # `paper_scenario` places the paper's start, goal and six threats on it, with one of the
 # paper's weight cases. `"base"` weighs length 1, threats 5, altitude 10 and smoothness 1.
@@ -73,12 +74,11 @@ import jax.numpy as jnp
 import numpy as np
 from matplotlib.figure import Figure
 
-from spso_jax import (WEIGHT_CASES, load_geotiff, paper_scenario, plan_dynamic, run_study, spso,
-                      synthetic_terrain)
+from spso_jax import (WEIGHT_CASES, christmas_terrain, load_geotiff, paper_scenario, plan_dynamic,
+                      run_study, spso, synthetic_terrain)
 from spso_jax.plotting import plot_checkpoints, plot_convergence, plot_flight_3d, plot_mean_costs
 
-# the paper's map instead: terrain = load_geotiff("../../shared/ChrismasTerrain.tif")
-terrain = synthetic_terrain()
+terrain = christmas_terrain()  # or synthetic_terrain(), or load_geotiff("my_dem.tif")
 scenario = paper_scenario(terrain, "base")
 
 print("terrain:", terrain.heights.shape, "cells, heights", float(terrain.heights.min()), "to",

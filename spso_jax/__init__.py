@@ -1,5 +1,30 @@
 """spso_jax: spherical-vector particle swarm UAV path planning in JAX."""
 
+import sys as _sys
+
+_INSTALL_COMMAND = 'python -m pip install -e ".[test]"'
+
+
+def _require_installed() -> None:
+    """``python -m spso_jax`` in a checkout that is not installed: one line saying what to run, exit 2."""
+    import importlib.metadata
+    import importlib.util
+
+    missing = [name for name in ("jax", "hydra", "omegaconf", "tifffile", "matplotlib")
+               if importlib.util.find_spec(name) is None]
+    try:
+        importlib.metadata.distribution("spso_jax")
+    except importlib.metadata.PackageNotFoundError:
+        missing.insert(0, "spso_jax")
+    if missing:
+        print(f"spso-jax: error: not installed ({', '.join(missing)} missing): run {_INSTALL_COMMAND} in the "
+              f"checkout first", file=_sys.stderr)
+        raise SystemExit(2)
+
+
+if _sys.argv[:1] == ["-m"]:  # python -m spso_jax[.report]: the package is being located, not yet imported
+    _require_installed()
+
 from .cost import cost_terms as cost_terms
 from .cost import path_cost as path_cost
 from .cost import weighted_cost as weighted_cost
@@ -26,8 +51,9 @@ from .study import run_flights as run_flights
 from .study import run_plans as run_plans
 from .study import run_study as run_study
 from .terrain import Terrain as Terrain
-from .terrain import fetch_christmas as fetch_christmas
+from .terrain import christmas_terrain as christmas_terrain
 from .terrain import load_geotiff as load_geotiff
+from .terrain import open_terrain as open_terrain
 from .terrain import synthetic_terrain as synthetic_terrain
 from .terrain import terrain_from_array as terrain_from_array
 

@@ -24,16 +24,16 @@ def load_terrain(terrain_config):
     """The terrain a config names and where it came from.
 
     Returns:
-      ``(terrain, path)``: the :class:`~spso_jax.Terrain` and the file it was read from (None for
-      the synthetic map).
+      ``(terrain, path)``: the :class:`~spso_jax.Terrain` and the file it was read from (the
+      packaged data file for the paper's map, None for the synthetic map).
     """
-    from .terrain import CHRISTMAS_FILE, default_cache_dir, fetch_christmas, load_geotiff, synthetic_terrain
+    from .terrain import christmas_path, christmas_terrain, load_geotiff, synthetic_terrain
 
     source = terrain_config.source
     if source == "synthetic":
         return synthetic_terrain(seed=int(terrain_config.seed or 0)), None
     if source == "christmas":
-        return fetch_christmas(), str(default_cache_dir() / CHRISTMAS_FILE)
+        return christmas_terrain(), str(christmas_path())
     if source == "file":
         path = hydra.utils.to_absolute_path(str(terrain_config.path))
         return load_geotiff(path), path

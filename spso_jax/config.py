@@ -17,7 +17,7 @@ TEST_KINDS = ("plan", "dynamic")
 
 @dataclass
 class TerrainConf:
-    source: str = "synthetic"
+    source: str = "christmas"
     seed: Optional[int] = 0
     path: Optional[str] = None
 

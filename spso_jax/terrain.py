@@ -1,22 +1,24 @@
-"""Terrain: ground-height grids from GeoTIFF files, a synthetic default, and the paper's map."""
+"""Terrain: ground-height grids from GeoTIFF files, a synthetic map, and the paper's packaged map."""
 
 from __future__ import annotations
 
 import hashlib
+import importlib.resources
 import logging
+import lzma
 import math
 import os
 from pathlib import Path
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-CHRISTMAS_URL = "https://raw.githubusercontent.com/duongpm/SPSO/main/ChrismasTerrain.tif"
 GDAL_NODATA_TAG = 42113  # ASCII tag holding the raster's nodata value
-CHRISTMAS_FILE = "ChrismasTerrain.tif"
-CHRISTMAS_SHA256 = "481f16efbea8270a6d609ad5dc147063e8acbd88482ea0bc36d99b1e99bda197"
+# The paper's map inside the package: the reference program's ChrismasTerrain.tif heights, encoded
+# by encode_heights (licence beside it in spso_jax/data/).
+CHRISTMAS_DATA = "ChrismasTerrain.heights.xz"
 CHRISTMAS_SHAPE = (879, 1045)
 # sha256 of the Christmas map's float32 heights array (C order), whatever file it was read from.
 CHRISTMAS_HEIGHTS_SHA256 = "355009b36b4d86aa91b07d8daff54d822e7e4e4c1bdc88aeed8e1a9699092936"
@@ -153,49 +155,110 @@ def synthetic_terrain(seed: int = 0, shape: tuple[int, int] = CHRISTMAS_SHAPE) -
 
 
 def default_cache_dir() -> Path:
-    """Folder for downloaded maps: ``$SPSO_JAX_CACHE`` or the user's cache folder."""
-    import pooch
+    """The user's cache folder of spso_jax (JAX's compilation cache goes under it).
 
-    return Path(os.environ.get("SPSO_JAX_CACHE") or pooch.os_cache("spso_jax"))
+    ``$SPSO_JAX_CACHE`` when set, else ``$XDG_CACHE_HOME/spso_jax``, else ``~/.cache/spso_jax``.
+    """
+    if os.environ.get("SPSO_JAX_CACHE"):
+        return Path(os.environ["SPSO_JAX_CACHE"])
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "spso_jax"
 
 
-def fetch_christmas(
-    cache_dir: str | os.PathLike | None = None, *, downloader: Callable | None = None
-) -> Terrain:
-    """Downloads the paper's Christmas map once, caches it and checks its sha256.
+_HEIGHTS_MAGIC = b"SPSOHGT1"  # format tag of encode_heights, followed by H and W as little-endian uint32
 
-    A cached file whose checksum does not match is downloaded again (pooch), never used.
+
+def encode_heights(heights) -> bytes:
+    """Losslessly compresses a float32 height grid (the format of the packaged map).
+
+    The float32 bit patterns, read as little-endian uint32, are differenced down the columns
+    (row r minus row r - 1, modulo 2**32; row 0 kept), their bytes split into four planes (byte
+    0 of every cell, then byte 1, ...), and the tag, H, W and the planes compressed with xz.
+    :func:`decode_heights` restores the same bits.
 
     Args:
-      cache_dir: cache folder; default :func:`default_cache_dir`.
-      downloader: a pooch downloader ``(url, output_file, pooch) -> None``; default HTTP.
+      heights: (H, W) float32 array-like.
 
     Returns:
-      The 879 x 1045 :class:`Terrain`.
+      The encoded bytes.
+    """
+    array = np.asarray(heights)
+    if array.ndim != 2 or array.dtype != np.float32:
+        raise ValueError(f"heights must be a 2-D float32 grid, got {array.ndim}-D {array.dtype}")
+    bits = np.ascontiguousarray(array, dtype="<f4").view("<u4")
+    delta = bits.copy()
+    delta[1:] -= bits[:-1]
+    planes = delta.view(np.uint8).reshape(-1, 4).T.tobytes()
+    header = _HEIGHTS_MAGIC + np.asarray(array.shape, "<u4").tobytes()
+    return lzma.compress(header + planes, preset=9 | lzma.PRESET_EXTREME)
+
+
+def decode_heights(data: bytes) -> np.ndarray:
+    """The (H, W) float32 height grid of :func:`encode_heights`'s bytes, bit for bit.
 
     Raises:
-      OSError: the map could not be downloaded (offline); the message says how to pass a local
-        copy instead.
+      ValueError: the bytes are not in that format, or truncated.
     """
-    import pooch
-
-    folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     try:
-        path = pooch.retrieve(
-            CHRISTMAS_URL,
-            known_hash=f"sha256:{CHRISTMAS_SHA256}",
-            fname=CHRISTMAS_FILE,
-            path=folder,
-            downloader=downloader,
-            progressbar=False,
-        )
-    except Exception as error:
-        raise OSError(
-            f"could not download the Christmas map from {CHRISTMAS_URL} ({type(error).__name__}: "
-            f"{error}). Offline? Pass a local copy instead: load_geotiff(PATH), or on the command "
-            f"line terrain=file terrain.path=PATH"
-        ) from None
-    return load_geotiff(path)
+        raw = lzma.decompress(data)
+    except lzma.LZMAError as error:
+        raise ValueError(f"height data is not xz-compressed: {error}") from None
+    tag = len(_HEIGHTS_MAGIC)
+    if raw[:tag] != _HEIGHTS_MAGIC or len(raw) < tag + 8:
+        raise ValueError("height data lacks the spso_jax heights tag")
+    height, width = (int(n) for n in np.frombuffer(raw, "<u4", count=2, offset=tag))
+    planes = np.frombuffer(raw, np.uint8, offset=tag + 8)
+    if planes.size != 4 * height * width:
+        raise ValueError(f"height data holds {planes.size} bytes, expected {4 * height * width} for {height} x {width}")
+    delta = np.ascontiguousarray(planes.reshape(4, -1).T).view("<u4").reshape(height, width)
+    bits = np.cumsum(delta, axis=0, dtype=np.uint32)  # wraps modulo 2**32, undoing the differences
+    return bits.astype("<u4", copy=False).view("<f4").astype(np.float32, copy=False)
+
+
+def christmas_path() -> Path:
+    """Path of the packaged Christmas map's data file (inside the installed package)."""
+    return Path(str(importlib.resources.files("spso_jax") / "data" / CHRISTMAS_DATA))
+
+
+def christmas_terrain() -> Terrain:
+    """The paper's Christmas map, read from the package: no network, no file of your own.
+
+    The heights are bit for bit those the reference program reads from its ChrismasTerrain.tif
+    (what ``load_geotiff`` returns for that file; checked against
+    :data:`CHRISTMAS_HEIGHTS_SHA256` on every load).
+
+    Returns:
+      The 879 x 1045 :class:`Terrain`, float32 metres from about 48.9 to 296.0; x and y are
+      1-based column and row numbers (5 m cells in the original, grid units here as there).
+
+    Raises:
+      OSError: the packaged file is missing or damaged (reinstall the package).
+    """
+    path = christmas_path()
+    try:
+        heights = decode_heights(path.read_bytes())
+    except (OSError, ValueError) as error:
+        raise OSError(f"the packaged Christmas map {path} is unreadable ({error}); reinstall spso_jax") from None
+    digest = hashlib.sha256(heights.tobytes()).hexdigest()
+    if heights.shape != CHRISTMAS_SHAPE or digest != CHRISTMAS_HEIGHTS_SHA256:
+        raise OSError(f"the packaged Christmas map {path} does not match its checksum; reinstall spso_jax")
+    return Terrain(heights=jnp.asarray(heights))
+
+
+def open_terrain(source: str | os.PathLike) -> Terrain:
+    """A map by name: ``"christmas"`` (the packaged paper map), ``"synthetic"`` or a GeoTIFF path.
+
+    Returns:
+      The :class:`Terrain` (float32 metres; see :func:`christmas_terrain`,
+      :func:`synthetic_terrain` with seed 0, :func:`load_geotiff`).
+
+    Raises:
+      FileNotFoundError, ValueError: as :func:`load_geotiff` for a path.
+    """
+    if str(source) == "christmas":
+        return christmas_terrain()
+    if str(source) == "synthetic":
+        return synthetic_terrain()
+    return load_geotiff(source)
 
 
 def matlab_round(values: jax.Array) -> jax.Array:

@@ -1,21 +1,71 @@
-"""Terrain loading, the synthetic default, the cached download and the ground lookup."""
+"""Terrain loading, the synthetic map, the packaged paper map and the ground lookup."""
 
-import shutil
+import hashlib
+import lzma
+import socket
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
 import tifffile
 
-from spso_jax import Terrain, fetch_christmas, load_geotiff, synthetic_terrain, terrain_from_array
-from spso_jax.terrain import CHRISTMAS_SHAPE, ground_height
-from conftest import CHRISTMAS_PATH
+import spso_jax.terrain
+from spso_jax import Terrain, christmas_terrain, load_geotiff, synthetic_terrain, terrain_from_array
+from spso_jax.terrain import (CHRISTMAS_HEIGHTS_SHA256, CHRISTMAS_SHAPE, christmas_path, decode_heights,
+                              encode_heights, ground_height, heights_sha256)
 
 
-def test_christmas_file_loads_as_the_reference_reads_it(christmas):
+def test_packaged_christmas_heights_are_the_reference_map_bit_for_bit(christmas):
     heights = np.asarray(christmas.heights)
     assert heights.shape == CHRISTMAS_SHAPE and heights.dtype == np.float32
+    # sha256 of the float32 heights load_geotiff reads from the reference's ChrismasTerrain.tif
+    assert hashlib.sha256(np.ascontiguousarray(heights).tobytes()).hexdigest() == CHRISTMAS_HEIGHTS_SHA256
+    assert heights_sha256(christmas) == CHRISTMAS_HEIGHTS_SHA256
     np.testing.assert_allclose([heights.min(), heights.max()], [48.924694, 296.0362], rtol=1e-6)
+
+
+def test_packaged_map_is_small_licensed_and_read_without_network(monkeypatch):
+    path = christmas_path()
+    assert path.is_file() and path.stat().st_size < 6_000_000
+    licence = (path.parent / "ChrismasTerrain.LICENSE.txt").read_text()
+    assert "Manh Duong Phung" in licence and "Redistribution and use in source and binary forms" in licence
+
+    def no_network(*args, **kwargs):
+        raise OSError("network access attempted")
+
+    monkeypatch.setattr(socket, "socket", no_network)
+    monkeypatch.setattr(socket, "create_connection", no_network)
+    assert christmas_terrain().heights.shape == CHRISTMAS_SHAPE
+
+
+def test_damaged_packaged_map_says_to_reinstall(tmp_path, monkeypatch):
+    damaged = tmp_path / "map.xz"
+    monkeypatch.setattr(spso_jax.terrain, "christmas_path", lambda: damaged)
+    for content in (b"", b"not xz", encode_heights(np.zeros(CHRISTMAS_SHAPE, np.float32))):
+        damaged.write_bytes(content)
+        with pytest.raises(OSError, match="reinstall spso_jax"):
+            christmas_terrain()
+    damaged.unlink()
+    with pytest.raises(OSError, match="reinstall spso_jax"):
+        christmas_terrain()
+
+
+def test_height_encoding_round_trips_every_bit_pattern():
+    rng = np.random.default_rng(0)
+    # arbitrary bit patterns (NaNs, infinities, subnormals, negative zero) must come back unchanged
+    bits = rng.integers(0, 2**32, size=(7, 5), dtype=np.uint64).astype(np.uint32)
+    bits[0, :3] = [0x80000000, 0x7F800001, 0x00000001]
+    grid = bits.view(np.float32)
+    back = decode_heights(encode_heights(grid))
+    assert back.dtype == np.float32 and back.shape == (7, 5)
+    np.testing.assert_array_equal(back.view(np.uint32), bits)
+    with pytest.raises(ValueError, match="2-D float32"):
+        encode_heights(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="heights tag"):
+        decode_heights(lzma.compress(b"something else"))
+    raw = lzma.decompress(encode_heights(grid[:3]))
+    with pytest.raises(ValueError, match="holds 59 bytes, expected 60 for 3 x 5"):
+        decode_heights(lzma.compress(raw[:-1]))
 
 
 def test_negative_heights_are_set_to_zero(tmp_path):
@@ -70,25 +120,3 @@ def test_ground_lookup_uses_matlab_rounding_on_the_one_based_grid():
     y = jnp.array([1.0, 1.0, 2.5, 3.0, 1.5])
     expected = [heights[0, 0], heights[0, 1], heights[2, 2], heights[2, 3], heights[1, 0]]
     np.testing.assert_array_equal(ground_height(terrain, x, y), np.asarray(expected))
-
-
-def _copy_from_shared(url, output_file, pooch):
-    shutil.copyfile(CHRISTMAS_PATH, output_file)
-
-
-def test_fetch_christmas_caches_and_checks_the_hash(tmp_path):
-    if not CHRISTMAS_PATH.is_file():
-        pytest.skip("the shared Christmas map is absent")
-    terrain = fetch_christmas(tmp_path, downloader=_copy_from_shared)
-    assert terrain.heights.shape == CHRISTMAS_SHAPE
-
-    def offline(url, output_file, pooch):
-        raise ConnectionError("no network")
-
-    # cached with the right hash: no download is attempted
-    assert fetch_christmas(tmp_path, downloader=offline).heights.shape == CHRISTMAS_SHAPE
-    # a corrupted cache is not used: it is fetched again, and offline that fails clearly
-    (tmp_path / "ChrismasTerrain.tif").write_bytes(b"corrupt")
-    with pytest.raises(OSError, match="terrain=file terrain.path=PATH"):
-        fetch_christmas(tmp_path, downloader=offline)
-    assert fetch_christmas(tmp_path, downloader=_copy_from_shared).heights.shape == CHRISTMAS_SHAPE

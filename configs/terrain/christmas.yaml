@@ -1,4 +1,4 @@
-# The paper's Christmas map, downloaded once and cached (sha256 checked).
+# The paper's Christmas map (879 x 1045), packaged with spso_jax: the main job's default, no network.
 source: christmas
 seed: null
 path: null
