@@ -1,31 +1,50 @@
-"""Shared fixtures: the paper's map from ../shared and the reference cost cases."""
+"""Shared fixtures (the paper's packaged map, the reference cost cases), the skip policy, and
+quicker XLA compilation for the tests."""
 
 import csv
+import os
 from pathlib import Path
 
-import jax
-import numpy as np
-import pytest
+# Nearly all of the tests' time is XLA compiling small programs: less LLVM optimisation of the CPU
+# code compiles them about a third faster and computes the same thing. Set before JAX starts its
+# backend, and inherited by the command lines the tests start; the caller's XLA_FLAGS come last,
+# so they win. The README's main job (also in .ci/run) and the benchmarks keep the default.
+FAST_COMPILE = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
+os.environ["XLA_FLAGS"] = " ".join(filter(None, [FAST_COMPILE, os.environ.get("XLA_FLAGS")]))
+
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from skip_policy import pytest_make_collect_report, pytest_runtest_makereport  # noqa: F401  (hooks)
+
+pytest_plugins = ["pytester"]  # tests/test_skip_policy.py runs the policy in an inner session
 
 jax.config.update("jax_numpy_rank_promotion", "raise")
 
-SHARED = Path(__file__).resolve().parents[1] / ".." / "shared"
-CHRISTMAS_PATH = SHARED / "ChrismasTerrain.tif"
-REFERENCE_CSV = SHARED / "reference" / "cost_cases.csv"
+DATA = Path(__file__).resolve().parent / "data"
+REFERENCE_CSV = DATA / "cost_cases.csv"  # see data/README.md
+
+# One small budget and scenario for the optimiser tests (test_optimizers, test_spso, test_polish):
+# an optimiser compiled for them in one test is reused by the others.
+SMALL = dict(n_nodes=5, population=20, iterations=12)
 
 
-def _require(path: Path) -> Path:
-    if not path.is_file():
-        pytest.skip(f"{path} is absent: the shared reference data sits beside the checkout")
-    return path
+@pytest.fixture(scope="session")
+def small_scenario():
+    """The paper's scenario on the synthetic map with two threats only, so that uniform Cartesian
+    draws are feasible and budgets are nominal."""
+    from spso_jax import paper_scenario, synthetic_terrain
+
+    return paper_scenario(synthetic_terrain(), "base", threats=[(400, 500, 100, 80), (650, 750, 150, 80)])
 
 
 @pytest.fixture(scope="session")
 def christmas():
-    """The paper's map read from the shared copy."""
-    from spso_jax import load_geotiff
+    """The paper's map, as packaged (bitwise the reference program's heights)."""
+    from spso_jax import christmas_terrain
 
-    return load_geotiff(_require(CHRISTMAS_PATH))
+    return christmas_terrain()
 
 
 @pytest.fixture(scope="session")
@@ -35,9 +54,9 @@ def christmas_heights(christmas):
 
 @pytest.fixture(scope="session")
 def reference_rows():
-    """Rows of cost_cases.csv as dicts of float64 arrays, padding threats dropped."""
+    """Rows of tests/data/cost_cases.csv as dicts of float64 arrays, padding threats dropped."""
     rows = []
-    with open(_require(REFERENCE_CSV)) as handle:
+    with open(REFERENCE_CSV) as handle:  # a missing file fails the tests that need it
         for raw in csv.reader(handle):
             values = np.array([float(v) for v in raw])
             n = int(values[0])

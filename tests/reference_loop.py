@@ -70,7 +70,7 @@ def cost_terms(nodes, start, goal, threats, H, zmin, zmax, drone_size=1.0,
     nodes: (N, 3) free nodes (z above ground), start/goal excluded.
     threats: (K, 4) rows x, y, z, R (K may be 0). H: terrain heights
     (rows = y, columns = x), negatives already set to 0.
-    Ground heights are added in float64: shared/reference/cost_cases.csv
+    Ground heights are added in float64: tests/data/cost_cases.csv
     matches that to ~1e-15 (a float32 sum misses J4 by up to 1e-5).
     """
     nodes = np.asarray(nodes, dtype=np.float64)

@@ -1,4 +1,5 @@
-"""The spso-jax command line: real subprocess runs, results.json against the schema, multirun + report."""
+"""The spso-jax command line: real subprocess runs (the slow tier), results.json against the schema,
+multirun + report; in-process runs and config composition (the fast tier)."""
 
 import inspect
 import os
@@ -8,28 +9,33 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tifffile
 from hydra import compose, initialize_config_module
 from matplotlib.image import imread
 from omegaconf import OmegaConf
 
-from conftest import CHRISTMAS_PATH
 from spso_jax import OPTIMIZERS
 from spso_jax.cli import experiment_tests
 from spso_jax.config import check_config
 from spso_jax.dynamic import MOTION_MODELS, PLANNERS
+from spso_jax.report import main as report_main
 from spso_jax.results import RUN_KEYS, SCHEMA, read_results
 from spso_jax.scenario import PAPER_GOAL, PAPER_START, WEIGHT_CASES
 from spso_jax.study import PAPER_TESTS
-from spso_jax.terrain import CHRISTMAS_HEIGHTS_SHA256
+from spso_jax.terrain import CHRISTMAS_HEIGHTS_SHA256, christmas_path
 
 TINY = ("population=8", "iterations=2")
 ROOT = Path(__file__).resolve().parents[1]
 
 
+OFFLINE = {"HTTPS_PROXY": "http://127.0.0.1:9", "HTTP_PROXY": "http://127.0.0.1:9", "NO_PROXY": ""}
+
+
 @pytest.fixture(scope="module")
 def environment(tmp_path_factory):
-    """Subprocess environment: CPU, and a compilation cache shared by this module's runs."""
-    return {**os.environ, "JAX_PLATFORMS": "cpu", "SPSO_JAX_CACHE": str(tmp_path_factory.mktemp("cache"))}
+    """Subprocess environment: CPU, no network (a dead proxy), and a compilation cache shared by
+    this module's runs."""
+    return {**os.environ, **OFFLINE, "JAX_PLATFORMS": "cpu", "SPSO_JAX_CACHE": str(tmp_path_factory.mktemp("cache"))}
 
 
 def _spso_jax(*overrides, cwd, environment, multirun=False):
@@ -56,13 +62,15 @@ def _check_flight(record, n_waypoints=10):
     assert record["flown_length"] >= np.linalg.norm(waypoints[-1, :2] - waypoints[0, :2]) - 1e-3
 
 
+@pytest.mark.slow
 def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environment):
     done = _spso_jax(*TINY, "runs=2", cwd=tmp_path, environment=environment)
     assert done.returncode == 0, done.stderr
     document = read_results(tmp_path / "results.json")  # raises unless it matches the schema
     assert document["schema"] == SCHEMA and document["experiment"] == "paper"
-    assert document["terrain"]["source"] == "synthetic" and document["terrain"]["path"] is None
-    assert document["terrain"]["shape"] == [879, 1045] and len(document["terrain"]["sha256"]) == 64
+    # the main job runs on the packaged paper map, offline (see the environment fixture)
+    assert document["terrain"]["source"] == "christmas" and document["terrain"]["path"] == str(christmas_path())
+    assert document["terrain"]["shape"] == [879, 1045] and document["terrain"]["sha256"] == CHRISTMAS_HEIGHTS_SHA256
     assert document["environment"]["backend"] == "cpu" and document["environment"]["x64"] is False
     runs = document["runs"]
     # per algorithm: Test 1 3 cases x 1 run, Test 2 3 cases x 2 runs, Test 3 3 radii x 2 runs
@@ -86,7 +94,7 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     for test in PAPER_TESTS:
         assert f"## {test}" in tables
     assert tables.count("| base | 50 | SPSO | 2 |") == 2  # averaged and radius_sweep
-    assert "(paper)" not in tables  # the synthetic map is not the paper's
+    assert tables.count("| base | 50 | SPSO (paper) |") == 2  # the published numbers beside ours
     assert "radius_sweep base R=200" in done.stdout and "wrote" in done.stdout
     figures = {path.name for path in tmp_path.glob("*.png")} | {path.name for path in tmp_path.glob("*.gif")}
     assert figures == {f"mean_costs_{t}.png" for t in PAPER_TESTS} | {f"convergence_{t}.png" for t in PAPER_TESTS} | {
@@ -100,6 +108,7 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     assert sorted(reported) == [f"{k}/8" for k in range(1, 9)]  # each once; a tiny run may report out of order
 
 
+@pytest.mark.slow
 def test_predictive_experiment_compares_planners_on_both_motion_models(tmp_path, environment):
     done = _spso_jax(*TINY, "experiment=predictive", "runs=2", "n_waypoints=4", "motion_radius=[60]", "plots=false",
                      cwd=tmp_path, environment=environment)
@@ -128,16 +137,16 @@ def test_predictive_experiment_compares_planners_on_both_motion_models(tmp_path,
     assert "spso predictive drifting: tracing 2 flights" in done.stdout
 
 
-def test_static_plan_on_the_paper_map_with_scenario_overrides(tmp_path, environment):
-    if not CHRISTMAS_PATH.is_file():
-        pytest.skip("the shared Christmas map is absent")
+@pytest.mark.slow
+def test_static_plan_on_a_geotiff_file_with_scenario_overrides(tmp_path, christmas_heights, environment):
+    tifffile.imwrite(tmp_path / "dem.tif", christmas_heights)  # the paper's map as a user's own file
     done = _spso_jax("experiment=plan", "case=safer", "n_nodes=4", "population=20", "iterations=5", "terrain=file",
-                     f"terrain.path={CHRISTMAS_PATH}", "scenario.start=[150,120,150]",
+                     "terrain.path=dem.tif", "scenario.start=[150,120,150]",
                      "scenario.threats=[[500,400,150,60]]", cwd=tmp_path, environment=environment)
     assert done.returncode == 0, done.stderr
     document = read_results(tmp_path / "results.json")
     assert document["terrain"]["sha256"] == CHRISTMAS_HEIGHTS_SHA256
-    assert Path(document["terrain"]["path"]).is_absolute()
+    assert document["terrain"]["path"] == str(tmp_path / "dem.tif")  # relative to where it ran, made absolute
     (record,) = document["runs"]
     assert record["test"] == "plan" and record["motion_radius"] is None and record["motion_seed"] is None
     assert len(record["checkpoint_costs"]) == 1 and record["weights"] == [1.0, 100.0, 10.0, 1.0]
@@ -150,9 +159,11 @@ def test_static_plan_on_the_paper_map_with_scenario_overrides(tmp_path, environm
     assert document["timing"]["evaluations"] >= 120 and document["timing"]["evaluations"] % 20 == 0
 
 
+@pytest.mark.slow
 def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, environment):
     done = _spso_jax(*TINY, "algorithm=spso,ga", "experiment=radius_sweep", "runs=1", "motion_radius=[50,100]",
-                     "n_waypoints=5", "plots=false", cwd=tmp_path, environment=environment, multirun=True)
+                     "n_waypoints=5", "plots=false", "terrain=synthetic", cwd=tmp_path, environment=environment,
+                     multirun=True)
     assert done.returncode == 0, done.stderr
     assert not list(tmp_path.rglob("*.png"))
     jobs = sorted(tmp_path.glob("*/results.json"))
@@ -170,13 +181,15 @@ def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, envir
     for radius in (50, 100):
         for method in ("SPSO", "GA"):
             assert f"| base | {radius} | {method} | 1 | " in tables
-    assert "Merged from 2 jobs" in tables
+    assert "Merged from 2 jobs on the synthetic terrain" in tables
+    assert "(paper)" not in tables  # the synthetic map is not the paper's
     assert [path.name for path in tmp_path.glob("*.png")] == ["mean_costs_radius_sweep.png"]  # both methods
     missing = subprocess.run([sys.executable, "-m", "spso_jax.report", str(tmp_path / "nothing")], capture_output=True,
                              text=True, env=environment, timeout=300)
     assert missing.returncode == 2 and "no such directory" in missing.stderr
 
 
+@pytest.mark.slow
 def test_joblib_multirun_in_local_processes(tmp_path, environment):
     done = _spso_jax("experiment=plan", "seed=0,1", "population=6", "iterations=1", "n_nodes=3", "plots=false",
                      "progress=false", "hydra/launcher=local_processes", cwd=tmp_path, environment=environment,
@@ -185,6 +198,48 @@ def test_joblib_multirun_in_local_processes(tmp_path, environment):
     assert "Joblib.Parallel(n_jobs=2" in done.stdout + done.stderr
     seeds = sorted(read_results(path)["runs"][0]["seed"] for path in tmp_path.glob("*/results.json"))
     assert seeds == [0, 1]
+
+
+def test_run_in_process_on_the_packaged_map(tmp_path, capsys):
+    """The command line's run(), composed as a bare spso-jax but with a static plan, without a subprocess."""
+    from spso_jax.cli import run
+
+    with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
+        config = compose(config_name="config", overrides=["experiment=plan", "population=8", "iterations=2",
+                                                          "n_nodes=3", "runs=2", "compilation_cache=false"])
+    assert config.terrain.source == "christmas"  # the main job's default map
+    printed = run(config, tmp_path)
+    document = read_results(tmp_path / "results.json")
+    assert document["terrain"] == dict(source="christmas", path=str(christmas_path()), shape=[879, 1045],
+                                       sha256=CHRISTMAS_HEIGHTS_SHA256)
+    assert [record["seed"] for record in document["runs"]] == [0, 1]
+    assert all(len(record["checkpoint_costs"]) == 1 for record in document["runs"])
+    tables = (tmp_path / "tables.md").read_text()
+    assert "on the christmas terrain (879, 1045); 8 x 2 per plan" in tables and "| base | - | SPSO | 2 |" in tables
+    assert f"wrote {tmp_path / 'tables.md'}" in printed and "plan base" in printed
+    assert "spso" in capsys.readouterr().out  # progress lines
+    # spso-jax-report merges the run's results again (one job)
+    assert report_main([str(tmp_path)]) == 0
+    assert "Merged from 1 jobs on the christmas terrain" in (tmp_path / "tables.md").read_text()
+    assert f"merged 1 results into {tmp_path / 'tables.md'}" in capsys.readouterr().out
+    assert report_main([str(tmp_path / "absent")]) == 2
+
+
+def test_python_m_spso_jax_runs_from_the_checkout():
+    done = subprocess.run([sys.executable, "-m", "spso_jax", "--help"], capture_output=True, text=True, cwd=ROOT,
+                          env={**os.environ, "JAX_PLATFORMS": "cpu"}, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "terrain: christmas, file, synthetic" in done.stdout and "experiment: " in done.stdout
+
+
+def test_python_m_spso_jax_without_the_package_installed_says_what_to_run(tmp_path):
+    # -S: no site-packages, as in a fresh virtual environment before the README's install
+    environment = {name: value for name, value in os.environ.items() if name != "PYTHONPATH"}
+    done = subprocess.run([sys.executable, "-S", "-m", "spso_jax"], capture_output=True, text=True, cwd=ROOT,
+                          env=environment, timeout=60)
+    assert done.returncode == 2 and done.stdout == "", (done.returncode, done.stdout, done.stderr)
+    (line,) = done.stderr.splitlines()
+    assert line.startswith("spso-jax: error: not installed (") and 'python -m pip install -e ".[test]"' in line
 
 
 def test_config_groups_compose():

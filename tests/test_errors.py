@@ -1,5 +1,10 @@
-"""Bad input through the real command line: exit code 2, a short message naming what is wrong."""
+"""Bad input through the real command line: exit code 2, a short message naming what is wrong.
 
+Each check runs the command line twice: in this process (the fast tier) and as ``python -m
+spso_jax`` in a fresh interpreter (the slow tier, ``-m slow``).
+"""
+
+import functools
 import os
 import signal
 import subprocess
@@ -10,14 +15,16 @@ import numpy as np
 import pytest
 import tifffile
 
+import cli_runner
 from spso_jax.results import read_results
 
 
-def _spso_jax(*overrides, cwd, env=None, multirun=False):
-    environment = {**os.environ, "JAX_PLATFORMS": "cpu", **(env or {})}
-    where = f"hydra.sweep.dir={cwd}" if multirun else f"hydra.run.dir={cwd}"
-    command = [sys.executable, "-m", "spso_jax", *(["-m"] if multirun else []), *overrides, where]
-    return subprocess.run(command, capture_output=True, text=True, env=environment, cwd=cwd, timeout=300)
+@pytest.fixture(params=["in_process", pytest.param("subprocess", marks=pytest.mark.slow)])
+def command_line(request, monkeypatch):
+    """The command line: ``command_line(*overrides, cwd=..., env=None)`` -> CompletedProcess."""
+    if request.param == "subprocess":
+        return functools.partial(cli_runner.in_subprocess, timeout=300)
+    return functools.partial(cli_runner.in_process, monkeypatch)
 
 
 def _expect_error(done, *fragments):
@@ -53,8 +60,8 @@ SETTINGS = [
 
 
 @pytest.mark.parametrize("overrides, fragments", SETTINGS, ids=[" ".join(o) for o, _ in SETTINGS])
-def test_bad_settings_stop_before_any_work(tmp_path, overrides, fragments):
-    done = _spso_jax("iterations=1", "population=4", "runs=1", "plots=false", *overrides, cwd=tmp_path)
+def test_bad_settings_stop_before_any_work(tmp_path, command_line, overrides, fragments):
+    done = command_line("iterations=1", "population=4", "runs=1", "plots=false", *overrides, cwd=tmp_path)
     _expect_error(done, *fragments)
     assert not (tmp_path / "results.json").exists()
 
@@ -83,25 +90,19 @@ def _dem_cases(folder):
     ]
 
 
-def test_bad_terrain_files(tmp_path):
+def test_bad_terrain_files(tmp_path, command_line):
     for path, fragments in _dem_cases(tmp_path):
-        done = _spso_jax("terrain=file", f"terrain.path={path}", "experiment=plan", "iterations=1", "population=4",
+        done = command_line("terrain=file", f"terrain.path={path}", "experiment=plan", "iterations=1", "population=4",
                          "plots=false", cwd=tmp_path)
         _expect_error(done, *fragments)
 
 
-def test_christmas_offline_says_how_to_pass_a_local_file(tmp_path):
-    offline = {"SPSO_JAX_CACHE": str(tmp_path / "cache"), "HTTPS_PROXY": "http://127.0.0.1:9",
-               "HTTP_PROXY": "http://127.0.0.1:9", "NO_PROXY": ""}
-    done = _spso_jax("terrain=christmas", "experiment=plan", cwd=tmp_path, env=offline)
-    _expect_error(done, "could not download the Christmas map", "terrain=file terrain.path=PATH")
-
-
-def test_debug_switch_shows_the_traceback(tmp_path):
-    done = _spso_jax("population=1", "plots=false", cwd=tmp_path, env={"SPSO_JAX_DEBUG": "1"})
+def test_debug_switch_shows_the_traceback(tmp_path, command_line):
+    done = command_line("population=1", "plots=false", cwd=tmp_path, env={"SPSO_JAX_DEBUG": "1"})
     assert done.returncode != 0 and "Traceback" in done.stderr and "population must be >= 2" in done.stderr
 
 
+@pytest.mark.slow
 def test_interrupted_multirun_keeps_finished_jobs(tmp_path):
     environment = {**os.environ, "JAX_PLATFORMS": "cpu"}
     command = [sys.executable, "-m", "spso_jax", "-m", "experiment=plan", "seed=0,1,2,3,4,5", "population=6",

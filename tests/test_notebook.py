@@ -1,9 +1,10 @@
 """The quick-start notebook: it runs top to bottom, draws its figures, and stays clean and in sync.
 
-The notebook is executed once per session with nbclient on its smoke-test budgets: the kernel
-gets ``SPSO_JAX_QUICK=1`` in its environment, which the notebook's budget cell reads. The kernel
-is the ``python3`` kernel of this interpreter (ipykernel's kernelspec runs ``python``, which
-jupyter_client replaces by ``sys.executable``; a test checks it).
+The notebook is executed once per session with nbclient on its smoke-test budgets (the slow
+tier, ``-m slow``): the kernel gets ``SPSO_JAX_QUICK=1`` in its environment, which the notebook's
+budget cell reads. The kernel is the ``python3`` kernel of this interpreter (ipykernel's
+kernelspec runs ``python``, which jupyter_client replaces by ``sys.executable``; a test checks
+it).
 
 Nearly all of the run time is XLA compiling the notebook's four programs (static plan, dynamic
 flight, study, weight sweep), so the kernel also gets :data:`FAST_COMPILE` in ``XLA_FLAGS``: less
@@ -19,14 +20,13 @@ import re
 import sys
 from pathlib import Path
 
+import ipykernel  # noqa: F401  (the kernel nbclient starts; these four come with the [test] extra)
+import jupytext
+import nbclient
+import nbformat
 import numpy as np
 import pytest
 from PIL import Image
-
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
-jupytext = pytest.importorskip("jupytext")
-pytest.importorskip("ipykernel")
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
@@ -76,6 +76,7 @@ def executed():
     return notebook, stream_text(probe).split("interpreter:", 1)[1].strip()
 
 
+@pytest.mark.slow
 def test_notebook_runs_without_errors(executed):
     notebook, _ = executed
     for cell in code_cells(notebook):
@@ -83,11 +84,13 @@ def test_notebook_runs_without_errors(executed):
         assert "Traceback" not in stream_text(cell), cell.source
 
 
+@pytest.mark.slow
 def test_kernel_runs_this_interpreter(executed):
     _, interpreter = executed
     assert Path(interpreter).resolve() == Path(sys.executable).resolve()
 
 
+@pytest.mark.slow
 def test_every_figure_is_displayed_once_as_an_image(executed):
     notebook, _ = executed
     figure_cells = [cell for cell in code_cells(notebook) if shows_figure(cell)]
@@ -115,6 +118,7 @@ def sweep_rows(notebook):
     pytest.fail("the weight-sweep table was not printed")
 
 
+@pytest.mark.slow
 def test_weight_sweep_table_is_complete_and_consistent(executed):
     notebook, _ = executed
     rows = sweep_rows(notebook)
@@ -129,6 +133,7 @@ def test_weight_sweep_table_is_complete_and_consistent(executed):
     np.testing.assert_allclose(cost, np.sum(weights * terms, axis=1), rtol=1e-4, atol=0.1)
 
 
+@pytest.mark.slow
 def test_study_table_has_one_row_per_case_and_radius(executed):
     notebook, _ = executed
     text = next(stream_text(c) for c in code_cells(notebook) if "mean clearance" in stream_text(c))

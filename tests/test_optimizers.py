@@ -5,18 +5,17 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from spso_jax import OPTIMIZERS, paper_scenario, path_cost, synthetic_terrain, weighted_cost
+from conftest import SMALL
+from spso_jax import OPTIMIZERS, path_cost, weighted_cost
 from spso_jax.ga import _ga
 from spso_jax.swarm import _plan_with_swarm
 
-SMALL = dict(n_nodes=5, population=20, iterations=12)
 COMPILED = {"spso": _plan_with_swarm, "pso": _plan_with_swarm, "ga": _ga}
 
 
 @pytest.fixture(scope="module")
-def scenario():
-    # two threats only, so that uniform Cartesian draws are feasible and budgets are nominal
-    return paper_scenario(synthetic_terrain(), "base", threats=[(400, 500, 100, 80), (650, 750, 150, 80)])
+def scenario(small_scenario):
+    return small_scenario
 
 
 @pytest.fixture(scope="module", params=sorted(OPTIMIZERS))
@@ -60,6 +59,9 @@ def test_batched_member_equals_single_run(scenario, name):
         np.testing.assert_allclose(batched.best_points[i], single.best_points, rtol=1e-4, atol=1e-3)
 
 
+# two batched programs per optimiser: SPSO's in the fast tier, the other two in the slow one
+@pytest.mark.parametrize("name", ["spso", pytest.param("pso", marks=pytest.mark.slow),
+                                  pytest.param("ga", marks=pytest.mark.slow)])
 def test_vmap_over_weights_and_threat_positions(scenario, name):
     optimizer = OPTIMIZERS[name]
     key = jax.random.key(2)

@@ -5,6 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from conftest import SMALL
 from spso_jax import decode_spherical, paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
 from spso_jax.polish import bilinear_ground, polish, smooth_cost
 
@@ -42,19 +43,19 @@ def test_smooth_cost_tracks_the_true_cost_and_stays_finite(scenario):
     omegas = jax.random.uniform(jax.random.key(1), (256, 8, 3), minval=box.lower, maxval=box.upper)
     points = decode_spherical(omegas, scenario)
     true = np.asarray(path_cost(points, scenario))
-    smooth = np.asarray(jax.vmap(lambda p: smooth_cost(p, scenario))(points))
+    smooth = np.asarray(jax.jit(jax.vmap(lambda p: smooth_cost(p, scenario)))(points))  # jitted: one program
     assert np.isfinite(smooth).all()
     finite = np.isfinite(true)
     assert np.corrcoef(true[finite], smooth[finite])[0, 1] > 0.95
     assert np.median(smooth[~finite]) > np.median(true[finite])  # collisions are penalised
-    gradients = jax.vmap(jax.grad(lambda o: smooth_cost(decode_spherical(o, scenario), scenario)))(omegas)
+    gradients = jax.jit(jax.vmap(jax.grad(lambda o: smooth_cost(decode_spherical(o, scenario), scenario))))(omegas)
     assert np.isfinite(np.asarray(gradients)).all()
 
 
-def test_spso_polish_option_only_lowers_the_cost(scenario):
-    key = jax.random.key(3)
-    plain = spso(key, scenario, n_nodes=6, population=20, iterations=10)
-    polished = spso(key, scenario, n_nodes=6, population=20, iterations=10, polish_steps=80)
+def test_spso_polish_option_only_lowers_the_cost(small_scenario):
+    scenario, key = small_scenario, jax.random.key(3)  # SMALL: the plain plan's program is shared
+    plain = spso(key, scenario, **SMALL)
+    polished = spso(key, scenario, **SMALL, polish_steps=80)
     assert float(polished.best_cost) <= float(plain.best_cost)
     assert int(polished.evaluations) == int(plain.evaluations) + 1
     np.testing.assert_array_equal(polished.history, plain.history)

@@ -9,17 +9,16 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from conftest import SMALL
 from spso_jax import paper_scenario, spso, synthetic_terrain
 from spso_jax import spso as spso_module_function
 from spso_jax.swarm import _plan_with_swarm as _spso
 from spso_jax.swarm import default_update_groups
 
-SMALL = dict(n_nodes=6, population=24, iterations=15)
-
 
 @pytest.fixture(scope="module")
-def scenario():
-    return paper_scenario(synthetic_terrain(), "base")
+def scenario(small_scenario):
+    return small_scenario  # and SMALL: the programs test_optimizers.py compiled are reused
 
 
 def test_omega_stays_in_search_box(scenario):
@@ -62,9 +61,9 @@ def test_default_update_groups_make_groups_of_about_ten():
 
 
 def test_update_groups_must_divide_the_population(scenario):
-    with pytest.raises(ValueError, match=r"update_groups must divide population \(24\), got 5"):
-        spso(jax.random.key(0), scenario, **SMALL, update_groups=5)
-    for groups in (1, 24):  # synchronous and particle by particle
+    with pytest.raises(ValueError, match=r"update_groups must divide population \(20\), got 3"):
+        spso(jax.random.key(0), scenario, **SMALL, update_groups=3)
+    for groups in (1, 20):  # synchronous and particle by particle
         result = spso(jax.random.key(0), scenario, **SMALL, update_groups=groups)
         assert np.all(np.diff(np.asarray(result.history)) <= 0)
 
@@ -88,6 +87,7 @@ def test_bad_settings_raise_before_tracing(scenario, setting, value, message):
     assert _spso._cache_size() == compiled
 
 
+@pytest.mark.slow  # paper-scale: 20 plans of 500 x 200
 def test_christmas_reference_weights_reach_the_reference_program(christmas):
     """20 seeds of the paper-size plan in one vmapped call: median best cost <= 4800 (reference 4755).
 
