@@ -93,8 +93,9 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     tables = (tmp_path / "tables.md").read_text()
     for test in PAPER_TESTS:
         assert f"## {test}" in tables
-    assert tables.count("| base | 50 | SPSO | 2 |") == 2  # averaged and radius_sweep
-    assert tables.count("| base | 50 | SPSO (paper) |") == 2  # the published numbers beside ours
+    lines = tables.splitlines()
+    assert sum(line.startswith("| base | 50 | SPSO | 2 |") for line in lines) == 2  # averaged and radius_sweep
+    assert sum(line.startswith("| base | 50 | SPSO (paper) |") for line in lines) == 2  # published beside ours
     assert "radius_sweep base R=200" in done.stdout and "wrote" in done.stdout
     figures = {path.name for path in tmp_path.glob("*.png")} | {path.name for path in tmp_path.glob("*.gif")}
     assert figures == {f"mean_costs_{t}.png" for t in PAPER_TESTS} | {f"convergence_{t}.png" for t in PAPER_TESTS} | {
