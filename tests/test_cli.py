@@ -122,16 +122,15 @@ def test_predictive_experiment_compares_planners_on_both_motion_models(tmp_path,
         assert record["collided"] == (record["collisions"] > 0) == (record["min_clearance"] < 0)
         assert record["collided"] == (record["flown_cost"] == float("inf"))
         assert 0 <= record["collisions"] <= 3 and len(record["flown_terms"]) == 4
-    # common random numbers: both planners see the same motion seeds, and their first plans (no
-    # motion observed yet) are the same
+    # common random numbers: both planners see the same motion seeds (the predictive planner's
+    # first plan already sees the move before it, so their plans differ from the first on)
     by_key = {(r["motion_model"], r["planner"], r["run"]): r for r in runs}
     for model in MOTION_MODELS:
         for run in range(2):
             reactive, predictive = by_key[(model, "reactive", run)], by_key[(model, "predictive", run)]
             assert reactive["motion_seed"] == predictive["motion_seed"]
-            assert reactive["checkpoint_costs"][0] == predictive["checkpoint_costs"][0]
     tables = (tmp_path / "tables.md").read_text()
-    flown = tables[tables.index("## Flown paths"):].splitlines()
+    flown = tables[tables.index("## Flown paths"):tables.index("## Flown steps")].splitlines()
     rows = [line for line in flown if line.startswith("| ") and "_" in line.split("|")[1]]
     assert sorted(row.split("|")[1].strip() for row in rows) == sorted(
         f"{model}_{planner}" for model in MOTION_MODELS for planner in PLANNERS)
