@@ -3,8 +3,9 @@
 Both return a :class:`subprocess.CompletedProcess` (exit code, stdout, stderr), so one test can
 check either. In this process, an exception that escapes the command line is printed as the
 interpreter would print it (a traceback, exit code 1); the environment, the arguments and the
-working directory are restored afterwards, and Hydra leaves the logging alone (its logging set-up
-would close the handlers of the test session).
+working directory are restored afterwards, Hydra leaves the logging alone (its logging set-up
+would close the handlers of the test session), and JAX's persistent compilation cache stays off
+(turned on, it would stay on for the rest of the session, in the user's cache folder).
 """
 
 import contextlib
@@ -31,7 +32,7 @@ def in_process(monkeypatch, *overrides, cwd, env=None, multirun=False):
     """``spso_jax.cli.main()`` with the same arguments, in this process (no interpreter start-up)."""
     from spso_jax import cli
 
-    quiet = ("hydra/job_logging=none", "hydra/hydra_logging=none")
+    quiet = ("hydra/job_logging=none", "hydra/hydra_logging=none", "compilation_cache=false")
     argv = ["spso-jax", *_arguments((*overrides, *quiet), cwd, multirun)]
     out, err = io.StringIO(), io.StringIO()
     with monkeypatch.context() as patch:
