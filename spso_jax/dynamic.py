@@ -15,7 +15,7 @@ from .motion import drift_threats, initial_headings, move_threats
 from .optimizers import OPTIMIZERS
 from .prediction import estimate_velocities, observe
 from .scenario import Scenario, validate_scenario
-from .validation import check_int, check_range
+from .validation import check_choice, check_int, check_range
 
 
 MOTION_MODELS = ("random_walk", "drifting")
@@ -186,13 +186,10 @@ def plan_dynamic(
     check_range("motion_radius", motion_radius, 0.0, float("inf"))
     check_range("turn_noise", turn_noise, 0.0, float("inf"))
     check_int("prediction_window", prediction_window, 2)
-    if planner not in PLANNERS:
-        raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {planner!r}")
-    if motion_model not in MOTION_MODELS:
-        raise ValueError(f"motion_model must be one of {', '.join(MOTION_MODELS)}, got {motion_model!r}")
+    check_choice("planner", planner, PLANNERS)
+    check_choice("motion_model", motion_model, MOTION_MODELS)
     if isinstance(optimizer, str):
-        if optimizer not in OPTIMIZERS:
-            raise ValueError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
+        check_choice("optimizer", optimizer, OPTIMIZERS)
         optimizer = OPTIMIZERS[optimizer]
     for name in ("n_nodes", "initial_path"):
         if name in optimizer_settings:

@@ -10,6 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .scenario import Scenario
+from .validation import check_choice
 
 AZIMUTH_WINDOWS = ("bearing", "reference")
 
@@ -114,8 +115,7 @@ def spherical_search_box(
     Returns:
       A :class:`SearchBox` with (N, 3) bounds in the order r (grid units), psi, phi (radians).
     """
-    if azimuth_window not in AZIMUTH_WINDOWS:
-        raise ValueError(f"azimuth_window must be one of {AZIMUTH_WINDOWS}, got {azimuth_window!r}")
+    check_choice("azimuth_window", azimuth_window, AZIMUTH_WINDOWS)
     delta = scenario.goal - scenario.start
     free = jnp.maximum(n_nodes - jnp.asarray(scenario.pinned_nodes), 1).astype(delta.dtype)
     r_max = 2.0 * jnp.linalg.norm(delta) / free

@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .terrain import Terrain
+from .validation import check_choice
 
 PAPER_START = (200.0, 100.0, 150.0)
 PAPER_GOAL = (800.0, 800.0, 150.0)
@@ -138,8 +139,7 @@ def paper_scenario(terrain: Terrain, case: str = "base", *, start=None, goal=Non
     Raises:
       ValueError: an unknown case or invalid values (see :func:`validate_scenario`).
     """
-    if case not in WEIGHT_CASES:
-        raise ValueError(f"case must be one of {', '.join(WEIGHT_CASES)}; got {case!r}")
+    check_choice("case", case, WEIGHT_CASES)
     return make_scenario(
         terrain,
         PAPER_START if start is None else start,

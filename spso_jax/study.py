@@ -12,7 +12,7 @@ from .dynamic import DynamicResult, plan_dynamic
 from .optimizers import OPTIMIZERS
 from .result import PlanResult
 from .scenario import WEIGHT_CASES, Scenario, validate_scenario
-from .validation import check_int, check_range
+from .validation import check_choice, check_int, check_range
 
 # The seed paper's three tests (motion radius 50 where the paper leaves it open).
 PAPER_TESTS = {
@@ -23,8 +23,7 @@ PAPER_TESTS = {
 
 
 def _check_optimizer(optimizer: str) -> None:
-    if optimizer not in OPTIMIZERS:
-        raise ValueError(f"optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
+    check_choice("optimizer", optimizer, OPTIMIZERS)
 
 
 def case_weights(cases) -> list[tuple[float, ...]]:
@@ -32,8 +31,7 @@ def case_weights(cases) -> list[tuple[float, ...]]:
     weights = []
     for case in cases:
         if isinstance(case, str):
-            if case not in WEIGHT_CASES:
-                raise ValueError(f"case must be one of {', '.join(WEIGHT_CASES)}; got {case!r}")
+            check_choice("case", case, WEIGHT_CASES)
             case = WEIGHT_CASES[case]
         weights.append(tuple(float(w) for w in case))
     return weights

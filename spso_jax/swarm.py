@@ -28,7 +28,7 @@ from .polish import polish
 from .population import finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
 from .result import PlanResult, known_path, prefer_known_path
 from .scenario import Scenario, validate_scenario
-from .validation import check_int, check_plan_sizes, check_range
+from .validation import check_choice, check_int, check_plan_sizes, check_range
 
 ENCODINGS = ("spherical", "cartesian")
 
@@ -235,8 +235,7 @@ def plan_with_swarm(
     ``angle_range``, ``azimuth_range``, ``azimuth_window``, ``step_floor`` and the polish
     (spherical steps only).
     """
-    if encoding not in ENCODINGS:
-        raise ValueError(f"encoding must be one of {', '.join(ENCODINGS)}, got {encoding!r}")
+    check_choice("encoding", encoding, ENCODINGS)
     check_plan_sizes(n_nodes, population, iterations, max_init_draws)
     if update_groups is None:
         update_groups = default_update_groups(population)
@@ -252,8 +251,7 @@ def plan_with_swarm(
     if azimuth_range is None:
         azimuth_range = angle_range
     check_range("azimuth_range", azimuth_range, 0.0, math.pi, low_open=True)
-    if azimuth_window not in AZIMUTH_WINDOWS:
-        raise ValueError(f"azimuth_window must be one of {', '.join(AZIMUTH_WINDOWS)}, got {azimuth_window!r}")
+    check_choice("azimuth_window", azimuth_window, AZIMUTH_WINDOWS)
     check_range("step_floor", step_floor, 0.0, 2.0)
     check_int("polish_steps", polish_steps, 0)
     check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)

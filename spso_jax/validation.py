@@ -13,6 +13,12 @@ def check_int(name: str, value, minimum: int) -> int:
     return value
 
 
+def check_choice(name: str, value, choices) -> None:
+    """Raises ``ValueError`` naming the setting and its choices unless ``value`` is one of them."""
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
+
+
 def check_range(name: str, value, low: float, high: float, *, low_open: bool = False) -> None:
     """Raises ``ValueError`` unless ``low <= value <= high`` (``low < value`` when open).
 
