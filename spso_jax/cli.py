@@ -17,6 +17,7 @@ from omegaconf.errors import OmegaConfBaseException
 from . import configs  # noqa: F401  (registers the typed schema)
 from .config import check_config
 from .experiment import Test, run_experiment, usable_cores
+from .validation import check_choice
 
 
 
@@ -56,8 +57,7 @@ def experiment_tests(config: DictConfig) -> list[Test]:
     def weights_of(name):
         if name == config.case.name:
             return tuple(float(w) for w in config.case.weights)
-        if name not in WEIGHT_CASES:
-            raise ValueError(f"experiment case must be one of {', '.join(WEIGHT_CASES)}, got {name!r}")
+        check_choice("experiment case", name, WEIGHT_CASES)
         return WEIGHT_CASES[name]
 
     tests = []
@@ -129,6 +129,9 @@ def run(config: DictConfig, output_dir: Path) -> str:
     from .terrain import default_cache_dir, heights_sha256
 
     started = time.perf_counter()
+    # Hydra's logging shows INFO lines; JAX's backend probe ("Unable to initialize backend 'tpu'")
+    # is not news to a user
+    logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)
     check_config(config)
     if config.compilation_cache:
         jax.config.update("jax_compilation_cache_dir", str(default_cache_dir() / "jax"))

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import inspect
 import math
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, get_args, get_origin
 
 from hydra.core.config_store import ConfigStore
 
-from .validation import check_int, check_range
+from .validation import check_choice, check_int, check_range
 
 TERRAIN_SOURCES = ("synthetic", "christmas", "file")
 TEST_KINDS = ("plan", "dynamic")
@@ -88,13 +89,35 @@ def register() -> None:
     ConfigStore.instance().store(name="config_schema", node=Config)
 
 
-def _choices(name: str, value, allowed) -> None:
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+def _unknown_keys(node, schema, where: str = "") -> list[str]:
+    """Dotted names of the keys of ``node`` that the dataclass ``schema`` does not define.
+
+    A ``Dict[str, X]`` field holds free keys (``algorithm.settings``, checked against the
+    optimiser, and ``experiment.tests``, whose values are checked against ``X``).
+    """
+    from omegaconf import DictConfig
+
+    fields = {f.name: f for f in dataclasses.fields(schema)}
+    unknown = []
+    for key in node:
+        name = f"{where}{key}"
+        if key not in fields:
+            unknown.append(name)
+            continue
+        kind, value = fields[key].type, node[key]
+        kind = eval(kind, globals()) if isinstance(kind, str) else kind  # postponed annotations
+        if dataclasses.is_dataclass(kind) and isinstance(value, DictConfig):
+            unknown += _unknown_keys(value, kind, f"{name}.")
+        elif get_origin(kind) in (dict, Dict) and dataclasses.is_dataclass(get_args(kind)[1]):
+            unknown += [item for test, entry in value.items() if isinstance(entry, DictConfig)
+                        for item in _unknown_keys(entry, get_args(kind)[1], f"{name}.{test}.")]
+    return unknown
 
 
 def check_config(config) -> None:
     """Checks every value with a range or a set of choices, before any work starts.
+
+    A key that the schema does not define (a misspelt ``+key=value`` override) is refused.
 
     The scenario itself (start, goal and threats against the map and each other, bounds) is
     checked when it is built, also before any work.
@@ -105,7 +128,10 @@ def check_config(config) -> None:
     from .optimizers import OPTIMIZERS
     from .scenario import WEIGHT_CASES
 
-    _choices("terrain.source", config.terrain.source, TERRAIN_SOURCES)
+    unknown = _unknown_keys(config, Config)
+    if unknown:
+        raise ValueError(f"unknown setting {', '.join(unknown)}: not a key of the config (see spso-jax --help)")
+    check_choice("terrain.source", config.terrain.source, TERRAIN_SOURCES)
     if config.terrain.source == "file" and not config.terrain.path:
         raise ValueError("terrain.path must name a GeoTIFF file with terrain=file")
     check_int("seed", config.seed, 0)
@@ -119,29 +145,29 @@ def check_config(config) -> None:
     weights = list(config.case.weights)
     if len(weights) != 4 or not all(math.isfinite(w) and w >= 0 for w in weights):
         raise ValueError(f"case.weights must be 4 finite values >= 0 (b1..b4), got {weights}")
-    _choices("algorithm", config.algorithm.name, list(OPTIMIZERS))
+    check_choice("algorithm", config.algorithm.name, list(OPTIMIZERS))
     _check_settings(config.algorithm.name, config.algorithm.settings)
     for name in config.experiment.algorithms or ():
-        _choices("experiment.algorithms", name, list(OPTIMIZERS))
+        check_choice("experiment.algorithms", name, list(OPTIMIZERS))
     if not config.experiment.tests:
         raise ValueError("experiment.tests must define at least one test")
     from .dynamic import MOTION_MODELS, PLANNERS
 
     for name, test in config.experiment.tests.items():
         where = f"experiment.tests.{name}"
-        _choices(f"{where}.kind", test.kind, TEST_KINDS)
-        _choices(f"{where}.planner", test.planner, PLANNERS)
+        check_choice(f"{where}.kind", test.kind, TEST_KINDS)
+        check_choice(f"{where}.planner", test.planner, PLANNERS)
         if test.motion_model is not None:
-            _choices(f"{where}.motion_model", test.motion_model, MOTION_MODELS)
+            check_choice(f"{where}.motion_model", test.motion_model, MOTION_MODELS)
         check_int(f"{where}.runs", test.runs, 1)
         for case in test.cases or ():
-            _choices(f"{where}.cases", case, list(WEIGHT_CASES))
+            check_choice(f"{where}.cases", case, list(WEIGHT_CASES))
         if test.kind == "dynamic":
             if not test.motion_radius:
                 raise ValueError(f"{where}.motion_radius must list at least one radius")
             for radius in test.motion_radius:
                 check_range(f"{where}.motion_radius", radius, 0.0, math.inf)
-    _choices("motion_model", config.motion_model, MOTION_MODELS)
+    check_choice("motion_model", config.motion_model, MOTION_MODELS)
     check_int("prediction_window", config.prediction_window, 2)
     check_range("experiment.step_floor", config.experiment.step_floor, 0.0, 2.0)
     for radius in config.motion_radius:
