@@ -84,8 +84,8 @@ def _sum_blocks(block, stacked, shared):
 
     The value is unrolled in Python, so XLA fuses every block into the kernel's one loop over the
     batch. Derivatives run the blocks in a ``lax.scan`` instead, so a gradient program holds one
-    block, not K: unrolled, the gradient of the 66 threat-segment pairs of the paper scenario took
-    XLA on CPU over two minutes to compile (its backward pass is hundreds of small fusions).
+    block, not K: unrolled, the backward pass of every threat-segment pair is hundreds of small
+    fusions, which XLA compiles very slowly.
     """
     count = jax.tree.leaves(stacked)[0].shape[0]
     return _sum_rows([block(jax.tree.map(lambda a: a[k], stacked), shared) for k in range(count)])

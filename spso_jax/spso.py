@@ -66,9 +66,9 @@ def spso(
       update_groups: the swarm moves in this many equal groups, one after another, and the global
         best is updated after each; it must divide ``population``. 1 is the synchronous update,
         ``population`` the reference's particle-by-particle update. The default (None) makes
-        groups of about 10 particles (50 groups of a 500-particle swarm), which came close to the
-        reference's update in quality on the Christmas map (mean best cost over 100 seeds 4779
-        against 4747; synchronous: 4833; see the README) while keeping the evaluations batched.
+        groups of about 10 particles (50 groups of a 500-particle swarm): close to the
+        reference's update in plan quality while the evaluations stay batched (measured in the
+        README).
       polish_steps: Adam steps on the best particle through a smooth twin of the cost after the
         swarm (:func:`spso_jax.polish.polish`), kept only if the true cost drops; 0 (default)
         skips it. The polished candidate costs one more evaluation.
