@@ -75,3 +75,16 @@ def reference_rows():
             )
     assert len(rows) == 79
     return rows
+
+
+# Test files whose compiled programs are shared run in the same pytest-xdist worker
+# (`--dist loadgroup`): the flight program of tests/flights.py, and the SMALL optimiser programs.
+SHARED_PROGRAMS = {"test_study.py": "test_dynamic.py", "test_spso.py": "test_optimizers.py"}
+
+
+def pytest_collection_modifyitems(config, items):
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        name = item.path.name
+        item.add_marker(pytest.mark.xdist_group(SHARED_PROGRAMS.get(name, name)))

@@ -232,6 +232,15 @@ def test_python_m_spso_jax_runs_from_the_checkout():
     assert "terrain: christmas, file, synthetic" in done.stdout and "experiment: " in done.stdout
 
 
+def test_the_library_imports_neither_hydra_nor_matplotlib():
+    # the application's dependencies stay out of `import spso_jax` (a fresh interpreter: this one has them)
+    probe = "import sys, spso_jax; print(sorted(m for m in ('hydra', 'omegaconf', 'matplotlib') if m in sys.modules))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT,
+                          env={**os.environ, "JAX_PLATFORMS": "cpu"}, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
 def test_python_m_spso_jax_without_the_package_installed_says_what_to_run(tmp_path):
     # -S: no site-packages, as in a fresh virtual environment before the README's install
     environment = {name: value for name, value in os.environ.items() if name != "PYTHONPATH"}

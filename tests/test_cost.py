@@ -31,7 +31,7 @@ def test_reference_rows_term_by_term(christmas, reference_rows, x64, rtol):
         terrain = type(christmas)(jnp.asarray(christmas.heights))
         for index, row in enumerate(reference_rows):
             scenario = _scenario(terrain, row)
-            terms = jax.jit(cost_terms)(jnp.asarray(_full_path(row)), scenario)
+            terms = cost_terms(jnp.asarray(_full_path(row)), scenario)  # jitted: one program a shape
             assert terms.dtype == (jnp.float64 if x64 else jnp.float32)
             try:
                 _assert_terms_match(terms, row["terms"], rtol)
@@ -39,7 +39,7 @@ def test_reference_rows_term_by_term(christmas, reference_rows, x64, rtol):
                 raise AssertionError(f"row {index + 1} (n={row['n']}, kind={row['kind']})") from error
 
 
-@pytest.mark.parametrize("x64", [False, True])
+@pytest.mark.parametrize("x64", [False, pytest.param(True, marks=pytest.mark.slow)])  # float64: 10 programs
 def test_reference_rows_decoding(christmas, reference_rows, x64):
     with jax.enable_x64(x64):
         terrain = type(christmas)(jnp.asarray(christmas.heights))
@@ -51,10 +51,12 @@ def test_reference_rows_decoding(christmas, reference_rows, x64):
 
 
 def test_reference_rows_decoded_then_costed(christmas, reference_rows):
-    """Decoding and costing in one float32 pass lands on the reference's weighted cost."""
+    """Decoding and costing in float32 lands on the reference's weighted cost (the weighted
+    terms are path_cost's, bitwise: test_batched_over_leading_dimensions)."""
     for row in reference_rows:
         scenario = _scenario(christmas, row)
-        cost = path_cost(decode_spherical(jnp.asarray(row["omega"]), scenario), scenario)
+        cost = weighted_cost(cost_terms(decode_spherical(jnp.asarray(row["omega"]), scenario), scenario),
+                             scenario.weights)
         expected = reference_loop.weighted_cost(row["terms"]) if np.isfinite(row["terms"]).all() else np.inf
         if np.isinf(expected):
             assert np.isinf(cost)
@@ -119,6 +121,7 @@ def test_kernel_matches_loop_port_on_random_paths(christmas):
     assert checked == 2000
 
 
+@pytest.mark.slow  # 18 programs
 def test_float32_agrees_with_float64_on_random_paths(christmas):
     rng = np.random.default_rng(7)
     heights = np.asarray(christmas.heights)
@@ -140,12 +143,13 @@ def test_float32_agrees_with_float64_on_random_paths(christmas):
 def test_batched_over_leading_dimensions(christmas):
     scenario = paper_scenario(christmas)
     rng = np.random.default_rng(0)
-    omega = jnp.asarray(rng.uniform([0, -0.7, 0], [150, 0.7, 1.5], (2, 3, 5, 10, 3)), jnp.float32)
+    omega = jnp.asarray(rng.uniform([0, -0.7, 0], [150, 0.7, 1.5], (2, 3, 5, 4, 3)), jnp.float32)
     points = decode_spherical(omega, scenario)
-    assert points.shape == (2, 3, 5, 12, 3)
+    assert points.shape == (2, 3, 5, 6, 3)
     terms = cost_terms(points, scenario)
     assert terms.shape == (2, 3, 5, 4)
-    flat = jax.vmap(cost_terms, in_axes=(0, None))(points.reshape(-1, 12, 3), scenario)
+    assert np.isfinite(np.asarray(terms)).any() and np.isinf(np.asarray(terms)).any()  # both kinds of path
+    flat = jax.vmap(cost_terms, in_axes=(0, None))(points.reshape(-1, 6, 3), scenario)
     np.testing.assert_allclose(terms.reshape(-1, 4), flat, rtol=1e-6)  # layouts sum in other orders
     np.testing.assert_array_equal(path_cost(points, scenario), weighted_cost(terms, scenario.weights))
 
@@ -157,6 +161,7 @@ def test_weighted_cost_is_inf_not_nan_for_zero_weight():
     assert float(cost[1]) == pytest.approx(10 + 10 + 2)
 
 
+@pytest.mark.slow  # a program of its own
 def test_gradient_is_finite_on_feasible_paths(christmas):
     scenario = paper_scenario(christmas, threats=np.zeros((0, 4)))
     omega = jnp.asarray(np.random.default_rng(3).uniform([20, -0.5, 0.3], [120, 0.5, 1.1], (8, 3)), jnp.float32)
@@ -165,7 +170,7 @@ def test_gradient_is_finite_on_feasible_paths(christmas):
     assert np.abs(np.asarray(grad)).max() > 0
 
 
-@pytest.mark.parametrize("pinned", [1, 4, 7])
+@pytest.mark.parametrize("pinned", [1, pytest.param(4, marks=pytest.mark.slow), pytest.param(7, marks=pytest.mark.slow)])
 def test_pinned_nodes_cost_as_the_shorter_path(christmas, pinned):
     """Pinned leading nodes (on the start) are skipped: the cost is the shorter path's."""
     rng = np.random.default_rng(pinned)

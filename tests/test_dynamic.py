@@ -5,15 +5,16 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import functools
 import math
 
 from spso_jax import OPTIMIZERS, make_scenario, move_threats, paper_scenario, path_cost, synthetic_terrain
 from spso_jax.dynamic import HOLD, START_STREAM, _fallback_ladder, plan_dynamic
 from spso_jax.geometry import segment_clearance
 
-TINY = dict(population=20, iterations=6)
-SHORT = dict(TINY, n_waypoints=5)  # 3 checkpoints: batching does not depend on the count
+from flights import FLY, fly
+
+SHORT = dict(population=20, iterations=6, n_waypoints=5)  # 3 checkpoints: batching does not depend on the count
+CHECKPOINTS = FLY["n_waypoints"] - 2
 
 
 @pytest.fixture(scope="module")
@@ -23,25 +24,26 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def flight(scenario):
-    return plan_dynamic(jax.random.key(0), scenario, motion_radius=100.0, **TINY)
+    return fly()(jax.random.key(0), jax.random.key(1), 100.0, scenario)
 
 
 def test_checkpoint_protocol(scenario, flight):
     waypoints, plans = np.asarray(flight.waypoints), np.asarray(flight.plans)
-    assert waypoints.shape == (10, 3) and plans.shape == (8, 10, 3)
-    assert flight.checkpoint_costs.shape == (8,) and flight.checkpoint_terms.shape == (8, 4)
+    W, C = FLY["n_waypoints"], CHECKPOINTS
+    assert waypoints.shape == (W, 3) and plans.shape == (C, W, 3)
+    assert flight.checkpoint_costs.shape == (C,) and flight.checkpoint_terms.shape == (C, 4)
     np.testing.assert_array_equal(waypoints[0], scenario.start)
     np.testing.assert_array_equal(waypoints[-1], scenario.goal)
-    for k in range(8):  # 0-based checkpoint: the UAV is at waypoints[k]
+    for k in range(C):  # 0-based checkpoint: the UAV is at waypoints[k]
         np.testing.assert_array_equal(plans[k, : k + 1], waypoints[: k + 1])  # flown so far
         np.testing.assert_array_equal(plans[k, k + 1], waypoints[k + 1])  # the plan's first node is flown
         np.testing.assert_array_equal(plans[k, -1], scenario.goal)
-    assert flight.threat_layouts.shape == (9, 6, 4)
-    assert int(flight.evaluations) >= 8 * TINY["population"] * (TINY["iterations"] + 1)
+    assert flight.threat_layouts.shape == (C + 1, 6, 4)
+    assert int(flight.evaluations) >= C * FLY["population"] * (FLY["iterations"] + 1)
 
 
 def test_each_checkpoint_cost_is_its_remaining_path_against_the_threats_then(scenario, flight):
-    for k in range(8):
+    for k in range(CHECKPOINTS):
         here = scenario._replace(start=flight.waypoints[k], threats=flight.threat_layouts[k])
         remaining = flight.plans[k, k:]  # way-point k, the planned nodes, the goal
         expected = path_cost(remaining, here)
@@ -53,14 +55,14 @@ def test_each_checkpoint_cost_is_its_remaining_path_against_the_threats_then(sce
 
 def test_threats_move_within_the_radius_at_every_way_point_the_first_included(scenario, flight):
     layouts = np.concatenate([np.asarray(scenario.threats)[None], np.asarray(flight.threat_layouts)])
-    step = np.hypot(*np.moveaxis(np.diff(layouts[..., :2], axis=0), -1, 0))  # (9, K): before plan 1, then after each
+    step = np.hypot(*np.moveaxis(np.diff(layouts[..., :2], axis=0), -1, 0))  # (C + 1, K): before plan 1, then after each
     assert np.all(step <= 100.0 + 1e-3)
     assert np.all(step.max(axis=1) > 0)  # every move moved some threat, the one before the first plan too
 
 
 def test_clearance_summary(scenario, flight):
     clearance = segment_clearance(flight.waypoints, flight.threat_layouts, scenario.drone_size)
-    assert clearance.shape == (9, 6)
+    assert clearance.shape == (CHECKPOINTS + 1, 6)
     assert float(flight.min_clearance) == pytest.approx(float(clearance.min()))
     expected = bool(np.isfinite(flight.checkpoint_costs).all() and int(flight.collisions) == 0)
     assert bool(flight.feasible) == expected
@@ -68,6 +70,7 @@ def test_clearance_summary(scenario, flight):
     assert int(flight.collisions) == 0 and clearance.min() > 0 and bool(flight.feasible)
 
 
+@pytest.mark.slow  # a program of its own (two vmaps of a flight)
 def test_batched_flight_equals_the_single_one(scenario):
     keys = jax.random.split(jax.random.key(3), 2)
     radii = jnp.array([50.0, 200.0])
@@ -86,6 +89,7 @@ def test_batched_flight_equals_the_single_one(scenario):
     assert study._cache_size() == compiled == 1
 
 
+@pytest.mark.slow  # a flight program per optimiser; the fast tier flies SPSO (above) and the ladders below
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
 def test_every_optimiser_flies(scenario, name):
     flight = plan_dynamic(jax.random.key(1), scenario, optimizer=name, population=10, iterations=3)
@@ -102,23 +106,12 @@ def test_bad_settings(scenario):
         plan_dynamic(jax.random.key(0), scenario, motion_radius=-5.0)
 
 
-# One compiled flight for the protocol checks below: W = 5 (3 checkpoints); the scenario is traced,
-# so every layout of six threats reuses it.
-FLY = dict(population=30, iterations=8, n_waypoints=5)
-
-
-@functools.cache
-def fly(**static):
-    return jax.jit(lambda key, motion_key, radius, scenario: plan_dynamic(
-        key, scenario, motion_radius=radius, motion_key=motion_key, **FLY, **static))
-
-
 def _far_threats(count):
     """Small threats in the map's north-west corner, out of every path's way."""
     return [(60.0 + 40.0 * i, 850.0, 100.0, 10.0) for i in range(count)]
 
 
-def test_the_first_plan_sees_the_threats_moved_and_the_old_protocol_does_not(scenario):
+def test_the_first_plan_sees_the_threats_moved(scenario):
     motion = jax.random.key(7)
     moved = fly()(jax.random.key(1), motion, 100.0, scenario)
     expected = move_threats(jax.random.fold_in(motion, START_STREAM), scenario, scenario.start, 100.0)
@@ -126,8 +119,14 @@ def test_the_first_plan_sees_the_threats_moved_and_the_old_protocol_does_not(sce
     assert np.abs(np.asarray(moved.threat_layouts[0] - scenario.threats)).max() > 1.0
     here = scenario._replace(threats=moved.threat_layouts[0])
     np.testing.assert_allclose(moved.checkpoint_costs[0], path_cost(moved.plans[0], here), rtol=1e-5)
-    unmoved = fly(motion_at_start=False)(jax.random.key(1), motion, 100.0, scenario)
+
+
+@pytest.mark.slow  # a flight program of its own
+def test_the_old_protocol_plans_first_against_the_unmoved_threats(scenario):
+    unmoved = fly(motion_at_start=False)(jax.random.key(1), jax.random.key(7), 100.0, scenario)
     np.testing.assert_array_equal(unmoved.threat_layouts[0], scenario.threats)
+    moved = np.abs(np.asarray(unmoved.threat_layouts[1] - scenario.threats)).max(axis=-1)
+    assert moved.max() > 1.0  # then the threats move after the first segment
 
 
 def _blocked_window():
@@ -147,11 +146,8 @@ def _enclosed():
 
 def test_a_blocked_window_falls_back_to_a_wider_one_and_the_flight_stays_clear():
     blocked = _blocked_window()
-    plain = OPTIMIZERS["spso"](jax.random.key(0), blocked._replace(pinned_nodes=0), n_nodes=3, population=30,
-                               iterations=8)
-    assert np.isinf(plain.best_cost)  # the +-45 degree window has no finite plan
     flight = fly()(jax.random.key(2), jax.random.key(3), 0.0, blocked)
-    assert int(flight.fallbacks[0]) == 1
+    assert int(flight.fallbacks[0]) == 1  # the plain search in the +-45 degree window found no finite plan
     assert np.isfinite(np.asarray(flight.checkpoint_costs)).all()
     assert int(flight.collisions) == 0 and bool(flight.feasible)
     step = np.asarray(flight.waypoints[1] - flight.waypoints[0])
@@ -170,7 +166,7 @@ def test_an_enclosed_uav_holds_position_and_reports_what_it_flew():
     assert int(flight.evaluations) >= 3 * 3 * FLY["population"] * FLY["iterations"]  # every search was made
 
 
-@pytest.mark.parametrize("name", ["pso", "ga"])
+@pytest.mark.parametrize("name", ["pso", pytest.param("ga", marks=pytest.mark.slow)])  # a ladder program each
 def test_the_cartesian_optimisers_search_again_then_hold(name):
     ladder = jax.jit(_fallback_ladder(OPTIMIZERS[name], 3, dict(population=10, iterations=3)),
                      static_argnums=2)

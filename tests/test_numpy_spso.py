@@ -25,7 +25,7 @@ def random_paths(scenario, count, seed):
     return omega, np.asarray(decode_spherical(jnp.asarray(omega), scenario))
 
 
-@pytest.mark.parametrize("x64", [True, False], ids=["float64", "float32"])
+@pytest.mark.parametrize("x64", [True, pytest.param(False, marks=pytest.mark.slow)], ids=["float64", "float32"])
 def test_numpy_cost_equals_cost_terms(christmas, x64):
     with jax.enable_x64(x64):
         scenario = paper_scenario(christmas, "base")

@@ -47,36 +47,24 @@ def test_equal_settings_give_equal_budgets(scenario):
     assert set(budgets.values()) == {SMALL["population"] * (SMALL["iterations"] + 1)}, budgets
 
 
-def test_batched_member_equals_single_run(scenario, name):
-    optimizer = OPTIMIZERS[name]
-    keys = jax.random.split(jax.random.key(4), 3)
-    batched = jax.vmap(lambda k: optimizer(k, scenario, **SMALL))(keys)
-    assert len(set(np.asarray(batched.best_cost).tolist())) > 1, "runs are not independent"
-    for i in (0, 2):
-        single = optimizer(keys[i], scenario, **SMALL)
-        np.testing.assert_allclose(batched.best_cost[i], single.best_cost, rtol=1e-5)
-        np.testing.assert_allclose(batched.history[i], single.history, rtol=1e-5)
-        np.testing.assert_allclose(batched.best_points[i], single.best_points, rtol=1e-4, atol=1e-3)
-
-
-# two batched programs per optimiser: SPSO's in the fast tier, the other two in the slow one
+# a batched program per optimiser: SPSO's in the fast tier, the other two in the slow one
 @pytest.mark.parametrize("name", ["spso", pytest.param("pso", marks=pytest.mark.slow),
                                   pytest.param("ga", marks=pytest.mark.slow)])
-def test_vmap_over_weights_and_threat_positions(scenario, name):
+def test_a_batch_over_keys_weights_and_threats_equals_its_single_runs(scenario, name):
     optimizer = OPTIMIZERS[name]
-    key = jax.random.key(2)
-    weights = jnp.asarray([[1.0, 5.0, 10.0, 1.0], [1.0, 500.0, 10.0, 1.0]])
-    by_weights = jax.vmap(lambda w: optimizer(key, scenario._replace(weights=w), **SMALL))(weights)
+    keys = jax.random.split(jax.random.key(4), 4)
+    keys = keys.at[3].set(keys[0])  # member 3: member 0's key, other threats
+    weights = jnp.asarray([[1.0, 5.0, 10.0, 1.0], [1.0, 5.0, 10.0, 1.0], [2.0, 500.0, 10.0, 1.0], [1.0, 5.0, 10.0, 1.0]])
     shifted = scenario.threats.at[:, 1].add(-25.0)
-    by_threats = jax.vmap(lambda t: optimizer(key, scenario._replace(threats=t), **SMALL))(
-        jnp.stack([scenario.threats, shifted])
-    )
-    np.testing.assert_allclose(
-        by_weights.best_cost[1], optimizer(key, scenario._replace(weights=weights[1]), **SMALL).best_cost, rtol=1e-5
-    )
-    np.testing.assert_allclose(
-        by_threats.best_cost[1], optimizer(key, scenario._replace(threats=shifted), **SMALL).best_cost, rtol=1e-5
-    )
+    threats = jnp.stack([scenario.threats] * 3 + [shifted])
+    batched = jax.vmap(lambda k, w, t: optimizer(k, scenario._replace(weights=w, threats=t), **SMALL))(
+        keys, weights, threats)
+    assert float(batched.best_cost[0]) != float(batched.best_cost[1]), "runs are not independent"
+    for member in range(4):
+        single = optimizer(keys[member], scenario._replace(weights=weights[member], threats=threats[member]), **SMALL)
+        np.testing.assert_allclose(batched.best_cost[member], single.best_cost, rtol=1e-5)
+        np.testing.assert_allclose(batched.history[member], single.history, rtol=1e-5)
+        np.testing.assert_allclose(batched.best_points[member], single.best_points, rtol=1e-4, atol=1e-3)
 
 
 def test_new_keys_weights_and_threats_do_not_retrace(scenario, name):
@@ -88,11 +76,13 @@ def test_new_keys_weights_and_threats_do_not_retrace(scenario, name):
     assert compiled._cache_size() == count
 
 
-def test_same_key_is_bitwise_reproducible(scenario, name):
+def test_the_key_alone_decides_the_run(scenario, name):
     first = OPTIMIZERS[name](jax.random.key(9), scenario, **SMALL)
-    second = OPTIMIZERS[name](jax.random.key(9), scenario, **SMALL)
-    np.testing.assert_array_equal(first.best_points, second.best_points)
-    np.testing.assert_array_equal(first.history, second.history)
+    again = OPTIMIZERS[name](jax.random.key(9), scenario, **SMALL)
+    np.testing.assert_array_equal(first.best_points, again.best_points)
+    np.testing.assert_array_equal(first.history, again.history)
+    other = OPTIMIZERS[name](jax.random.key(10), scenario, **SMALL)
+    assert not np.array_equal(np.asarray(other.history), np.asarray(first.history))
 
 
 @pytest.mark.parametrize("setting, value", [("population", 1), ("iterations", 0), ("n_nodes", 0)])

@@ -32,26 +32,33 @@ def scenario():
                          danger_distance=DANGER)
 
 
-@pytest.fixture(scope="module")
-def flight(scenario):
-    """One tiny SPSO-DPP flight: 10 way-points, 8 checkpoints, threats moving by up to 5 cells."""
+@pytest.fixture(scope="module", params=["hand-made", pytest.param("flown", marks=pytest.mark.slow)])
+def flight(request, scenario):
+    """A flight of 10 way-points, 8 checkpoints: hand-made (fast tier), or one tiny SPSO-DPP flight
+    with threats moving by up to 5 cells (slow tier: it compiles a flight program)."""
+    if request.param == "hand-made":
+        return fake_flight(scenario, 8)
     result = plan_dynamic(jax.random.key(0), scenario, motion_radius=5.0, population=8, iterations=3)
     return jax.tree_util.tree_map(np.asarray, result)
 
 
 def fake_flight(scenario, checkpoints, costs=None):
-    """A hand-made flight along the straight line, threats shifting by one cell per checkpoint."""
+    """A hand-made flight along the straight line, threats shifting by one cell per checkpoint;
+    each checkpoint's plan leaves the line after its first node, by a shift of its own."""
     start, goal = np.asarray(scenario.start), np.asarray(scenario.goal)
     waypoints = start + np.linspace(0.0, 1.0, checkpoints + 2)[:, None] * (goal - start)
     plans = np.repeat(waypoints[None], checkpoints, axis=0)
+    for k in range(checkpoints):  # the UAV is at way-point k and flies to plans[k, k + 1]
+        plans[k, k + 2 : -1, 1] += 2.0 * (k + 1)
     layouts = np.asarray(THREATS)[None] + np.arange(checkpoints + 1)[:, None, None] * [1.0, 0.0, 0.0, 0.0]
+    costs = np.linspace(900.0, 100.0, checkpoints) if costs is None else np.asarray(costs, float)
     return DynamicResult(
-        checkpoint_costs=np.linspace(900.0, 100.0, checkpoints) if costs is None else np.asarray(costs),
+        checkpoint_costs=costs,
         checkpoint_terms=np.zeros((checkpoints, 4)),
         waypoints=waypoints,
         plans=plans,
         threat_layouts=layouts,
-        histories=np.zeros((checkpoints, 3)),
+        histories=costs[:, None] + [20.0, 10.0, 0.0],  # falling per iteration
         feasible=np.array(True),
         flown_length=np.array(1.0),
         min_clearance=np.array(1.0),

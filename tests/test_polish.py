@@ -23,11 +23,11 @@ def test_bilinear_ground_hits_cell_centres_and_interpolates(scenario):
 
 
 def test_polish_never_returns_a_worse_path(scenario):
-    box = spherical_search_box(scenario, 8)
-    omegas = jax.random.uniform(jax.random.key(0), (64, 8, 3), minval=box.lower, maxval=box.upper)
+    box = spherical_search_box(scenario, 5)
+    omegas = jax.random.uniform(jax.random.key(0), (64, 5, 3), minval=box.lower, maxval=box.upper)
     costs = path_cost(decode_spherical(omegas, scenario), scenario)
     assert np.isinf(np.asarray(costs)).any() and np.isfinite(np.asarray(costs)).any()
-    polished, polished_costs = jax.vmap(lambda o, c: polish(o, c, scenario, box, steps=60, learning_rate=3e-3))(
+    polished, polished_costs = jax.jit(jax.vmap(lambda o, c: polish(o, c, scenario, box, steps=60, learning_rate=3e-3)))(
         omegas, costs)
     assert (np.asarray(polished_costs) <= np.asarray(costs)).all()
     np.testing.assert_allclose(polished_costs, path_cost(decode_spherical(polished, scenario), scenario), rtol=1e-6)
@@ -38,6 +38,7 @@ def test_polish_never_returns_a_worse_path(scenario):
     assert (np.asarray(polished) <= np.asarray(box.upper) + 1e-5).all()
 
 
+@pytest.mark.slow  # two programs of their own
 def test_smooth_cost_tracks_the_true_cost_and_stays_finite(scenario):
     box = spherical_search_box(scenario, 8)
     omegas = jax.random.uniform(jax.random.key(1), (256, 8, 3), minval=box.lower, maxval=box.upper)
@@ -52,6 +53,7 @@ def test_smooth_cost_tracks_the_true_cost_and_stays_finite(scenario):
     assert np.isfinite(np.asarray(gradients)).all()
 
 
+@pytest.mark.slow  # a plan program of its own
 def test_spso_polish_option_only_lowers_the_cost(small_scenario):
     scenario, key = small_scenario, jax.random.key(3)  # SMALL: the plain plan's program is shared
     plain = spso(key, scenario, **SMALL)

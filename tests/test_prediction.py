@@ -1,5 +1,7 @@
 """The predictive planner: velocity estimates, the predicted threat cost, and the flights it plans."""
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -86,26 +88,32 @@ def test_each_segment_is_costed_against_the_threats_predicted_for_its_flight(sce
     assert np.isinf(j2).sum() == np.isinf(expected).sum()
 
 
+@pytest.mark.slow  # a program of its own
 def test_polish_never_worsens_a_predictive_plan(scenario):
     predicted = scenario._replace(threat_velocities=jnp.array([[20.0, -5.0], [-15.0, 10.0], [0.0, 25.0]]))
     box = spherical_search_box(predicted, 6)
     omega = jax.random.uniform(jax.random.key(3), (16, 6, 3), minval=box.lower, maxval=box.upper)
     costs = path_cost(decode_spherical(omega, predicted), predicted)
-    polished, polished_cost = jax.vmap(lambda o, c: polish(o, c, predicted, box, steps=20))(omega, costs)
+    polished, polished_cost = jax.jit(jax.vmap(lambda o, c: polish(o, c, predicted, box, steps=20)))(omega, costs)
     assert np.all(np.asarray(polished_cost) <= np.asarray(costs))
     np.testing.assert_allclose(path_cost(decode_spherical(polished, predicted), predicted), polished_cost, rtol=1e-6)
 
 
 @pytest.fixture(scope="module")
 def flights(scenario):
+    """``planner -> DynamicResult``: one drifting flight per planner, each flown when first asked for."""
     settings = dict(population=16, iterations=4, n_waypoints=6, motion_model="drifting", turn_noise=0.0,
                     motion_radius=SPEED, motion_key=jax.random.key(7))
-    return {planner: plan_dynamic(jax.random.key(5), scenario, planner=planner, **settings)
-            for planner in ("reactive", "predictive")}
+
+    @functools.cache
+    def flight(planner):  # jitted whole: a flight compiles faster as one program than run eagerly
+        return jax.jit(lambda key, here: plan_dynamic(key, here, planner=planner, **settings))(jax.random.key(5), scenario)
+
+    return flight
 
 
 def test_predictive_plans_see_the_estimated_motion(scenario, flights):
-    predictive = flights["predictive"]
+    predictive = flights("predictive")
     # the scenario's own layout is the observation before the first move, so checkpoint 1 already
     # sees a displacement
     layouts = jnp.concatenate([scenario.threats[None], predictive.threat_layouts])
@@ -117,16 +125,17 @@ def test_predictive_plans_see_the_estimated_motion(scenario, flights):
         np.testing.assert_allclose(path_cost(plan, here), predictive.checkpoint_costs[k], rtol=1e-5)
 
 
-def test_flown_summary_counts_collisions_and_costs_each_segment_against_its_threats(scenario, flights):
-    for flight in flights.values():
-        per_segment = [float(cost_terms(flight.waypoints[s:s + 2], scenario._replace(threats=flight.threat_layouts[s]))[1])
-                       for s in range(flight.waypoints.shape[0] - 1)]
-        assert int(flight.collisions) == sum(np.isinf(per_segment))  # the threat cost's own test
-        j2 = sum(per_segment)
-        np.testing.assert_allclose(flight.flown_terms[1], j2, rtol=1e-5)
-        np.testing.assert_allclose(np.asarray(flight.flown_terms)[[0, 2, 3]], np.asarray(cost_terms(flight.waypoints, scenario))[[0, 2, 3]],
-                                   rtol=1e-6)
-        assert bool(jnp.isinf(flight.flown_cost)) == (int(flight.collisions) > 0)
+@pytest.mark.parametrize("planner", ["predictive", pytest.param("reactive", marks=pytest.mark.slow)])
+def test_flown_summary_counts_collisions_and_costs_each_segment_against_its_threats(scenario, flights, planner):
+    flight = flights(planner)
+    per_segment = [float(cost_terms(flight.waypoints[s:s + 2], scenario._replace(threats=flight.threat_layouts[s]))[1])
+                   for s in range(flight.waypoints.shape[0] - 1)]
+    assert int(flight.collisions) == sum(np.isinf(per_segment))  # the threat cost's own test
+    j2 = sum(per_segment)
+    np.testing.assert_allclose(flight.flown_terms[1], j2, rtol=1e-5)
+    np.testing.assert_allclose(np.asarray(flight.flown_terms)[[0, 2, 3]], np.asarray(cost_terms(flight.waypoints, scenario))[[0, 2, 3]],
+                               rtol=1e-6)
+    assert bool(jnp.isinf(flight.flown_cost)) == (int(flight.collisions) > 0)
 
 
 def test_bad_prediction_settings(scenario):

@@ -71,6 +71,7 @@ def plan():
     return jax.jit(lambda key, scenario: spso(key, scenario, n_nodes=N_NODES, population=8, iterations=3))
 
 
+@pytest.mark.slow  # a program per drawn threat count; test_optimizers.py batches every optimiser
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
 @given(scenario=scenarios(), seed=st.integers(0, 2**31 - 1))

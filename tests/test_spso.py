@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import SMALL
-from spso_jax import paper_scenario, spso, synthetic_terrain
+from spso_jax import paper_scenario, path_cost, spso, synthetic_terrain
 from spso_jax import spso as spso_module_function
 from spso_jax.swarm import _plan_with_swarm as _spso
 from spso_jax.swarm import default_update_groups
@@ -38,6 +38,7 @@ def test_user_jit_with_static_shapes_matches_call(scenario):
     np.testing.assert_allclose(ours.best_points, plain.best_points, rtol=1e-5)
 
 
+@pytest.mark.slow  # a float64 program of its own
 def test_runs_under_x64(scenario):
     with jax.enable_x64(True):
         result = spso(jax.random.key(0), paper_scenario(synthetic_terrain(), "base"), **SMALL)
@@ -46,6 +47,7 @@ def test_runs_under_x64(scenario):
         assert np.all(np.diff(np.asarray(result.history)) <= 0)
 
 
+@pytest.mark.slow  # a program of its own
 def test_wholly_infeasible_start_is_redrawn_a_bounded_number_of_times(scenario):
     # a wall of threats around the start: every path collides, nothing becomes NaN
     walls = np.array([[scenario.start[0] + dx, scenario.start[1] + dy, 100.0, 40.0]
@@ -63,9 +65,15 @@ def test_default_update_groups_make_groups_of_about_ten():
 def test_update_groups_must_divide_the_population(scenario):
     with pytest.raises(ValueError, match=r"update_groups must divide population \(20\), got 3"):
         spso(jax.random.key(0), scenario, **SMALL, update_groups=3)
-    for groups in (1, 20):  # synchronous and particle by particle
-        result = spso(jax.random.key(0), scenario, **SMALL, update_groups=groups)
-        assert np.all(np.diff(np.asarray(result.history)) <= 0)
+
+
+
+@pytest.mark.slow  # a plan program per grouping
+@pytest.mark.parametrize("groups", [1, 20])  # synchronous, one by one
+def test_every_grouping_keeps_the_best_cost_falling(scenario, groups):
+    result = spso(jax.random.key(0), scenario, **SMALL, update_groups=groups)
+    assert np.all(np.diff(np.asarray(result.history)) <= 0)
+    np.testing.assert_allclose(path_cost(result.best_points, scenario), result.best_cost, rtol=1e-5)
 
 
 @pytest.mark.parametrize(

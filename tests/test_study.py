@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 
 from spso_jax import paper_scenario, synthetic_terrain
-from spso_jax.dynamic import plan_dynamic
-from spso_jax.study import PAPER_TESTS, _flights, run_study
+from spso_jax.study import _flights, run_study
 
-TINY = dict(population=10, iterations=3, n_waypoints=5)  # 3 checkpoints
+from flights import FLY as TINY, fly  # the shared flight program: W = 5 (3 checkpoints)
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +21,7 @@ def test_member_equals_its_flight_and_compiles_once(scenario):
                       motion_key=motion, **TINY)
     assert study.checkpoint_costs.shape == (2, 2, 2, 3)
     keys, motion_keys = jax.random.split(key, 2), jax.random.split(motion, 2)
-    alone = plan_dynamic(keys[1], paper_scenario(synthetic_terrain(), "safest"), motion_radius=200.0,
-                         motion_key=motion_keys[1], **TINY)
+    alone = fly()(keys[1], motion_keys[1], 200.0, paper_scenario(synthetic_terrain(), "safest"))
     np.testing.assert_allclose(study.checkpoint_costs[1, 1, 1], alone.checkpoint_costs, rtol=1e-5)
     np.testing.assert_allclose(study.waypoints[1, 1, 1], alone.waypoints, rtol=1e-5, atol=1e-3)
     compiled = _flights._cache_size()
@@ -31,6 +29,7 @@ def test_member_equals_its_flight_and_compiles_once(scenario):
     assert _flights._cache_size() == compiled
 
 
+@pytest.mark.slow  # two study programs of their own
 def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):
     motion = jax.random.key(9)
     layouts = [run_study(jax.random.key(i), scenario, optimizer=name, runs=1, motion_key=motion, **TINY).threat_layouts
@@ -43,9 +42,7 @@ def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):
     assert same.mean() >= 0.5
 
 
-def test_paper_presets_and_bad_input(scenario):
-    assert PAPER_TESTS["radius_sweep"]["motion_radii"] == (50.0, 100.0, 200.0)
-    assert PAPER_TESTS["averaged"]["runs"] == 10 and PAPER_TESTS["fixed_motion"]["runs"] == 1
+def test_bad_input(scenario):  # (the paper presets equal the paper experiment's config: test_cli.py)
     with pytest.raises(ValueError, match="case must be one of"):
         run_study(jax.random.key(0), scenario, cases=("bold",), **TINY)
     with pytest.raises(ValueError, match="runs must be >= 1"):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spso_jax import OPTIMIZERS, paper_scenario, path_cost, spherical_search_box, synthetic_terrain
-from spso_jax.paths import decode_spherical, steps_in_box
+from spso_jax.paths import decode_spherical, encode_spherical, steps_in_box
 
 BUDGET = dict(n_nodes=4, population=10, iterations=2)
 
@@ -16,15 +16,22 @@ def scenario():
     return paper_scenario(synthetic_terrain(), "base")
 
 
+# A program pair (cold and warm) per optimiser, so these run in the slow tier; the fast tier's
+# flights warm-start every re-plan (test_dynamic.py).
+WARM_STARTED = [pytest.param(name, marks=pytest.mark.slow) for name in sorted(OPTIMIZERS)]
+
+
 @pytest.fixture(scope="module")
 def good_path(scenario):
-    """A feasible path found with a larger budget than the warm-started runs below."""
-    result = OPTIMIZERS["spso"](jax.random.key(0), scenario, n_nodes=4, population=60, iterations=30)
-    assert np.isfinite(float(result.best_cost))
-    return result.best_points
+    """A feasible path better than a typical run of the warm-started budget: the best of 16 SPSO
+    runs of that budget, with keys the tests below do not use."""
+    runs = [OPTIMIZERS["spso"](key, scenario, **BUDGET) for key in jax.random.split(jax.random.key(0), 16)]
+    best = min(runs, key=lambda run: float(run.best_cost))
+    assert np.isfinite(float(best.best_cost))
+    return best.best_points
 
 
-@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+@pytest.mark.parametrize("name", WARM_STARTED)
 def test_a_warm_start_never_ends_worse_than_its_path(scenario, good_path, name):
     known = float(path_cost(good_path, scenario))
     for seed in range(3):
@@ -36,7 +43,7 @@ def test_a_warm_start_never_ends_worse_than_its_path(scenario, good_path, name):
         assert int(warm.evaluations) == int(cold.evaluations) + 1 or float(cold.best_cost) > known
 
 
-@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+@pytest.mark.parametrize("name", WARM_STARTED)
 def test_an_infeasible_warm_path_is_ignored(scenario, name):
     through_a_threat = jnp.asarray([[200.0, 100.0, 150.0], [400.0, 500.0, 150.0], [400.0, 500.0, 150.0],
                                     [400.0, 500.0, 150.0], [400.0, 500.0, 150.0], [800.0, 800.0, 150.0]])
@@ -56,6 +63,19 @@ def test_steps_in_box_reencode_a_path_of_the_box_exactly(scenario):
     np.testing.assert_allclose(decode_spherical(again, scenario), path, atol=2e-3)
 
 
+def test_encode_spherical_inverts_decoding_inside_the_bounds(scenario):
+    # steps drawn in the box decode (with clamps) to nodes inside the bounds; encoding those
+    # nodes and decoding again gives the same path, and the steps between them
+    box = spherical_search_box(scenario, 4)
+    omega = jax.random.uniform(jax.random.key(2), (32, 4, 3), minval=box.lower, maxval=box.upper)
+    paths = decode_spherical(omega, scenario)
+    steps = encode_spherical(paths)
+    assert steps.shape == (32, 4, 3)
+    np.testing.assert_allclose(decode_spherical(steps, scenario), paths, atol=2e-3)
+    lengths = np.linalg.norm(np.diff(np.asarray(paths)[:, :-1], axis=1), axis=-1)
+    np.testing.assert_allclose(steps[..., 0], lengths, rtol=1e-5, atol=1e-3)
+
+
 def test_steps_in_box_take_the_azimuth_on_the_windows_branch():
     # heading south, the window straddles +-180 degrees: a step's atan2 of +174 degrees is -186 in it
     south = paper_scenario(synthetic_terrain(), start=(500.0, 800.0, 150.0), goal=(490.0, 100.0, 150.0))
@@ -66,7 +86,8 @@ def test_steps_in_box_take_the_azimuth_on_the_windows_branch():
     np.testing.assert_allclose(decode_spherical(steps, south), path, atol=1e-3)
 
 
-def test_a_warm_path_of_the_wrong_shape_is_refused(scenario, good_path):
+def test_a_warm_path_of_the_wrong_shape_is_refused(scenario):
+    six_points = jnp.linspace(scenario.start, scenario.goal, 6)  # a path of 4 free nodes
     with pytest.raises(ValueError, match=r"initial_path must have shape \(n_nodes \+ 2, 3\) = \(8, 3\)"):
         OPTIMIZERS["spso"](jax.random.key(0), scenario, n_nodes=6, population=10, iterations=2,
-                           initial_path=good_path)
+                           initial_path=six_points)
