@@ -13,7 +13,6 @@ from hydra.core.config_store import ConfigStore
 from .validation import check_choice, check_int, check_range
 
 TERRAIN_SOURCES = ("synthetic", "christmas", "file")
-TEST_KINDS = ("plan", "dynamic")
 
 
 @dataclass
@@ -152,10 +151,11 @@ def check_config(config) -> None:
     if not config.experiment.tests:
         raise ValueError("experiment.tests must define at least one test")
     from .dynamic import MOTION_MODELS, PLANNERS
+    from .experiment import KINDS
 
     for name, test in config.experiment.tests.items():
         where = f"experiment.tests.{name}"
-        check_choice(f"{where}.kind", test.kind, TEST_KINDS)
+        check_choice(f"{where}.kind", test.kind, KINDS)
         check_choice(f"{where}.planner", test.planner, PLANNERS)
         if test.motion_model is not None:
             check_choice(f"{where}.motion_model", test.motion_model, MOTION_MODELS)

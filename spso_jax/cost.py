@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .paths import horner
 from .scenario import Scenario
 from .terrain import ground_height
 
@@ -70,10 +71,7 @@ def _angle_deg(y: jax.Array, x: jax.Array) -> jax.Array:
     denominator = jnp.where(shifted, low + high, jnp.where(high > 0, high, 1.0))
     t = jnp.where(shifted, low - high, low) * (1.0 / denominator)
     t_sq = t * t
-    series = jnp.full_like(t, coefficients[-1])
-    for c in coefficients[-2::-1]:
-        series = series * t_sq + c
-    angle = t * series + jnp.where(shifted, 45.0, 0.0)
+    angle = t * horner(t_sq, coefficients) + jnp.where(shifted, 45.0, 0.0)
     angle = jnp.where(y > abs_x, 90.0 - angle, angle)
     return jnp.where(jnp.signbit(x), 180.0 - angle, angle)
 

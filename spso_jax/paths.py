@@ -34,8 +34,8 @@ _SIN_COEFFICIENTS, _COS_COEFFICIENTS = _sin_cos_coefficients(2)
 _HALF_PI_PARTS = (1.5703125, 4.837512969970703e-04, 7.549790126404332e-08)
 
 
-def _polynomial(z, coefficients):
-    """sum_k coefficients[k] z^k by Horner's rule."""
+def horner(z, coefficients):
+    """sum_k coefficients[k] z^k by Horner's rule (coefficients: Python floats, lowest first)."""
     total = jnp.full_like(z, coefficients[-1])
     for c in coefficients[-2::-1]:
         total = total * z + c
@@ -63,8 +63,8 @@ def sin_cos(angle: jax.Array) -> tuple[jax.Array, jax.Array]:
     for part in _HALF_PI_PARTS:
         reduced = reduced - quadrant * part
     z = reduced * reduced
-    sine = reduced + reduced * z * _polynomial(z, _SIN_COEFFICIENTS)
-    cosine = 1.0 - 0.5 * z + z * z * _polynomial(z, _COS_COEFFICIENTS)
+    sine = reduced + reduced * z * horner(z, _SIN_COEFFICIENTS)
+    cosine = 1.0 - 0.5 * z + z * z * horner(z, _COS_COEFFICIENTS)
     turn = quadrant.astype(jnp.int32) & 3  # angle = turn x pi/2 + reduced
     sin = jnp.where(turn == 0, sine, jnp.where(turn == 1, cosine, jnp.where(turn == 2, -sine, -cosine)))
     cos = jnp.where(turn == 0, cosine, jnp.where(turn == 1, -sine, jnp.where(turn == 2, -cosine, sine)))

@@ -9,6 +9,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+import jax.numpy as jnp
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.animation import FuncAnimation, PillowWriter
@@ -19,6 +20,7 @@ from matplotlib.patches import Annulus, Circle, Patch
 
 from .files import write_atomic_with
 from .scenario import Scenario
+from .terrain import Terrain, ground_height
 
 # One colour per method, the same in every figure; other names take the next tab10 colours.
 METHOD_COLORS = {"spso": "#1f77b4", "pso": "#ff7f0e", "ga": "#2ca02c"}
@@ -160,7 +162,7 @@ def plot_flight_3d(flight, scenario: Scenario, *, threats=None, max_cells: int =
         ax.plot_surface(np.stack([ring_x, ring_x]), np.stack([ring_y, ring_y]),
                         np.stack([np.full_like(theta, bottom), np.full_like(theta, top)]),
                         color=THREAT_COLOR, alpha=0.3, linewidth=0, zorder=2, gid="threat")
-    altitude = points[:, 2] + _ground(heights, points[:, 0], points[:, 1])
+    altitude = points[:, 2] + np.asarray(ground_height(Terrain(jnp.asarray(heights)), points[:, 0], points[:, 1]))
     ax.plot(points[:, 0], points[:, 1], altitude, color=PATH_COLOR, lw=2.0, marker="o", ms=3,
             zorder=4, label="path")
     ax.plot(*points[0, :2], altitude[0], "o", color="white", mec="black", ms=7, zorder=5, label="start")
@@ -273,7 +275,7 @@ def _array(values, name: str, shape: tuple) -> np.ndarray:
 
 
 def _finite_stats(costs: np.ndarray):
-    """Mean, sample std and count of the finite values over runs, without NaN warnings.
+    """Mean, sample std and count of the finite values over runs (:func:`~spso_jax.tables.summarize_costs`).
 
     Args:
       costs: (G, runs, C).
@@ -281,13 +283,12 @@ def _finite_stats(costs: np.ndarray):
     Returns:
       mean, std (G, C), NaN where no run is finite; count (G, C) ints.
     """
-    finite = np.isfinite(costs)
-    count = finite.sum(axis=1)
-    values = np.where(finite, costs, 0.0)
-    mean = np.divide(values.sum(axis=1), count, out=np.full(count.shape, np.nan), where=count > 0)
-    deviation = np.where(finite, values - np.where(count > 0, mean, 0.0)[:, None], 0.0)
-    variance = np.divide((deviation**2).sum(axis=1), count - 1, out=np.zeros(count.shape), where=count > 1)
-    return mean, np.where(count > 0, np.sqrt(variance), np.nan), count
+    from .tables import summarize_costs
+
+    summary = np.asarray([summarize_costs(group) for group in costs], float).reshape(costs.shape[0], -1, 3)
+    count = costs.shape[1] - summary[..., 2].astype(int)
+    mean = np.where(count > 0, summary[..., 0], np.nan)
+    return mean, np.where(count > 0, summary[..., 1], np.nan), count
 
 
 def _one_flight(result):
@@ -320,13 +321,6 @@ def _flight_points(flight):
             f"the path must be (M, 3) points with M >= 2 (one flight), got shape {points.shape}"
         )
     return points, threats
-
-
-def _ground(heights: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Ground under 1-based grid points, MATLAB rounding as :func:`~spso_jax.terrain.ground_height`."""
-    rows = np.clip(np.floor(y + 0.5).astype(int) - 1, 0, heights.shape[0] - 1)
-    cols = np.clip(np.floor(x + 0.5).astype(int) - 1, 0, heights.shape[1] - 1)
-    return heights[rows, cols]
 
 
 def _map_ratio(scenario: Scenario) -> float:

@@ -6,11 +6,10 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from .cost import path_cost
+from .cost import CLIMB_MAX_DEG, TURNING_MAX_DEG, path_cost
 from .paths import SearchBox, decode_spherical
 from .scenario import Scenario
 
-TURN_LIMIT = 45.0  # degrees, as the reference's J4
 
 
 def bilinear_ground(heights: jax.Array, x: jax.Array, y: jax.Array) -> jax.Array:
@@ -90,8 +89,8 @@ def smooth_cost(points: jax.Array, scenario: Scenario, *, sharpness: float = 1.0
     climb = jnp.degrees(jnp.arctan2(steps[:, 2], flat))
     climb_change = jnp.sqrt((climb[1:] - climb[:-1]) ** 2 + 1e-12)
     joint_live = segment_live[:-1] * segment_live[1:]
-    gate = lambda angle: angle * jax.nn.sigmoid((angle - TURN_LIMIT) * sharpness)  # noqa: E731
-    smoothness = jnp.sum(joint_live * (gate(turn) + gate(climb_change)))
+    gate = lambda angle, limit: angle * jax.nn.sigmoid((angle - limit) * sharpness)  # noqa: E731
+    smoothness = jnp.sum(joint_live * (gate(turn, TURNING_MAX_DEG) + gate(climb_change, CLIMB_MAX_DEG)))
 
     terms = jnp.stack([length, threats, altitude, smoothness])
     return jnp.dot(scenario.weights.astype(dtype), terms)
