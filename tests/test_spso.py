@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import SMALL
-from spso_jax import paper_scenario, path_cost, spso, synthetic_terrain
+from spso_jax import paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
 from spso_jax import spso as spso_module_function
 from spso_jax.swarm import _plan_with_swarm as _spso
 from spso_jax.swarm import default_update_groups
@@ -22,8 +22,6 @@ def scenario(small_scenario):
 
 
 def test_omega_stays_in_search_box(scenario):
-    from spso_jax import spherical_search_box
-
     result = spso(jax.random.key(3), scenario, **SMALL)
     box = spherical_search_box(scenario, SMALL["n_nodes"])
     assert np.all(np.asarray(result.best_omega) >= np.asarray(box.lower) - 1e-6)
@@ -109,3 +107,38 @@ def test_christmas_reference_weights_reach_the_reference_program(christmas):
     costs = np.asarray(results.best_cost)
     assert np.isfinite(costs).all()
     assert np.median(costs) <= 4800.0, costs
+
+
+@pytest.mark.parametrize("window", ["bearing", "reference"])
+def test_search_box_centres_its_azimuth_window_and_floors_the_steps(scenario, window):
+    box = spherical_search_box(scenario, 4, azimuth_window=window, step_floor=0.5)
+    dx, dy, _ = np.asarray(scenario.goal - scenario.start, np.float64)
+    centre = np.arctan2(dx, dy) if window == "bearing" else np.arctan2(dy, dx)  # the MATLAB program's
+    lower, upper = np.asarray(box.lower), np.asarray(box.upper)
+    np.testing.assert_allclose((lower[:, 2] + upper[:, 2]) / 2, centre, rtol=1e-6)
+    np.testing.assert_allclose((upper[:, 2] - lower[:, 2]) / 2, np.pi / 4, rtol=1e-6)
+    r_max = 2 * np.linalg.norm(np.asarray(scenario.goal - scenario.start, np.float64)) / 4
+    np.testing.assert_allclose(upper[:, 0], r_max, rtol=1e-6)
+    np.testing.assert_allclose(lower[:, 0], 0.5 * 0.5 * r_max, rtol=1e-6)  # a quarter of r_max
+
+
+@pytest.mark.slow  # a plan program of its own
+def test_a_plan_keeps_the_step_floor_in_the_reference_window(scenario):
+    result = spso(jax.random.key(6), scenario, **SMALL, step_floor=1.0, azimuth_window="reference")
+    box = spherical_search_box(scenario, SMALL["n_nodes"], step_floor=1.0, azimuth_window="reference")
+    omega = np.asarray(result.best_omega)
+    assert np.all(omega >= np.asarray(box.lower) - 1e-5) and np.all(omega <= np.asarray(box.upper) + 1e-5)
+    np.testing.assert_allclose(path_cost(result.best_points, scenario), result.best_cost, rtol=1e-5)
+
+
+@pytest.mark.slow  # a plan program per schedule
+def test_an_inertia_schedule_sets_the_inertia_of_each_iteration(scenario):
+    import optax
+
+    key = jax.random.key(7)
+    constant = spso(key, scenario, **SMALL, inertia_schedule=optax.constant_schedule(0.3))
+    damped_by_one = spso(key, scenario, **SMALL, inertia=0.3, inertia_damping=1.0)
+    np.testing.assert_allclose(constant.history, damped_by_one.history, rtol=1e-5)
+    np.testing.assert_allclose(constant.best_points, damped_by_one.best_points, rtol=1e-5, atol=1e-3)
+    falling = spso(key, scenario, **SMALL, inertia_schedule=optax.linear_schedule(1.2, 0.0, SMALL["iterations"]))
+    assert not np.array_equal(np.asarray(falling.history), np.asarray(constant.history))
