@@ -2,17 +2,27 @@
 
 from __future__ import annotations
 
+import functools
+from typing import Callable
+
 import jax
 import jax.numpy as jnp
 
 
-def point_segment_distance(point: jax.Array, a: jax.Array, b: jax.Array) -> jax.Array:
+def point_segment_distance(point: jax.Array, a: jax.Array, b: jax.Array, *,
+                           norm: Callable[[jax.Array], jax.Array] = functools.partial(jnp.linalg.norm, axis=-1)
+                           ) -> jax.Array:
     """Horizontal distance from points to segments: the foot of the perpendicular when it falls
     inside the segment, else the nearer end; a zero-length segment gives the point distance.
+
+    The cost kernel computes the reference's own distance (DistP2S) in its fused loop; this one
+    serves the flight summaries and the gradient polish.
 
     Args:
       point: (..., 2) x, y of the points (grid units).
       a, b: (..., 2) the segments' ends, of the same rank as ``point`` (broadcast against it).
+      norm: length of (..., 2) offsets over the last axis; the polish passes one whose gradient
+        is finite at 0.
 
     Returns:
       (...,) distances, grid units.
@@ -21,7 +31,7 @@ def point_segment_distance(point: jax.Array, a: jax.Array, b: jax.Array) -> jax.
     length_sq = jnp.sum(along * along, axis=-1)
     t = jnp.sum((point - a) * along, axis=-1) / jnp.where(length_sq > 0, length_sq, 1.0)
     nearest = a + jnp.clip(t, 0.0, 1.0)[..., None] * along
-    return jnp.linalg.norm(point - nearest, axis=-1)
+    return norm(point - nearest)
 
 
 def segment_clearance(waypoints: jax.Array, layouts: jax.Array, drone_size: jax.Array) -> jax.Array:

@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import optax
 
 from .cost import CLIMB_MAX_DEG, TURNING_MAX_DEG, path_cost
+from .geometry import point_segment_distance
 from .paths import SearchBox, decode_spherical
 from .scenario import Scenario
 
@@ -68,9 +69,7 @@ def smooth_cost(points: jax.Array, scenario: Scenario, *, sharpness: float = 1.0
         ahead = jnp.maximum(jnp.arange(count - 1) - pinned, 0).astype(dtype)
         centre = centre + ahead[:, None, None] * jnp.asarray(scenario.threat_velocities).astype(dtype)[None]
     radius = scenario.threats[None, :, 3].astype(dtype)
-    along = b - a
-    t = jnp.clip(jnp.sum((centre - a) * along, -1) / (jnp.sum(along * along, -1) + 1e-9), 0.0, 1.0)
-    distance = _safe_norm(centre - (a + t[..., None] * along))
+    distance = point_segment_distance(centre, a, b, norm=_safe_norm)
     zone = radius + scenario.drone_size
     band = _soft_relu(zone + scenario.danger_distance - distance, sharpness)
     inside = collision_penalty * jnp.maximum(zone - distance, 0.0)  # exactly 0 outside the zone
