@@ -92,9 +92,13 @@ def test_batched_flight_equals_the_single_one(scenario):
 @pytest.mark.slow  # a flight program per optimiser; the fast tier flies SPSO (above) and the ladders below
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
 def test_every_optimiser_flies(scenario, name):
-    flight = plan_dynamic(jax.random.key(1), scenario, optimizer=name, population=10, iterations=3)
-    np.testing.assert_array_equal(flight.waypoints[-1], scenario.goal)
+    flight = jax.jit(lambda key, here: plan_dynamic(key, here, optimizer=name, population=10, iterations=3))(
+        jax.random.key(1), scenario)
     assert not np.isnan(np.asarray(flight.checkpoint_costs)).any()
+    for k in range(flight.checkpoint_costs.shape[0]):  # each plan is wired into the flight: pinned, flown, costed
+        np.testing.assert_array_equal(flight.plans[k, : k + 2], flight.waypoints[: k + 2])
+        here = scenario._replace(start=flight.waypoints[k], threats=flight.threat_layouts[k])
+        np.testing.assert_allclose(flight.checkpoint_costs[k], path_cost(flight.plans[k, k:], here), rtol=1e-5)
 
 
 def test_bad_settings(scenario):

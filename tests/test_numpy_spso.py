@@ -1,8 +1,5 @@
 """The NumPy baseline of benchmarks/numpy_spso.py against the JAX kernel and SPSO."""
 
-import sys
-from pathlib import Path
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -10,8 +7,7 @@ import pytest
 
 from spso_jax import cost_terms, decode_spherical, paper_scenario, spherical_search_box
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-import numpy_spso  # noqa: E402
+import numpy_spso  # benchmarks/numpy_spso.py: pytest's `pythonpath` (pyproject.toml) holds benchmarks/
 
 N_NODES = 8
 
