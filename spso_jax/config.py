@@ -6,7 +6,7 @@ import inspect
 import math
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, get_args, get_origin
+from typing import Any, Dict, List, Optional, get_args, get_origin, get_type_hints
 
 from hydra.core.config_store import ConfigStore
 
@@ -96,15 +96,14 @@ def _unknown_keys(node, schema, where: str = "") -> list[str]:
     """
     from omegaconf import DictConfig
 
-    fields = {f.name: f for f in dataclasses.fields(schema)}
+    kinds = get_type_hints(schema)  # the fields' types, annotations resolved
     unknown = []
     for key in node:
         name = f"{where}{key}"
-        if key not in fields:
+        if key not in kinds:
             unknown.append(name)
             continue
-        kind, value = fields[key].type, node[key]
-        kind = eval(kind, globals()) if isinstance(kind, str) else kind  # postponed annotations
+        kind, value = kinds[key], node[key]
         if dataclasses.is_dataclass(kind) and isinstance(value, DictConfig):
             unknown += _unknown_keys(value, kind, f"{name}.")
         elif get_origin(kind) in (dict, Dict) and dataclasses.is_dataclass(get_args(kind)[1]):
