@@ -170,7 +170,8 @@ def test_an_enclosed_uav_holds_position_and_reports_what_it_flew():
     assert int(flight.evaluations) >= 3 * 3 * FLY["population"] * FLY["iterations"]  # every search was made
 
 
-@pytest.mark.parametrize("name", ["pso", pytest.param("ga", marks=pytest.mark.slow)])  # a ladder program each
+@pytest.mark.slow  # a ladder program each; the fast tier climbs SPSO's ladder in its flights
+@pytest.mark.parametrize("name", ["pso", "ga"])
 def test_the_cartesian_optimisers_search_again_then_hold(name):
     ladder = jax.jit(_fallback_ladder(OPTIMIZERS[name], 3, dict(population=10, iterations=3)),
                      static_argnums=2)

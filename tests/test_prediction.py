@@ -112,6 +112,7 @@ def flights(scenario):
     return flight
 
 
+@pytest.mark.slow  # a predictive flight program; the fast tier tests the estimates and the predicted cost
 def test_predictive_plans_see_the_estimated_motion(scenario, flights):
     predictive = flights("predictive")
     # the scenario's own layout is the observation before the first move, so checkpoint 1 already
@@ -125,7 +126,8 @@ def test_predictive_plans_see_the_estimated_motion(scenario, flights):
         np.testing.assert_allclose(path_cost(plan, here), predictive.checkpoint_costs[k], rtol=1e-5)
 
 
-@pytest.mark.parametrize("planner", ["predictive", pytest.param("reactive", marks=pytest.mark.slow)])
+@pytest.mark.slow  # a flight program per planner
+@pytest.mark.parametrize("planner", ["predictive", "reactive"])
 def test_flown_summary_counts_collisions_and_costs_each_segment_against_its_threats(scenario, flights, planner):
     flight = flights(planner)
     per_segment = [float(cost_terms(flight.waypoints[s:s + 2], scenario._replace(threats=flight.threat_layouts[s]))[1])

@@ -15,6 +15,7 @@ def scenario():
     return paper_scenario(synthetic_terrain(), "base")
 
 
+@pytest.mark.slow  # a study program of its own; the fast tier runs the study's plan programs (test_cli.py)
 def test_member_equals_its_flight_and_compiles_once(scenario):
     key, motion = jax.random.key(0), jax.random.key(1)
     study = run_study(key, scenario, cases=("base", "safest"), motion_radii=(50.0, 200.0), runs=2,
