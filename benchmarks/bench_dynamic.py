@@ -89,7 +89,7 @@ def scaling_figure(rows: list[dict], environment: str, path: Path) -> Path:
     """Evaluations per second and wall time against the number of runs, log-log."""
     from matplotlib.figure import Figure
 
-    from spso_jax.plotting import save_figure
+    from spso_jax.app.plotting import save_figure
 
     runs = [row["runs"] for row in rows]
     figure = Figure(figsize=(8.4, 3.4), layout="constrained")

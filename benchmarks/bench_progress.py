@@ -15,7 +15,7 @@ import jax
 import jax.numpy as jnp
 
 from spso_jax import open_terrain, paper_scenario
-from spso_jax.experiment import CheckpointProgress
+from spso_jax.app.progress import CheckpointProgress
 from spso_jax.study import compile_flights
 
 

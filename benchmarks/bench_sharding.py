@@ -20,7 +20,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from spso_jax import open_terrain, paper_scenario, study
+from spso_jax import open_terrain, paper_scenario, sharding, study
 
 
 
@@ -28,11 +28,11 @@ def measure(scenario, optimizer: str, runs: int, iterations: int, repeats: int) 
     """Rows for the partitioner's program and the shard_map one, timed alternately."""
     flights = study._vmapped_flights(optimizer, 10, (("iterations", iterations), ("population", 500)))
     keys, motion_keys = jax.random.split(jax.random.key(0), runs), jax.random.split(jax.random.key(1), runs)
-    batch, _ = study.spread_over_devices((keys, motion_keys, jnp.full((runs,), 50.0),
-                                          jnp.tile(scenario.weights, (runs, 1))))
-    arguments = (*batch, study.replicated(scenario))
+    batch, _ = sharding.spread_over_devices((keys, motion_keys, jnp.full((runs,), 50.0),
+                                             jnp.tile(scenario.weights, (runs, 1))))
+    arguments = (*batch, sharding.replicated(scenario))
     programs, compile_s, results = {}, {}, {}
-    for name, function in (("automatic partitioner", flights), ("shard_map per device", study._per_device(flights, 4))):
+    for name, function in (("automatic partitioner", flights), ("shard_map per device", sharding.per_device(flights, 4))):
         started = time.perf_counter()
         programs[name] = jax.jit(function).lower(*arguments).compile()
         compile_s[name] = time.perf_counter() - started

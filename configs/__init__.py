@@ -1,5 +1,5 @@
-"""spso-jax's Hydra configs; importing the package registers their typed schema (spso_jax.config)."""
+"""spso-jax's Hydra configs; importing the package registers their typed schema (spso_jax.app.config)."""
 
-from spso_jax.config import register
+from spso_jax.app.config import register
 
 register()

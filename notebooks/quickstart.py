@@ -76,7 +76,8 @@ from matplotlib.figure import Figure
 
 from spso_jax import (WEIGHT_CASES, christmas_terrain, load_geotiff, paper_scenario, plan_dynamic,
                       run_study, spso, synthetic_terrain)
-from spso_jax.plotting import plot_checkpoints, plot_convergence, plot_flight_3d, plot_mean_costs
+from spso_jax.app.cost_plots import plot_convergence, plot_mean_costs
+from spso_jax.app.plotting import plot_checkpoints, plot_flight_3d
 
 terrain = christmas_terrain()  # or synthetic_terrain(), or load_geotiff("my_dem.tif")
 scenario = paper_scenario(terrain, "base")
@@ -118,7 +119,7 @@ print(f"J1 length {j1:.1f}, J2 threat {j2:.2f}, J3 altitude {j3:.2f}, J4 smoothn
 # %% [markdown]
 # The 3-D view draws the terrain, the threats as translucent cylinders and the path at its
 # absolute altitude. Every figure function returns a matplotlib `Figure`; putting it last in a
-# cell displays it, and `spso_jax.plotting.save_figure(fig, "path.png")` writes it to a file.
+# cell displays it, and `spso_jax.app.plotting.save_figure(fig, "path.png")` writes it to a file.
 
 # %%
 plot_flight_3d(plan, scenario)
@@ -254,6 +255,6 @@ fig
 # - `pso` and `ga` are Cartesian particle-swarm and genetic-algorithm baselines with the same
 #   signature as `spso`; `plan_dynamic(..., optimizer="pso")` and `run_study(..., optimizer="ga")`
 #   fly them.
-# - `spso_jax.plotting.animate_flight(flight, scenario, "flight.gif")` saves a flight as a GIF.
+# - `spso_jax.app.plotting.animate_flight(flight, scenario, "flight.gif")` saves a flight as a GIF.
 # - The `spso-jax` command runs the paper's full experiment and writes tables and figures; see
 #   the README.

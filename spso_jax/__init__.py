@@ -39,14 +39,13 @@ from .paths import cartesian_search_box as cartesian_search_box
 from .paths import decode_spherical as decode_spherical
 from .paths import spherical_search_box as spherical_search_box
 from .pso import pso as pso
-from .result import PlanResult as PlanResult
+from .plan_result import PlanResult as PlanResult
 from .scenario import WEIGHT_CASES as WEIGHT_CASES
 from .scenario import Scenario as Scenario
 from .scenario import make_scenario as make_scenario
 from .scenario import paper_scenario as paper_scenario
 from .scenario import validate_scenario as validate_scenario
 from .spso import spso as spso
-from .study import PAPER_TESTS as PAPER_TESTS
 from .study import run_flights as run_flights
 from .study import run_plans as run_plans
 from .study import run_study as run_study

@@ -1,5 +1,5 @@
 """``python -m spso_jax``: the spso-jax command line."""
 
-from .cli import main
+from .app.cli import main
 
 main()

@@ -1,4 +1,8 @@
-"""The path cost of the reference implementation (MyCost): length, threat, altitude, smoothness."""
+"""The path cost of the reference implementation (MyCost): length, threat, altitude, smoothness.
+
+One module of about 330 lines on purpose: the fused kernel and the reference's four terms it reproduces
+bit for bit are read together, so that their order of operations can be checked in one place.
+"""
 
 from __future__ import annotations
 

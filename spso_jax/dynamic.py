@@ -1,4 +1,8 @@
-"""SPSO-DPP: dynamic planning, re-planning at every way-point while the threats move."""
+"""SPSO-DPP: dynamic planning, re-planning at every way-point while the threats move.
+
+About 310 lines: the flight's scan, its result type and the fallback ladder inside each re-plan
+are one protocol (DESIGN.md's dynamic planning), kept in one module.
+"""
 
 from __future__ import annotations
 

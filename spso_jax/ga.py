@@ -11,7 +11,7 @@ import jax.numpy as jnp
 from .cost import cost_terms, path_cost
 from .paths import cartesian_search_box, encode_spherical, with_endpoints
 from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed, warm_start
-from .result import PlanResult, known_path, prefer_known_path
+from .plan_result import PlanResult, known_path, prefer_known_path
 from .scenario import Scenario, validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
 

@@ -6,7 +6,7 @@ from typing import Callable
 
 import jax
 
-from .result import PlanResult
+from .plan_result import PlanResult
 from .scenario import Scenario
 from .swarm import plan_with_swarm
 

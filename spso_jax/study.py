@@ -1,4 +1,8 @@
-"""Batched studies: many dynamic flights (or static plans) as one jit-compiled computation."""
+"""Batched studies: many dynamic flights (or static plans) as one jit-compiled computation.
+
+About 270 lines: each batch (flights, plans) has its run, lower and compile entry points, which
+share one argument check.
+"""
 
 from __future__ import annotations
 
@@ -10,16 +14,10 @@ import jax.numpy as jnp
 
 from .dynamic import DynamicResult, plan_dynamic
 from .optimizers import OPTIMIZERS
-from .result import PlanResult
+from .plan_result import PlanResult
 from .scenario import WEIGHT_CASES, Scenario, validate_scenario
+from .sharding import drop_padding, per_device, replicated, spread_over_devices
 from .validation import check_choice, check_int, check_range
-
-# The seed paper's three tests (motion radius 50 where the paper leaves it open).
-PAPER_TESTS = {
-    "fixed_motion": dict(cases=("base", "safer", "shorter"), motion_radii=(50.0,), runs=1),
-    "averaged": dict(cases=("base", "safer", "shorter"), motion_radii=(50.0,), runs=10),
-    "radius_sweep": dict(cases=("base",), motion_radii=(50.0, 100.0, 200.0), runs=10),
-}
 
 
 def _check_optimizer(optimizer: str) -> None:
@@ -59,7 +57,7 @@ def run_flights(
     Flight f uses optimiser key ``keys[f]``, motion key ``motion_keys[f]``, motion radius
     ``motion_radii[f]`` and weights ``weights[f]``. The computation is compiled once per
     optimiser, settings and F; new keys, radii, weights or threat layouts reuse it. With several
-    local devices the flights are split across them (:func:`spread_over_devices`) and each
+    local devices the flights are split across them (:func:`~spso_jax.sharding.spread_over_devices`) and each
     device flies its own share, with no communication (``jax.shard_map``).
 
     Args:
@@ -76,7 +74,7 @@ def run_flights(
     """
     arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
                                                  n_waypoints, optimizer_settings)
-    return _first(_flights(*arguments, **static), count)
+    return drop_padding(_flights(*arguments, **static), count)
 
 
 class LoweredBatch(NamedTuple):
@@ -98,7 +96,7 @@ class LoweredBatch(NamedTuple):
     def compile(self) -> Callable:
         """Compiles the program; returns ``run`` with ``run(*arguments)`` the batch's result."""
         compiled = self.lowered.compile()
-        return lambda *batch: _first(compiled(*batch), self.count)
+        return lambda *batch: drop_padding(compiled(*batch), self.count)
 
 
 def lower_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
@@ -134,69 +132,6 @@ def _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimi
     return (*batch, replicated(scenario)), static, count
 
 
-def _mesh():
-    devices = jax.local_devices()
-    return jax.make_mesh((len(devices),), ("batch",), axis_types=(jax.sharding.AxisType.Auto,), devices=devices)
-
-
-def spread_over_devices(batch):
-    """Shards a batch of independent runs over all local devices (a 1-D mesh), padding it evenly.
-
-    The batch is padded with copies of its first member up to a multiple of the device count;
-    :func:`run_flights` and :func:`run_plans` drop the padding from their results. With one
-    device nothing moves.
-
-    Args:
-      batch: a pytree of arrays with a leading (F,) batch axis.
-
-    Returns:
-      ``(sharded, F)``: the padded, sharded batch and the number of real members.
-    """
-    count = len(jax.tree_util.tree_leaves(batch)[0])
-    devices = len(jax.local_devices())
-    if devices == 1:
-        return batch, count
-    padding = (-count) % devices
-    padded = jax.tree_util.tree_map(lambda leaf: jnp.concatenate([leaf, jnp.repeat(leaf[:1], padding, axis=0)]),
-                                    batch)
-    sharding = jax.sharding.NamedSharding(_mesh(), jax.sharding.PartitionSpec("batch"))
-    return jax.device_put(padded, sharding), count
-
-
-def replicated(tree):
-    """``tree`` copied onto every local device (for the arguments shared by a sharded batch)."""
-    if len(jax.local_devices()) == 1:
-        return tree
-    return jax.device_put(tree, jax.sharding.NamedSharding(_mesh(), jax.sharding.PartitionSpec()))
-
-
-def _first(result, count: int):
-    """The first ``count`` members of a batched result (drops the padding)."""
-    if len(jax.tree_util.tree_leaves(result)[0]) == count:
-        return result
-    return jax.tree_util.tree_map(lambda leaf: leaf[:count], result)
-
-
-def _per_device(batched: Callable, batch_arguments: int) -> Callable:
-    """``batched`` run by every device on its own shard of the batch, with no communication.
-
-    ``batched`` takes ``batch_arguments`` arrays with a leading batch axis, then replicated ones.
-    The runs are independent, and ``jax.shard_map`` says so: each device vmaps its own shard,
-    whatever the optimiser's sorts and gathers, rather than leaving the batch to the automatic
-    partitioner (``benchmarks/bench_sharding.py`` times the two). With one device nothing changes.
-    """
-    if len(jax.local_devices()) == 1:
-        return batched
-    batch, whole = jax.sharding.PartitionSpec("batch"), jax.sharding.PartitionSpec()
-
-    def sharded(*arguments):
-        specs = (batch,) * batch_arguments + (whole,) * (len(arguments) - batch_arguments)
-        # no collectives inside, so no need to track which values vary across devices
-        return jax.shard_map(batched, mesh=_mesh(), in_specs=specs, out_specs=batch, check_vma=False)(*arguments)
-
-    return sharded
-
-
 def _vmapped_flights(optimizer, n_waypoints: int, settings: tuple) -> Callable:
     """``(keys, motion_keys, radii, weights, scenario) -> DynamicResult``: the batch's flights, vmapped.
 
@@ -217,7 +152,7 @@ def _vmapped_flights(optimizer, n_waypoints: int, settings: tuple) -> Callable:
 @functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
 def _flights(keys, motion_keys, radii, weights, scenario, *, optimizer, n_waypoints, settings):
     flights = _vmapped_flights(optimizer, n_waypoints, settings)
-    return _per_device(flights, 4)(keys, motion_keys, radii, weights, scenario)
+    return per_device(flights, 4)(keys, motion_keys, radii, weights, scenario)
 
 
 def run_plans(
@@ -241,7 +176,7 @@ def run_plans(
       A :class:`~spso_jax.PlanResult` whose fields lead with (F,).
     """
     arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
-    return _first(_plans(*arguments, **static), count)
+    return drop_padding(_plans(*arguments, **static), count)
 
 
 def lower_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings) -> LoweredBatch:
@@ -275,7 +210,7 @@ def _plans(keys, weights, scenario, *, optimizer, settings):
 
         return jax.vmap(plan)(keys, weights)
 
-    return _per_device(plans, 2)(keys, weights, scenario)
+    return per_device(plans, 2)(keys, weights, scenario)
 
 
 def run_study(

@@ -1,4 +1,8 @@
-"""The particle swarm shared by SPSO and the Cartesian PSO: the engine and the planner on it."""
+"""The particle swarm shared by SPSO and the Cartesian PSO: the engine and the planner on it.
+
+About 350 lines: the swarm's state, its update and the planner that sets them up change together
+(every setting threads through all three), so they stay in one module.
+"""
 
 from __future__ import annotations
 
@@ -26,7 +30,7 @@ from .paths import (
 )
 from .polish import polish
 from .population import finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
-from .result import PlanResult, known_path, prefer_known_path
+from .plan_result import PlanResult, known_path, prefer_known_path
 from .scenario import Scenario, validate_scenario
 from .validation import check_choice, check_int, check_plan_sizes, check_range
 

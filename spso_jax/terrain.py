@@ -1,4 +1,8 @@
-"""Terrain: ground-height grids from GeoTIFF files, a synthetic map, and the paper's packaged map."""
+"""Terrain: ground-height grids from GeoTIFF files, a synthetic map, and the paper's packaged map.
+
+About 290 lines: every way a height grid is made (file, array, synthetic, packaged) and the one
+lookup of a height share the Terrain type and its checks.
+"""
 
 from __future__ import annotations
 

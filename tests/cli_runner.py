@@ -29,8 +29,8 @@ def in_subprocess(*overrides, cwd, env=None, multirun=False, timeout=900):
 
 
 def in_process(monkeypatch, *overrides, cwd, env=None, multirun=False):
-    """``spso_jax.cli.main()`` with the same arguments, in this process (no interpreter start-up)."""
-    from spso_jax import cli
+    """``spso_jax.app.cli.main()`` with the same arguments, in this process (no interpreter start-up)."""
+    from spso_jax.app import cli
 
     quiet = ("hydra/job_logging=none", "hydra/hydra_logging=none", "compilation_cache=false")
     argv = ["spso-jax", *_arguments((*overrides, *quiet), cwd, multirun)]

@@ -15,17 +15,18 @@ from matplotlib.image import imread
 from omegaconf import OmegaConf
 
 from spso_jax import OPTIMIZERS
-from spso_jax.cli import experiment_tests
-from spso_jax.config import check_config
+from spso_jax.app.cli import experiment_tests
+from spso_jax.app.config import check_config
 from spso_jax.dynamic import MOTION_MODELS, PLANNERS
-from spso_jax.report import main as report_main
-from spso_jax.results import RUN_KEYS, SCHEMA, read_results
+from spso_jax.app.report import main as report_main
+from spso_jax.app.results_file import RUN_KEYS, SCHEMA, read_results
+from spso_jax.app.tables import PAPER_FIXED_MOTION, PAPER_RADIUS_SWEEP
 from spso_jax.scenario import PAPER_GOAL, PAPER_START, WEIGHT_CASES
-from spso_jax.study import PAPER_TESTS
 from spso_jax.terrain import CHRISTMAS_HEIGHTS_SHA256, christmas_path
 
 TINY = ("population=8", "iterations=2")
 ROOT = Path(__file__).resolve().parents[1]
+PAPER_TESTS = ("fixed_motion", "averaged", "radius_sweep")  # configs/experiment/paper.yaml
 
 
 OFFLINE = {"HTTPS_PROXY": "http://127.0.0.1:9", "HTTP_PROXY": "http://127.0.0.1:9", "NO_PROXY": ""}
@@ -173,7 +174,7 @@ def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, envir
     broken = tmp_path / "2" / "results.json"  # an interrupted job
     broken.parent.mkdir()
     broken.write_text(jobs[0].read_text()[:200])
-    report = subprocess.run([sys.executable, "-m", "spso_jax.report", str(tmp_path)], capture_output=True, text=True,
+    report = subprocess.run([sys.executable, "-m", "spso_jax.app.report", str(tmp_path)], capture_output=True, text=True,
                             env=environment, timeout=300)
     assert report.returncode == 0, report.stderr
     assert f"skipped incomplete {broken}" in report.stderr
@@ -184,7 +185,7 @@ def test_multirun_and_report_merge_jobs_and_skip_incomplete_ones(tmp_path, envir
     assert "Merged from 2 jobs on the synthetic terrain" in tables
     assert "(paper)" not in tables  # the synthetic map is not the paper's
     assert [path.name for path in tmp_path.glob("*.png")] == ["mean_costs_radius_sweep.png"]  # both methods
-    missing = subprocess.run([sys.executable, "-m", "spso_jax.report", str(tmp_path / "nothing")], capture_output=True,
+    missing = subprocess.run([sys.executable, "-m", "spso_jax.app.report", str(tmp_path / "nothing")], capture_output=True,
                              text=True, env=environment, timeout=300)
     assert missing.returncode == 2 and "no such directory" in missing.stderr
 
@@ -202,7 +203,7 @@ def test_joblib_multirun_in_local_processes(tmp_path, environment):
 
 def test_run_in_process_on_the_packaged_map(tmp_path, capsys):
     """The command line's run(), composed as a bare spso-jax but with a static plan, without a subprocess."""
-    from spso_jax.cli import run
+    from spso_jax.app.cli import run
 
     with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
         config = compose(config_name="config", overrides=["experiment=plan", "population=8", "iterations=2",
@@ -259,9 +260,16 @@ def test_config_groups_compose():
     assert config.terrain.source == "christmas" and config.experiment.name == "paper"
     assert config.population == 500 and config.iterations == 200
     tests = config.experiment.tests
-    for name, preset in PAPER_TESTS.items():  # the paper experiment is the library's presets
-        assert list(tests[name].cases) == list(preset["cases"]) and list(tests[name].motion_radius) == list(
-            preset["motion_radii"])
+    assert tuple(tests) == PAPER_TESTS
+    # the paper experiment flies exactly the rows the paper publishes, with SPSO, PSO and GA
+    fixed = {(case, radius, algorithm) for case in tests.fixed_motion.cases
+             for radius in tests.fixed_motion.motion_radius for algorithm in config.experiment.algorithms}
+    assert fixed == {(case, 50.0, algorithm) for case, algorithm in PAPER_FIXED_MOTION}
+    sweep_rows = {(radius, algorithm) for radius in tests.radius_sweep.motion_radius
+                  for algorithm in config.experiment.algorithms}
+    assert list(tests.radius_sweep.cases) == ["base"] and sweep_rows == set(PAPER_RADIUS_SWEEP)
+    assert list(tests.averaged.cases) == list(tests.fixed_motion.cases)
+    assert list(tests.averaged.motion_radius) == list(tests.fixed_motion.motion_radius)
     assert tests.fixed_motion.runs == 1 and tests.averaged.runs == 3 and tests.radius_sweep.runs == 3
     assert list(sweep.experiment.tests.radius_sweep.motion_radius) == [50.0, 100.0, 200.0]
     assert sweep.experiment.tests.radius_sweep.runs == 10 and sweep.algorithm.name == "pso"
@@ -314,4 +322,4 @@ def test_every_config_group_is_packaged():
         assert f"spso_jax.configs.{group}" in setup["packages"], group
         assert setup["package-data"][f"spso_jax.configs.{group}"] == ["*.yaml"], group
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
-    assert scripts == {"spso-jax": "spso_jax.cli:main", "spso-jax-report": "spso_jax.report:main"}
+    assert scripts == {"spso-jax": "spso_jax.app.cli:main", "spso-jax-report": "spso_jax.app.report:main"}

@@ -16,7 +16,7 @@ import pytest
 import tifffile
 
 import cli_runner
-from spso_jax.results import read_results
+from spso_jax.app.results_file import read_results
 
 
 @pytest.fixture(params=["in_process", pytest.param("subprocess", marks=pytest.mark.slow)])

@@ -3,8 +3,8 @@
 import pytest
 from hydra import compose, initialize_config_module
 
-from spso_jax.cli import experiment_algorithms
-from spso_jax.config import check_config
+from spso_jax.app.cli import experiment_algorithms
+from spso_jax.app.config import check_config
 
 
 def _algorithms(*overrides):

@@ -17,7 +17,7 @@ from matplotlib.patches import Annulus, Circle  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from spso_jax import DynamicResult, PlanResult, make_scenario, plan_dynamic, synthetic_terrain  # noqa: E402
-from spso_jax import plotting  # noqa: E402
+from spso_jax.app import cost_plots, plotting  # noqa: E402
 from spso_jax.terrain import ground_height  # noqa: E402
 
 THREATS = [(30.0, 25.0, 150.0, 7.0), (50.0, 38.0, 150.0, 6.0), (42.0, 12.0, 150.0, 5.0)]
@@ -176,7 +176,7 @@ def test_flight_3d_accepts_plan_results_and_points_and_subsamples_large_maps(sce
 
 def test_convergence_masks_infinite_costs_and_colours_checkpoints_alike():
     late = np.array([[np.inf, np.inf, 900.0, 800.0], [700.0, 650.0, 650.0, 600.0], [np.inf] * 4])
-    fig = plotting.plot_convergence({"spso": late, "pso": late * 2, "ga": late[1]})
+    fig = cost_plots.plot_convergence({"spso": late, "pso": late * 2, "ga": late[1]})
     assert [ax.get_title() for ax in fig.axes] == ["spso", "pso", "ga"]
     assert [len(ax.lines) for ax in fig.axes] == [3, 3, 1]
     first = fig.axes[0].lines
@@ -190,7 +190,7 @@ def test_convergence_masks_infinite_costs_and_colours_checkpoints_alike():
     assert colors == [line.get_color() for line in fig.axes[1].lines] == plotting.checkpoint_colors(3)
     assert len(set(colors)) == 3
     with pytest.raises(ValueError, match="histories"):
-        plotting.plot_convergence({"spso": np.zeros((2, 3, 4))})
+        cost_plots.plot_convergence({"spso": np.zeros((2, 3, 4))})
 
 
 def test_mean_costs_exclude_infeasible_runs_without_nan_or_warnings():
@@ -201,7 +201,7 @@ def test_mean_costs_exclude_infeasible_runs_without_nan_or_warnings():
     single = costs[:, :1]  # a method with one run: no spread
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        fig = plotting.plot_mean_costs({"spso": costs, "GA": costs * 3, "mine": single}, [50, 100],
+        fig = cost_plots.plot_mean_costs({"spso": costs, "GA": costs * 3, "mine": single}, [50, 100],
                                        title_prefix="radius")
         fig.savefig(io.BytesIO(), format="png")
     assert [ax.get_title() for ax in fig.axes] == ["radius 50", "radius 100"]
@@ -231,14 +231,14 @@ def test_mean_costs_exclude_infeasible_runs_without_nan_or_warnings():
         ["infeasible excluded: spso 4/12, GA 4/12, mine 1/3"],
     ]
     with pytest.raises(ValueError, match="shape"):
-        plotting.plot_mean_costs({"spso": costs}, ["only one label"])
+        cost_plots.plot_mean_costs({"spso": costs}, ["only one label"])
 
 
 def test_mean_costs_draw_the_published_means_dashed_beside_ours():
     costs = np.random.default_rng(1).uniform(200.0, 1000.0, size=(2, 3, 8))
     paper = np.array([[1032.0, 849.2, 676.6, 562.4, 507.1, 383.9, 343.0, 246.4],
                       [967.1, 784.4, 665.3, 567.6, 491.9, 411.3, 348.9, 360.0]])
-    fig = plotting.plot_mean_costs({"spso": costs, "pso": costs * 2}, [50, 100], title_prefix="radius",
+    fig = cost_plots.plot_mean_costs({"spso": costs, "pso": costs * 2}, [50, 100], title_prefix="radius",
                                    published={"spso": paper})
     for g, ax in enumerate(fig.axes):
         (line,) = [line for line in ax.lines if line.get_gid() == "published"]  # PSO has none
@@ -247,7 +247,7 @@ def test_mean_costs_draw_the_published_means_dashed_beside_ours():
         np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 9))
         np.testing.assert_array_equal(line.get_ydata(), paper[g])
     with pytest.raises(ValueError, match="published"):
-        plotting.plot_mean_costs({"spso": costs}, [50, 100], published={"spso": paper[:1]})
+        cost_plots.plot_mean_costs({"spso": costs}, [50, 100], published={"spso": paper[:1]})
 
 
 def test_save_figure_writes_a_non_blank_png_atomically(tmp_path, scenario, flight):
@@ -268,7 +268,7 @@ def test_save_figure_writes_a_non_blank_png_atomically(tmp_path, scenario, fligh
 
 
 def test_a_failed_save_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch):
-    fig = plotting.plot_convergence({"spso": np.array([3.0, 2.0, 1.0])})
+    fig = cost_plots.plot_convergence({"spso": np.array([3.0, 2.0, 1.0])})
     target = plotting.save_figure(fig, tmp_path / "convergence.png")
     before = target.read_bytes()
 
@@ -285,8 +285,8 @@ def test_a_failed_save_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatc
 def test_every_figure_saves_non_blank(tmp_path, scenario, flight):
     figures = {
         "flight_3d": plotting.plot_flight_3d(flight, scenario),
-        "convergence": plotting.plot_convergence({"spso": flight.histories}),
-        "mean": plotting.plot_mean_costs({"spso": flight.checkpoint_costs[None, None]}, ["base"]),
+        "convergence": cost_plots.plot_convergence({"spso": flight.histories}),
+        "mean": cost_plots.plot_mean_costs({"spso": flight.checkpoint_costs[None, None]}, ["base"]),
     }
     for name, fig in figures.items():
         assert png_variance(plotting.save_figure(fig, tmp_path / f"{name}.png")) > BLANK, name

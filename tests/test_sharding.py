@@ -10,7 +10,8 @@ import pytest
 SCRIPT = textwrap.dedent("""
     import jax, jax.numpy as jnp, numpy as np
     from spso_jax import paper_scenario, plan_dynamic, synthetic_terrain
-    from spso_jax.study import run_flights, spread_over_devices
+    from spso_jax.sharding import spread_over_devices
+    from spso_jax.study import run_flights
 
     assert jax.local_device_count() == 2
     scenario = paper_scenario(synthetic_terrain(), "base")

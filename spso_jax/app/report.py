@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from .files import write_atomic
-from .results import read_results
+from .results_file import read_results
 from .tables import render_tables
 
 

@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Optional, get_args, get_origin, get_type_hin
 
 from hydra.core.config_store import ConfigStore
 
-from .validation import check_choice, check_int, check_range
+from ..validation import check_choice, check_int, check_range
 
 TERRAIN_SOURCES = ("synthetic", "christmas", "file")
 
@@ -123,8 +123,8 @@ def check_config(config) -> None:
     Raises:
       ValueError: naming the setting, its value and the allowed range or choices.
     """
-    from .optimizers import OPTIMIZERS
-    from .scenario import WEIGHT_CASES
+    from ..optimizers import OPTIMIZERS
+    from ..scenario import WEIGHT_CASES
 
     unknown = _unknown_keys(config, Config)
     if unknown:
@@ -149,7 +149,7 @@ def check_config(config) -> None:
         check_choice("experiment.algorithms", name, list(OPTIMIZERS))
     if not config.experiment.tests:
         raise ValueError("experiment.tests must define at least one test")
-    from .dynamic import MOTION_MODELS, PLANNERS
+    from ..dynamic import MOTION_MODELS, PLANNERS
     from .experiment import KINDS
 
     for name, test in config.experiment.tests.items():
@@ -175,7 +175,7 @@ def check_config(config) -> None:
 
 def _check_settings(algorithm: str, settings) -> None:
     """Every ``algorithm.settings`` key must be a keyword of the optimiser; shapes come from the top level."""
-    from .optimizers import OPTIMIZERS
+    from ..optimizers import OPTIMIZERS
 
     parameters = inspect.signature(OPTIMIZERS[algorithm]).parameters
     reserved = {"key", "scenario", "n_nodes", "population", "iterations", "generations", "initial_path"}

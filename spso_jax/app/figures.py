@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import plotting
-from .scenario import Scenario
+from . import cost_plots, plotting
+from ..scenario import Scenario
 
 
 def mean_cost_figures(records: list[dict], directory: Path, *, on_paper_map: bool = False) -> list[Path]:
@@ -43,7 +43,7 @@ def mean_cost_figures(records: list[dict], directory: Path, *, on_paper_map: boo
         if not costs:
             continue
         prefix = "case" if len(radii) == 1 else ("radius" if len(cases) == 1 else "")
-        figure = plotting.plot_mean_costs(costs, labels, title_prefix=prefix,
+        figure = cost_plots.plot_mean_costs(costs, labels, title_prefix=prefix,
                                           published={name: published[name] for name in costs if name in published})
         figure.suptitle(f"{test}: mean cost per checkpoint")
         written.append(plotting.save_figure(figure, directory / f"mean_costs_{test}.png"))
@@ -60,7 +60,7 @@ def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, 
 
     Args:
       records: the experiment's run records.
-      examples: (test, algorithm) -> (weights, outcome), as :func:`~spso_jax.experiment.run_experiment`
+      examples: (test, algorithm) -> (weights, outcome), as :func:`~spso_jax.app.experiment.run_experiment`
         returns them.
       scenario: the experiment's scenario (its weights are replaced by each example's).
       directory: the output folder.
@@ -69,7 +69,7 @@ def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, 
       The files written.
     """
     from .tables import CHRISTMAS_HEIGHTS_SHA256
-    from .terrain import heights_sha256
+    from ..terrain import heights_sha256
 
     on_paper_map = heights_sha256(scenario.terrain) == CHRISTMAS_HEIGHTS_SHA256
     written = mean_cost_figures(records, directory, on_paper_map=on_paper_map)
@@ -77,7 +77,7 @@ def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, 
     for test in tests:
         histories = {algorithm: outcome.histories if hasattr(outcome, "histories") else outcome.history
                      for (name, algorithm), (_, outcome) in examples.items() if name == test}
-        figure = plotting.plot_convergence(histories)
+        figure = cost_plots.plot_convergence(histories)
         figure.suptitle(f"{test}: best cost per iteration, first run")
         written.append(plotting.save_figure(figure, directory / f"convergence_{test}.png"))
     if not tests:

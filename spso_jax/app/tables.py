@@ -7,7 +7,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from .terrain import CHRISTMAS_HEIGHTS_SHA256
+from ..terrain import CHRISTMAS_HEIGHTS_SHA256
 
 METHOD_NAMES = {"spso": "SPSO", "pso": "PSO", "ga": "GA"}
 # The seed paper's published costs 1..8 (Christmas map, 500 x 200 per plan).
@@ -82,7 +82,7 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
     published rows follow ours, marked "(paper)", when the terrain is the paper's Christmas map.
 
     Args:
-      records: run records (see :mod:`spso_jax.results`), from one or several jobs.
+      records: run records (see :mod:`spso_jax.app.results_file`), from one or several jobs.
       terrain_sha256: sha256 of the heights the records were computed on.
       header: a paragraph placed under the title.
     """
@@ -224,7 +224,7 @@ def steps_table(records: list[dict]) -> list[str]:
     the longest final segment (flown to the goal without a plan), and how many plans needed a
     fresh search with a wider window ("wide", "full") or found no finite plan and held position.
     """
-    from .dynamic import FALLBACKS
+    from ..dynamic import FALLBACKS
 
     groups = _dynamic_groups(records)
     if not groups:

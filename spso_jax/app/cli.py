@@ -14,10 +14,10 @@ from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from . import configs  # noqa: F401  (registers the typed schema)
+from .. import configs  # noqa: F401  (registers the typed schema)
 from .config import check_config
-from .experiment import Test, run_experiment, usable_cores
-from .validation import check_choice
+from .experiment import ExperimentTest, run_experiment
+from ..validation import check_choice
 
 
 
@@ -28,7 +28,7 @@ def load_terrain(terrain_config):
       ``(terrain, path)``: the :class:`~spso_jax.Terrain` and the file it was read from (the
       packaged data file for the paper's map, None for the synthetic map).
     """
-    from .terrain import christmas_path, christmas_terrain, load_geotiff, synthetic_terrain
+    from ..terrain import christmas_path, christmas_terrain, load_geotiff, synthetic_terrain
 
     source = terrain_config.source
     if source == "synthetic":
@@ -43,16 +43,16 @@ def load_terrain(terrain_config):
 
 def build_scenario(config: DictConfig, terrain):
     """The paper's scenario on ``terrain`` with the config's case and ``scenario`` replacements."""
-    from .scenario import paper_scenario
+    from ..scenario import paper_scenario
 
     geometry = {name: OmegaConf.to_object(config.scenario[name]) if config.scenario[name] is not None else None
                 for name in ("start", "goal", "threats")}
     return paper_scenario(terrain, "base", weights=list(config.case.weights), **geometry)
 
 
-def experiment_tests(config: DictConfig) -> list[Test]:
+def experiment_tests(config: DictConfig) -> list[ExperimentTest]:
     """The experiment's tests; ``cases: null`` means the ``case`` group's case."""
-    from .scenario import WEIGHT_CASES
+    from ..scenario import WEIGHT_CASES
 
     def weights_of(name):
         if name == config.case.name:
@@ -65,7 +65,7 @@ def experiment_tests(config: DictConfig) -> list[Test]:
         cases = [config.case.name] if spec.cases is None else list(spec.cases)
         radii = spec.get("motion_radius")
         radii = [] if radii is None else list(radii) if OmegaConf.is_list(radii) else [radii]
-        tests.append(Test(name=str(name), kind=str(spec.kind), cases=tuple((c, weights_of(c)) for c in cases),
+        tests.append(ExperimentTest(name=str(name), kind=str(spec.kind), cases=tuple((c, weights_of(c)) for c in cases),
                           motion_radii=tuple(float(r) for r in radii), runs=int(spec.runs),
                           planner=str(spec.planner),
                           motion_model=None if spec.motion_model is None else str(spec.motion_model)))
@@ -124,9 +124,9 @@ def run(config: DictConfig, output_dir: Path) -> str:
     """Runs the configured experiment, writes its outputs into ``output_dir``; returns the summary."""
     import jax
 
-    from .results import SCHEMA, environment, write_results
+    from .results_file import SCHEMA, environment, write_results
     from .tables import render_tables
-    from .terrain import default_cache_dir, heights_sha256
+    from ..terrain import default_cache_dir, heights_sha256
 
     started = time.perf_counter()
     # Hydra's logging shows INFO lines; JAX's backend probe ("Unable to initialize backend 'tpu'")
@@ -145,7 +145,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
         motion_seed=None if config.motion_seed is None else int(config.motion_seed),
         n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), motion_model=str(config.motion_model),
         prediction_window=int(config.prediction_window), motion_at_start=bool(config.motion_at_start),
-        warm_start=bool(config.warm_start), progress=say,
+        warm_start=bool(config.warm_start), progress=say, compile_threads=usable_cores(),
     )
     sha256 = heights_sha256(terrain)
     document = dict(
@@ -180,6 +180,11 @@ def _hydra_main(config: DictConfig) -> None:
 
     with _reported_errors():
         print(run(config, Path(HydraConfig.get().runtime.output_dir)))
+
+
+def usable_cores() -> int:
+    """The CPU cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def use_every_core() -> None:
