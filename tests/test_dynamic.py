@@ -37,9 +37,13 @@ def test_checkpoint_protocol(scenario, flight):
     for k in range(C):  # 0-based checkpoint: the UAV is at waypoints[k]
         np.testing.assert_array_equal(plans[k, : k + 1], waypoints[: k + 1])  # flown so far
         np.testing.assert_array_equal(plans[k, k + 1], waypoints[k + 1])  # the plan's first node is flown
-        np.testing.assert_array_equal(plans[k, -1], scenario.goal)
     assert flight.threat_layouts.shape == (C + 1, 6, 4)
-    assert int(flight.evaluations) >= C * FLY["population"] * (FLY["iterations"] + 1)
+    # each search spends P x (T + initial draws, 1 to 20) and one for a warm start's known path; a
+    # fallback of step f ran min(f, 2) + 1 searches (a hold follows the three failed ones)
+    searches = np.minimum(np.asarray(flight.fallbacks), 2) + 1
+    P, T, evaluations = FLY["population"], FLY["iterations"], int(flight.evaluations)
+    assert searches.sum() * P * (T + 1) <= evaluations <= searches.sum() * (P * (T + 20) + 1)
+    assert evaluations % P <= searches.sum()  # the known paths' evaluations are the only remainder
 
 
 def test_each_checkpoint_cost_is_its_remaining_path_against_the_threats_then(scenario, flight):

@@ -12,7 +12,7 @@ import pytest
 from conftest import SMALL
 from spso_jax import paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
 from spso_jax import spso as spso_module_function
-from spso_jax.swarm import _plan_with_swarm as _spso
+from spso_jax import swarm
 from spso_jax.swarm import default_update_groups
 
 
@@ -86,11 +86,14 @@ def test_every_grouping_keeps_the_best_cost_falling(scenario, groups):
         ("azimuth_window", "north", "azimuth_window must be one of"),
     ],
 )
-def test_bad_settings_raise_before_tracing(scenario, setting, value, message):
-    compiled = _spso._cache_size()
+def test_bad_settings_raise_before_tracing(scenario, setting, value, message, monkeypatch):
+    calls = []  # the jitted planner is never called, so nothing is traced or run, static or traced settings alike
+    monkeypatch.setattr(swarm, "_plan_with_swarm", lambda *arguments, **settings: calls.append(settings))
     with pytest.raises(ValueError, match=re.escape(message)):
         spso(jax.random.key(0), scenario, **{**SMALL, setting: value})
-    assert _spso._cache_size() == compiled
+    assert calls == []
+    spso(jax.random.key(0), scenario, **SMALL)  # the same call with good settings reaches it
+    assert len(calls) == 1
 
 
 @pytest.mark.slow  # paper-scale: 20 plans of 500 x 200

@@ -4,7 +4,7 @@ import jax
 import numpy as np
 import pytest
 
-from spso_jax import paper_scenario, synthetic_terrain
+from spso_jax import move_threats, paper_scenario, synthetic_terrain
 from spso_jax.study import _flights, run_study
 
 from flights import FLY as TINY, fly  # the shared flight program: W = 5 (3 checkpoints)
@@ -33,14 +33,19 @@ def test_member_equals_its_flight_and_compiles_once(scenario):
 @pytest.mark.slow  # two study programs of their own
 def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):
     motion = jax.random.key(9)
-    layouts = [run_study(jax.random.key(i), scenario, optimizer=name, runs=1, motion_key=motion, **TINY).threat_layouts
+    flights = [run_study(jax.random.key(i), scenario, optimizer=name, runs=1, motion_key=motion, **TINY)
                for i, name in enumerate(("spso", "ga"))]
+    layouts = [flight.threat_layouts[0, 0, 0] for flight in flights]
     # the move before the first plan depends on the motion key and the start only: the same for both
-    np.testing.assert_array_equal(layouts[0][0, 0, 0, 0], layouts[1][0, 0, 0, 0])
-    assert np.abs(np.asarray(layouts[0][0, 0, 0, 0] - scenario.threats)).max() > 1.0
-    # the next move depends on the UAV only through the clearance test; it is mostly the same
-    same = np.isclose(layouts[0][0, 0, 0, 1], layouts[1][0, 0, 0, 1]).all(axis=-1)
-    assert same.mean() >= 0.5
+    np.testing.assert_array_equal(layouts[0][0], layouts[1][0])
+    assert np.abs(np.asarray(layouts[0][0] - scenario.threats)).max() > 1.0
+    # the next move draws from the same key for both and differs only through each UAV's segment:
+    # it is move_threats from that key, with the flight's own way-point 2 and the segment it flies next
+    second_key = jax.random.split(jax.random.split(motion, 1)[0], TINY["n_waypoints"] - 2)[0]
+    for flight, layout in zip(flights, layouts):
+        here = scenario._replace(threats=layout[0])
+        plan = flight.plans[0, 0, 0, 0]
+        np.testing.assert_array_equal(move_threats(second_key, here, plan[1], 50.0, segment_end=plan[2]), layout[1])
 
 
 def test_bad_input(scenario):  # (the paper presets equal the paper experiment's config: test_cli.py)
