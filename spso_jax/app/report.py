@@ -3,20 +3,94 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 from .files import write_atomic
 from .results_file import read_results
 from .tables import render_tables
 
 
-def merge(directory: str | Path) -> tuple[str, list[dict], list[Path], list[tuple[Path, str]]]:
-    """Reads every ``results.json`` under ``directory`` and renders their runs as one table set.
+class SweepJob(NamedTuple):
+    """One job of a Hydra multirun: its sweep's folder, its number and the overrides that make it."""
 
-    Returns:
-      ``(markdown, records, merged, skipped)``: the tables, the merged run records, the files
-      merged and the (file, reason) of incomplete files left out.
+    sweep: Path
+    number: int
+    overrides: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return f"job {self.number} of {self.sweep} ({' '.join(self.overrides)})"
+
+
+def sweep_jobs(sweep: Path) -> list[SweepJob]:
+    """Every job of the multirun whose folder ``sweep`` holds ``multirun.yaml``.
+
+    The jobs are the sweep overrides' cartesian product in Hydra's basic sweeper's order, numbered
+    from 0 as Hydra numbers them (``hydra.job.num``).
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from omegaconf import OmegaConf
+
+    hydra = OmegaConf.load(sweep / "multirun.yaml").hydra
+    task = list(hydra.overrides.task)
+    task += [f"{key}={value}" for key, value in (hydra.sweeper.get("params") or {}).items()]
+    choices = []
+    for override in OverridesParser.create().parse_overrides(task):
+        if override.is_sweep_override():
+            key = override.get_key_element()
+            choices.append([f"{key}={value}" for value in override.sweep_string_iterator()])
+        else:
+            choices.append([override.input_line])
+    return [SweepJob(sweep, number, tuple(job)) for number, job in enumerate(itertools.product(*choices))]
+
+
+def _job_number(folder: Path) -> int | None:
+    """``hydra.job.num`` of the job that ran in ``folder``, from its ``.hydra/hydra.yaml``."""
+    path = folder / ".hydra" / "hydra.yaml"
+    if not path.is_file():
+        return None
+    from omegaconf import OmegaConf
+
+    number = OmegaConf.select(OmegaConf.load(path), "hydra.job.num")
+    return None if number is None else int(number)
+
+
+def unfinished_jobs(directory: Path, finished: list[Path]) -> list[SweepJob]:
+    """The jobs of the multiruns under ``directory`` that wrote no complete ``results.json``.
+
+    Args:
+      directory: a sweep's folder (it holds ``multirun.yaml``) or a folder above several.
+      finished: the complete ``results.json`` files found under it.
+    """
+    unfinished = []
+    for sweep in sorted(path.parent for path in Path(directory).rglob("multirun.yaml")):
+        done = {_job_number(path.parent) for path in finished if sweep in path.parents}
+        unfinished += [job for job in sweep_jobs(sweep) if job.number not in done]
+    return unfinished
+
+
+class Merged(NamedTuple):
+    """What :func:`merge` returns.
+
+    Attributes:
+      markdown: the tables.
+      records: the merged run records.
+      merged: the ``results.json`` files merged.
+      skipped: (file, reason) of the incomplete files left out.
+      unfinished: the multirun's jobs with no complete ``results.json`` (named in the tables' header).
+    """
+
+    markdown: str
+    records: list[dict]
+    merged: list[Path]
+    skipped: list[tuple[Path, str]]
+    unfinished: list[SweepJob]
+
+
+def merge(directory: str | Path) -> Merged:
+    """Reads every ``results.json`` under ``directory`` and renders their runs as one table set.
 
     Raises:
       FileNotFoundError: ``directory`` does not exist.
@@ -46,7 +120,11 @@ def merge(directory: str | Path) -> tuple[str, list[dict], list[Path], list[tupl
     )
     terrain = documents[0]["terrain"]
     header = f"Merged from {len(documents)} jobs on the {terrain['source']} terrain {tuple(terrain['shape'])}: {jobs}."
-    return render_tables(records, terrain_sha256=terrains.pop(), header=header), records, merged, skipped
+    unfinished = unfinished_jobs(directory, merged)
+    if unfinished:
+        header += " Not finished, so not in these tables: " + "; ".join(map(str, unfinished)) + "."
+    return Merged(render_tables(records, terrain_sha256=terrains.pop(), header=header), records, merged, skipped,
+                  unfinished)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,9 +132,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="spso-jax-report", description=__doc__.split(": ", 1)[1])
     parser.add_argument("directory", help="a multirun (or run) directory holding results.json files")
     parser.add_argument("--no-plots", action="store_true", help="write tables.md only")
+    parser.add_argument("--partial", action="store_true",
+                        help="exit 0 even when some jobs of the multirun did not finish")
     arguments = parser.parse_args(argv)
     try:
-        markdown, records, merged, skipped = merge(arguments.directory)
+        markdown, records, merged, skipped, unfinished = merge(arguments.directory)
     except (FileNotFoundError, ValueError) as error:
         print(f"spso-jax-report: {error}", file=sys.stderr)
         return 2
@@ -68,6 +148,12 @@ def main(argv: list[str] | None = None) -> int:
 
         written += mean_cost_figures(records, Path(arguments.directory))
     print(f"merged {len(merged)} results into " + ", ".join(str(path) for path in written))
+    for job in unfinished:
+        print(f"spso-jax-report: {job} did not finish", file=sys.stderr)
+    if unfinished and not arguments.partial:
+        print(f"spso-jax-report: {len(unfinished)} of the multirun's jobs did not finish; their results are "
+              "missing from the tables (--partial accepts that)", file=sys.stderr)
+        return 1
     return 0
 
 
