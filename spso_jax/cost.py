@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .geometry import distance_sq_from_parts
 from .paths import horner
 from .scenario import Scenario
 from .terrain import ground_height
@@ -155,16 +156,11 @@ def _threat_cost(threat, path):
         # segment from point j (a) to point j + 1 (b); (ex, ey) = threat - a
         along = dx[j] * ex + dy[j] * ey  # (b - a) . (x - a)
         cross = dx[j] * ey - dy[j] * ex
-        # The reference's dot1 * dot2 >= 0, with dot1 = |b - a|^2 - dot2, is 0 <= dot2 <= |b - a|^2.
-        has_length = length_sq[j] > 0
-        inside = has_length & (along >= 0) & (along <= length_sq[j])
-        inverse_sq = 1.0 / jnp.where(has_length, length_sq[j], 1.0)  # shared by the threats (CSE)
         # One square root per pair, of the squared perpendicular or nearer-end distance (sqrt is
-        # monotonic, so sqrt(min) = min(sqrt)); a zero-length segment has equal ends. Raising 0 to
-        # the smallest normal float keeps the gradient finite and changes no band: such a distance
-        # is below inner either way.
-        nearer_end_sq = jnp.minimum(start_sq, end_sq)
-        distance_sq = jnp.where(inside, cross * cross * inverse_sq, nearer_end_sq)
+        # monotonic, so sqrt(min) = min(sqrt)); 1 / |b - a|^2 is shared by the threats (CSE).
+        # Raising 0 to the smallest normal float keeps the gradient finite and changes no band:
+        # such a distance is below inner either way.
+        distance_sq = distance_sq_from_parts(along, cross, length_sq[j], start_sq, end_sq)
         distance = jnp.sqrt(jnp.maximum(distance_sq, tiny))
         # outer - distance < 0 exactly when distance > outer, so the clamp is the reference's 0.
         band = jnp.where(distance < inner, jnp.inf, jnp.maximum(outer - distance, 0.0))

@@ -2,36 +2,53 @@
 
 from __future__ import annotations
 
-import functools
-from typing import Callable
-
 import jax
 import jax.numpy as jnp
 
 
-def point_segment_distance(point: jax.Array, a: jax.Array, b: jax.Array, *,
-                           norm: Callable[[jax.Array], jax.Array] = functools.partial(jnp.linalg.norm, axis=-1)
-                           ) -> jax.Array:
-    """Horizontal distance from points to segments: the foot of the perpendicular when it falls
-    inside the segment, else the nearer end; a zero-length segment gives the point distance.
+def distance_sq_from_parts(along: jax.Array, cross: jax.Array, length_sq: jax.Array, start_sq: jax.Array,
+                           end_sq: jax.Array) -> jax.Array:
+    """Squared distance from a point x to the segment from a to b, as the reference's DistP2S decides it.
 
-    The cost kernel computes the reference's own distance (DistP2S) in its fused loop; this one
-    serves the flight summaries and the gradient polish.
+    The perpendicular distance when its foot falls inside the segment (the reference's
+    ``dot1 * dot2 >= 0``, with dot1 = |b - a|^2 - dot2, is 0 <= dot2 <= |b - a|^2), else the
+    nearer end; a zero-length segment gives the distance to its ends. The cost kernel passes
+    parts it shares between threats and segments; :func:`point_segment_distance` computes them.
+
+    Args:
+      along: (b - a) . (x - a).
+      cross: (b - a) x (x - a), the 2-D cross product.
+      length_sq: |b - a|^2.
+      start_sq, end_sq: |x - a|^2, |x - b|^2.
+
+    Returns:
+      The squared distance (grid units^2), broadcast over the arguments.
+    """
+    has_length = length_sq > 0
+    inside = has_length & (along >= 0) & (along <= length_sq)
+    inverse_sq = 1.0 / jnp.where(has_length, length_sq, 1.0)
+    return jnp.where(inside, cross * cross * inverse_sq, jnp.minimum(start_sq, end_sq))
+
+
+def point_segment_distance(point: jax.Array, a: jax.Array, b: jax.Array) -> jax.Array:
+    """Horizontal distance from points to segments (:func:`distance_sq_from_parts`, the reference's rule).
+
+    A zero distance is raised to the square root of the smallest normal float, so that the
+    gradient stays finite everywhere (the gradient polish differentiates it).
 
     Args:
       point: (..., 2) x, y of the points (grid units).
       a, b: (..., 2) the segments' ends, of the same rank as ``point`` (broadcast against it).
-      norm: length of (..., 2) offsets over the last axis; the polish passes one whose gradient
-        is finite at 0.
 
     Returns:
       (...,) distances, grid units.
     """
-    along = b - a
-    length_sq = jnp.sum(along * along, axis=-1)
-    t = jnp.sum((point - a) * along, axis=-1) / jnp.where(length_sq > 0, length_sq, 1.0)
-    nearest = a + jnp.clip(t, 0.0, 1.0)[..., None] * along
-    return norm(point - nearest)
+    dx, dy = (b - a)[..., 0], (b - a)[..., 1]
+    ex, ey = (point - a)[..., 0], (point - a)[..., 1]  # from a
+    fx, fy = (point - b)[..., 0], (point - b)[..., 1]  # from b
+    distance_sq = distance_sq_from_parts(dx * ex + dy * ey, dx * ey - dy * ex, dx * dx + dy * dy,
+                                         ex * ex + ey * ey, fx * fx + fy * fy)
+    return jnp.sqrt(jnp.maximum(distance_sq, jnp.finfo(distance_sq.dtype).tiny))
 
 
 def segment_clearance(waypoints: jax.Array, layouts: jax.Array, drone_size: jax.Array) -> jax.Array:

@@ -69,7 +69,7 @@ def smooth_cost(points: jax.Array, scenario: Scenario, *, sharpness: float = 1.0
         ahead = jnp.maximum(jnp.arange(count - 1) - pinned, 0).astype(dtype)
         centre = centre + ahead[:, None, None] * jnp.asarray(scenario.threat_velocities).astype(dtype)[None]
     radius = scenario.threats[None, :, 3].astype(dtype)
-    distance = point_segment_distance(centre, a, b, norm=_safe_norm)
+    distance = point_segment_distance(centre, a, b)
     zone = radius + scenario.drone_size
     band = _soft_relu(zone + scenario.danger_distance - distance, sharpness)
     inside = collision_penalty * jnp.maximum(zone - distance, 0.0)  # exactly 0 outside the zone
