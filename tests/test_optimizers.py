@@ -76,13 +76,12 @@ def test_new_keys_weights_and_threats_do_not_retrace(scenario, name):
     assert compiled._cache_size() == count
 
 
-def test_the_key_alone_decides_the_run(scenario, name):
+def test_another_key_gives_another_run(scenario, name):
+    # (the same key in a batch and alone gives the same run: the batch test above)
     first = OPTIMIZERS[name](jax.random.key(9), scenario, **SMALL)
-    again = OPTIMIZERS[name](jax.random.key(9), scenario, **SMALL)
-    np.testing.assert_array_equal(first.best_points, again.best_points)
-    np.testing.assert_array_equal(first.history, again.history)
     other = OPTIMIZERS[name](jax.random.key(10), scenario, **SMALL)
     assert not np.array_equal(np.asarray(other.history), np.asarray(first.history))
+    assert not np.array_equal(np.asarray(other.best_points), np.asarray(first.best_points))
 
 
 @pytest.mark.parametrize("setting, value", [("population", 1), ("iterations", 0), ("n_nodes", 0)])
