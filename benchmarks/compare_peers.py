@@ -46,7 +46,7 @@ import numpy as np
 
 from spso_jax import decode_spherical, open_terrain, paper_scenario, path_cost, spherical_search_box
 from spso_jax.study import compile_flights, compile_plans
-from spso_jax.swarm import default_update_groups
+from spso_jax.swarm_plan import default_update_groups
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))

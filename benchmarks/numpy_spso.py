@@ -2,7 +2,7 @@
 
 What a NumPy user would write without JAX: the reference cost (MyCost) and decoding
 (SphericalToCart) vectorised over a batch of paths, and the SPSO loop of
-:func:`spso_jax.swarm.run_swarm` (same coefficients, velocity limits, mirroring, clamping,
+:func:`spso_jax.swarm_step` (same coefficients, velocity limits, mirroring, clamping,
 inertia damping and group-wise global-best update) with ``runs`` independent swarms moved
 together on one batch axis. NumPy only: the one helper that reads a :class:`spso_jax.Scenario`
 just converts its leaves with ``np.asarray``.
@@ -221,7 +221,7 @@ def spso_np(
 ) -> SwarmRuns:
     """``runs`` independent SPSO plans, their swarms moved together (batch axis runs x particles).
 
-    The algorithm of ``spso_jax.swarm.run_swarm``: positions uniform in the box (redrawn for a run
+    The algorithm of ``spso_jax.swarm_step``: positions uniform in the box (redrawn for a run
     while all its particles are infeasible, at most ``max_init_draws`` draws), velocities zero;
     each iteration t the swarm moves in ``update_groups`` groups, one after another, with inertia
     ``inertia * inertia_damping ** t``, velocity limited to ``velocity_fraction`` of the box

@@ -46,6 +46,17 @@ from .scenario import make_scenario as make_scenario
 from .scenario import paper_scenario as paper_scenario
 from .scenario import validate_scenario as validate_scenario
 from .spso import spso as spso
+from .swarm import SwarmParams as SwarmParams
+from .swarm import SwarmSettings as SwarmSettings
+from .swarm import SwarmState as SwarmState
+from .swarm import inertia_weight as inertia_weight
+from .swarm import known_particle as known_particle
+from .swarm import swarm_init as swarm_init
+from .swarm import swarm_result as swarm_result
+from .swarm import swarm_step as swarm_step
+from .swarm_plan import swarm_params as swarm_params
+from .swarm_plan import swarm_run as swarm_run
+from .swarm_plan import swarm_settings as swarm_settings
 from .study import run_flights as run_flights
 from .study import run_plans as run_plans
 from .study import run_study as run_study

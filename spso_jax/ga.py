@@ -206,7 +206,7 @@ def _ga(key, scenario, initial_path, crossover_rate, crossover_eta, mutation_rat
     # Each step first lets the previous step's children survive, then breeds and evaluates the
     # next ones, so that their costs cross the loop boundary before the sorts and selects use
     # them: used in the step that computes them, they would have XLA copy the cost kernel's tail
-    # into every consumer (see swarm.run_swarm).
+    # into every consumer (see swarm.swarm_step).
     # The draws are made one generation ahead for the same reason: consumed in the step that makes
     # them, the hash is copied into each of the operators' loops and computed several times over.
     def generation(carry, index):

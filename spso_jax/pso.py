@@ -8,7 +8,7 @@ import jax
 
 from .plan_result import PlanResult
 from .scenario import Scenario
-from .swarm import plan_with_swarm
+from .swarm_plan import plan_with_swarm
 
 
 def pso(

@@ -1,22 +1,19 @@
-"""The particle swarm shared by SPSO and the Cartesian PSO: the engine and the planner on it.
+"""The particle swarm shared by SPSO and the Cartesian PSO, as pure init and step functions.
 
-About 350 lines: the swarm's state, its update and the planner that sets them up change together
-(every setting threads through all three), so they stay in one module.
+About 300 lines: the state, its parameters and settings, and the two functions that read them
+(:func:`swarm_init` and :func:`swarm_step`) change together.
 """
 
 from __future__ import annotations
 
 import functools
-import math
 from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
-import optax
 
 from .cost import cost_by_axis, cost_terms
 from .paths import (
-    AZIMUTH_WINDOWS,
     SearchBox,
     cartesian_search_box,
     decode_by_axis,
@@ -28,16 +25,57 @@ from .paths import (
     with_endpoints,
     with_ends_by_axis,
 )
-from .polish import polish
 from .population import finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
-from .plan_result import PlanResult, known_path, prefer_known_path
-from .scenario import Scenario, validate_scenario
-from .validation import check_choice, check_int, check_plan_sizes, check_range
+from .plan_result import PlanResult
+from .scenario import Scenario
 
 ENCODINGS = ("spherical", "cartesian")
 
 
 Rows = tuple[jax.Array, ...]  # one (..., N, B) array per variable kind, particles last
+
+
+class SwarmParams(NamedTuple):
+    """The swarm's numeric coefficients, every one a traced leaf: a vmap over any of them compiles once.
+
+    Attributes:
+      inertia: () w of iteration 0, >= 0.
+      inertia_damping: () factor in (0, 1]: w of iteration t is ``inertia * inertia_damping ** t``.
+      cognitive, social: () c1 and c2, >= 0.
+      velocity_fraction: () velocity limit as a fraction of the box width, in (0, 1].
+      angle_range: () half-width of the elevation (and default azimuth) window, radians (SPSO).
+      azimuth_range: () half-width of the azimuth window, radians, in (0, pi] (SPSO).
+      step_floor: () smallest step r as a fraction of the even spacing, in [0, 2] (SPSO).
+    """
+
+    inertia: jax.Array
+    inertia_damping: jax.Array
+    cognitive: jax.Array
+    social: jax.Array
+    velocity_fraction: jax.Array
+    angle_range: jax.Array
+    azimuth_range: jax.Array
+    step_floor: jax.Array
+
+
+class SwarmSettings(NamedTuple):
+    """The swarm's static settings: what a particle is and the shapes (hashable; jit's static argument).
+
+    Attributes:
+      encoding: ``"spherical"`` (SPSO's steps) or ``"cartesian"`` (PSO's nodes).
+      n_nodes: N free nodes.
+      population: P particles.
+      update_groups: G, a divisor of P: the global best is updated after each group.
+      max_init_draws: bound on the initial draws while every particle is infeasible.
+      azimuth_window: ``"bearing"`` or ``"reference"`` (SPSO).
+    """
+
+    encoding: str
+    n_nodes: int
+    population: int
+    update_groups: int
+    max_init_draws: int = 20
+    azimuth_window: str = "bearing"
 
 
 class SwarmState(NamedTuple):
@@ -55,15 +93,10 @@ class SwarmState(NamedTuple):
     personal_best_cost: jax.Array  # (G, P / G)
     global_best: Rows  # 3 x (N,)
     global_best_cost: jax.Array  # ()
-
-
-class SwarmOutcome(NamedTuple):
-    """What :func:`run_swarm` returns."""
-
-    best_position: jax.Array  # (N, 3)
-    best_cost: jax.Array  # ()
-    history: jax.Array  # (iterations,) best cost after each iteration
-    evaluations: jax.Array  # () int32
+    box: SearchBox  # (N, 3) bounds of the variables
+    seed: jax.Array  # (2,) uint32, the counter-hash seed of the iterations' uniforms
+    iteration: jax.Array  # () int32, iterations done
+    evaluations: jax.Array  # () int32, cost evaluations done, initial draws included
 
 
 def by_kind(particles: jax.Array) -> Rows:
@@ -71,65 +104,125 @@ def by_kind(particles: jax.Array) -> Rows:
     return tuple(jnp.swapaxes(particles[..., k], -1, -2) for k in range(particles.shape[-1]))
 
 
-def run_swarm(
-    key: jax.Array,
-    box: SearchBox,
-    evaluate: Callable[[Rows], jax.Array],
-    *,
-    population: int,
-    iterations: int,
-    inertia_schedule: Callable[[jax.Array], jax.Array],
-    cognitive: jax.Array,
-    social: jax.Array,
-    velocity_fraction: jax.Array,
-    max_init_draws: int,
-    update_groups: int = 1,
-    known: tuple[jax.Array, jax.Array] | None = None,
-) -> SwarmOutcome:
-    """Runs the reference PSO loop (SPSO_MAIN.m), updating the global best group by group.
+class _Problem(NamedTuple):
+    box: SearchBox
+    evaluate: Callable[[Rows], jax.Array]  # B positions by kind (3 x (N, B)) -> (B,) costs
+    decode: Callable[[jax.Array], jax.Array]  # (N, 3) position -> (N + 2, 3) path
+    into_box: Callable  # (path, box) -> (N, 3) position
 
-    Velocities start at zero and are limited to ``velocity_fraction`` of the box width per
-    variable; a variable that leaves the box has its velocity mirrored and its position clamped.
-    The swarm moves in ``update_groups`` groups of equal size, one after another, and the
-    global best is updated after each group: 1 group is the synchronous update (every particle
-    sees the best of the previous iteration), P groups the reference's particle-by-particle
-    update, where each particle is attracted by the best found so far, earlier particles of the
-    same iteration included.
+
+def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
+    """The search box and the cost of positions for the settings' encoding."""
+    if settings.encoding == "spherical":
+        box = spherical_search_box(scenario, settings.n_nodes, angle_range=params.angle_range,
+                                   azimuth_window=settings.azimuth_window, step_floor=params.step_floor,
+                                   azimuth_range=params.azimuth_range)
+
+        def evaluate(steps):
+            return cost_by_axis(*decode_by_axis(steps, scenario), scenario)
+
+        return _Problem(box, evaluate, lambda omega: decode_spherical(omega, scenario), steps_in_box)
+
+    def evaluate(nodes):
+        # restacked node by node: under vmap the nodes then lead the batch, and the cost kernel
+        # reads each node's row contiguously (the state's rows keep the batch in front)
+        rows = (stack_rows([row[i] for i in range(settings.n_nodes)]) for row in nodes)
+        return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(rows)), scenario)
+
+    def into_box(points, box):
+        return jnp.clip(points[1:-1], box.lower, box.upper)
+
+    return _Problem(cartesian_search_box(scenario, settings.n_nodes), evaluate,
+                    lambda nodes: with_endpoints(nodes, scenario), into_box)
+
+
+def swarm_init(key: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings, *,
+               known: tuple[jax.Array, jax.Array] | None = None) -> SwarmState:
+    """A swarm's first state: positions uniform in the box, redrawn while every one is infeasible.
+
+    Pure and jittable (``settings`` static). Velocities start at zero. Costs are evaluated, so
+    the state holds personal and global bests from the start.
 
     Args:
-      key: PRNG key.
-      box: (N, 3) bounds of the variables.
-      evaluate: maps B positions by kind (3 arrays of shape (N, B): ``rows[k][i, b]`` is variable
-        k of node i of particle b) to (B,) costs (+inf infeasible).
-      population, iterations: P >= 2 and T >= 1, static.
-      inertia_schedule: iteration index (0-based) -> inertia weight.
-      cognitive, social: c1 and c2.
-      velocity_fraction: velocity limit as a fraction of the box width.
-      max_init_draws: bound on initial draws while every particle is infeasible, static.
-      update_groups: number of groups G, a divisor of P, static.
+      key: PRNG key of the whole run (the initial draws and every iteration's uniforms).
+      scenario: the problem.
+      params: the numeric coefficients (the box's windows and floor are read here).
+      settings: the static settings.
       known: None, or ``(position, use)``: an (N, 3) position in the box that becomes particle 0
-        of the initial swarm where the () bool ``use`` is true (a warm start).
+        where the () bool ``use`` is true (a warm start; :func:`known_particle` makes one from a path).
+
+    Returns:
+      A :class:`SwarmState` at iteration 0.
     """
-    dtype = box.lower.dtype
-    kinds = box.lower.shape[-1]
-    lower, upper = (tuple(bound[:, k, None] for k in range(kinds)) for bound in box)  # 3 x (N, 1)
-    fraction = jnp.asarray(velocity_fraction, dtype)
-    velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper))
+    problem = _problem(scenario, params, settings)
+    box, population, groups = problem.box, settings.population, settings.update_groups
     init_key, loop_key = jax.random.split(key)
-    position, costs, draws = initial_population(init_key, box, population, lambda drawn: evaluate(by_kind(drawn)),
-                                                max_init_draws, known)
+    position, costs, draws = initial_population(init_key, box, population,
+                                                lambda drawn: problem.evaluate(by_kind(drawn)),
+                                                settings.max_init_draws, known)
     best = jnp.argmin(costs)
-    group_size = population // update_groups
-    grouped_shape = (update_groups, group_size) + position.shape[1:]  # (G, P / G, N, 3)
+    grouped_shape = (groups, population // groups) + position.shape[1:]  # (G, P / G, N, 3)
     position_by_kind = by_kind(position.reshape(grouped_shape))
+    return SwarmState(position_by_kind, jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind,
+                      costs.reshape(groups, population // groups), tuple(position[best].T), costs[best], box,
+                      stream_seed(loop_key), jnp.int32(0), (draws * population).astype(jnp.int32))
+
+
+def known_particle(path: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings):
+    """A known path as the ``known`` argument of :func:`swarm_init`, with its cost.
+
+    Args:
+      path: (N + 2, 3) the path; its ends are replaced by the scenario's start and goal.
+
+    Returns:
+      ``(path, cost, known)``: the path with the scenario's ends, its cost (+inf or NaN where
+      infeasible: then it is not used) and ``known`` for :func:`swarm_init`.
+    """
+    problem = _problem(scenario, params, settings)
+    return warm_start(path, scenario, problem.box, problem.into_box)
+
+
+def inertia_weight(params: SwarmParams, iteration: jax.Array) -> jax.Array:
+    """w of 0-based ``iteration``: ``inertia * inertia_damping ** iteration`` (optax's exponential decay)."""
+    power = jnp.power(params.inertia_damping, jnp.asarray(iteration).astype(jnp.result_type(params.inertia_damping)))
+    return jnp.where(iteration <= 0, params.inertia, params.inertia * power)
+
+
+def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, settings: SwarmSettings, *,
+               inertia: jax.Array | None = None) -> SwarmState:
+    """One iteration of the reference PSO loop (SPSO_MAIN.m), the global best updated group by group.
+
+    Pure and jittable (``settings`` static). A variable's velocity is limited to
+    ``velocity_fraction`` of the box width; a variable that leaves the box has its velocity
+    mirrored and its position clamped. The groups move one after another, and the global best
+    is updated after each: 1 group is the synchronous update (every particle sees the best of
+    the previous iteration), P groups the reference's particle-by-particle update. The
+    iteration's uniforms are counter-hashed from the state's seed and iteration, so the state
+    alone decides the step.
+
+    Args:
+      state: the swarm (from :func:`swarm_init` or a previous step).
+      scenario: the problem the costs are taken on.
+      params: the numeric coefficients.
+      settings: the static settings the state was made with.
+      inertia: () this iteration's w; default :func:`inertia_weight` of the state's iteration.
+
+    Returns:
+      The next :class:`SwarmState` (iteration and evaluations counted on).
+    """
+    evaluate = _problem(scenario, params, settings).evaluate
+    dtype = state.box.lower.dtype
+    kinds = state.box.lower.shape[-1]
+    lower, upper = (tuple(bound[:, k, None] for k in range(kinds)) for bound in state.box)  # 3 x (N, 1)
+    fraction = jnp.asarray(params.velocity_fraction, dtype)
+    velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper))
+    groups, nodes, group_size = state.position[0].shape
     # element (g, i, b) of a kind's (G, N, P / G) rows is variable kind of node i of particle
     # g x P / G + b: its index in the particle-major numbering of a (G, P / G, N, 3) array
-    group, node, member = (jax.lax.broadcasted_iota(jnp.uint32, position_by_kind[0].shape, axis) for axis in range(3))
-    numbered = ((group * group_size + member) * position.shape[1] + node) * kinds
-    size = population * position.shape[1] * kinds
-    state = SwarmState(position_by_kind, jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind,
-                       costs.reshape(update_groups, group_size), tuple(position[best].T), costs[best])
-    seed = stream_seed(loop_key)
+    group, node, member = (jax.lax.broadcasted_iota(jnp.uint32, state.position[0].shape, axis) for axis in range(3))
+    numbered = ((group * group_size + member) * nodes + node) * kinds
+    size = groups * group_size * nodes * kinds
+    cognitive, social = jnp.asarray(params.cognitive, dtype), jnp.asarray(params.social, dtype)
 
     # Each group step moves and evaluates one group and takes the previous group's costs into the
     # bests, so that the costs cross the loop boundary before they are used. Used in the step that
@@ -152,8 +245,7 @@ def run_swarm(
 
     def move(inertia, x, v, personal, best, r1, r2, low, high, limit):
         """One kind's (N, P / G) velocities and positions after the update."""
-        v = (inertia * v + jnp.asarray(cognitive, dtype) * r1 * (personal - x)
-             + jnp.asarray(social, dtype) * r2 * (best[:, None] - x))
+        v = inertia * v + cognitive * r1 * (personal - x) + social * r2 * (best[:, None] - x)
         v = jnp.clip(v, -limit, limit)
         x = x + v
         outside = (x < low) | (x > high)
@@ -170,183 +262,40 @@ def run_swarm(
         pending = (finite_or_inf(evaluate(position)), position, personal_best, personal_best_cost)
         return (best, pending), (position, velocity) + absorbed
 
-    def step(state: SwarmState, iteration):
-        """One iteration: every group in turn; returns the best cost after it."""
-        # the uniforms of hashed_uniform(seed, iteration, (2, G, P / G, N, 3)), drawn by kind
-        r1, r2 = ((tuple(uniform_at(seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
-                  for draw in range(2))
-        inertia = jnp.asarray(inertia_schedule(iteration), dtype)
-        # Nothing is pending before the first group: +inf costs change no best.
-        first = tuple(x[0] for x in state.position)
-        nothing = (jnp.full((group_size,), jnp.inf, dtype), first, first, state.personal_best_cost[0])
-        best = (state.global_best, state.global_best_cost)
-        (best, pending), (position, velocity, personal_best, personal_best_cost) = jax.lax.scan(
-            functools.partial(group_step, inertia), (best, nothing), (*state[:4], r1, r2)
-        )
-        best, last = absorb(best, pending)
-        # the absorbed groups come out one step late: group g - 1 at step g
-        personal_best, personal_best_cost = jax.tree.map(lambda done, tail: jnp.concatenate([done[1:], tail[None]]),
-                                                         (personal_best, personal_best_cost), last)
-        state = SwarmState(position, velocity, personal_best, personal_best_cost, *best)
-        return state, state.global_best_cost
-
-    state, history = jax.lax.scan(step, state, jnp.arange(iterations))
-    evaluations = (draws + iterations) * population
-    return SwarmOutcome(jnp.stack(state.global_best, axis=-1), state.global_best_cost, history,
-                        evaluations.astype(jnp.int32))
-
-
-GROUP_SIZE = 10
-
-
-def default_update_groups(population: int) -> int:
-    """The number of groups whose size is the divisor of ``population`` closest to 10.
-
-    500 particles give 50 groups of 10, 24 give 2 groups of 12, 23 give 23 groups of 1.
-    """
-    divisors = [d for d in range(1, population + 1) if population % d == 0]
-    return min(divisors, key=lambda groups: (abs(population / groups - GROUP_SIZE), groups))
-
-
-def plan_with_swarm(
-    key: jax.Array,
-    scenario: Scenario,
-    *,
-    encoding: str,
-    n_nodes: int,
-    population: int,
-    iterations: int,
-    inertia: float,
-    inertia_damping: float,
-    inertia_schedule: Callable | None,
-    cognitive: float,
-    social: float,
-    velocity_fraction: float,
-    max_init_draws: int,
-    update_groups: int | None,
-    angle_range: float = math.pi / 4,
-    azimuth_window: str = "bearing",
-    polish_steps: int = 0,
-    polish_learning_rate: float = 1e-3,
-    step_floor: float = 0.0,
-    azimuth_range: float | None = None,
-    initial_path: jax.Array | None = None,
-) -> PlanResult:
-    """Checks the settings eagerly, then plans with the jit-compiled swarm.
-
-    ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
-    nodes (PSO). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
-    ``angle_range``, ``azimuth_range``, ``azimuth_window``, ``step_floor`` and the polish
-    (spherical steps only).
-    """
-    check_choice("encoding", encoding, ENCODINGS)
-    check_plan_sizes(n_nodes, population, iterations, max_init_draws)
-    if update_groups is None:
-        update_groups = default_update_groups(population)
-    check_int("update_groups", update_groups, 1)
-    if population % update_groups:
-        raise ValueError(f"update_groups must divide population ({population}), got {update_groups}")
-    check_range("inertia", inertia, 0.0, math.inf)
-    check_range("inertia_damping", inertia_damping, 0.0, 1.0, low_open=True)
-    check_range("cognitive", cognitive, 0.0, math.inf)
-    check_range("social", social, 0.0, math.inf)
-    check_range("velocity_fraction", velocity_fraction, 0.0, 1.0, low_open=True)
-    check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
-    if azimuth_range is None:
-        azimuth_range = angle_range
-    check_range("azimuth_range", azimuth_range, 0.0, math.pi, low_open=True)
-    check_choice("azimuth_window", azimuth_window, AZIMUTH_WINDOWS)
-    check_range("step_floor", step_floor, 0.0, 2.0)
-    check_int("polish_steps", polish_steps, 0)
-    check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)
-    validate_scenario(scenario)
-    initial_path = known_path(initial_path, n_nodes)
-    dtype = jnp.result_type(float)
-    coefficients = tuple(jnp.asarray(v, dtype) for v in (inertia, cognitive, social, velocity_fraction, angle_range,
-                                                           azimuth_range, polish_learning_rate, step_floor))
-    return _plan_with_swarm(
-        key,
-        scenario,
-        initial_path,
-        *coefficients,
-        encoding=encoding,
-        n_nodes=int(n_nodes),
-        population=int(population),
-        iterations=int(iterations),
-        inertia_damping=float(inertia_damping),
-        inertia_schedule=inertia_schedule,
-        azimuth_window=azimuth_window if encoding == "spherical" else "bearing",
-        max_init_draws=int(max_init_draws),
-        update_groups=int(update_groups),
-        polish_steps=int(polish_steps) if encoding == "spherical" else 0,
+    iteration = state.iteration
+    # the uniforms of hashed_uniform(seed, iteration, (2, G, P / G, N, 3)), drawn by kind
+    r1, r2 = ((tuple(uniform_at(state.seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
+              for draw in range(2))
+    inertia = jnp.asarray(inertia_weight(params, iteration) if inertia is None else inertia, dtype)
+    # Nothing is pending before the first group: +inf costs change no best.
+    first = tuple(x[0] for x in state.position)
+    nothing = (jnp.full((group_size,), jnp.inf, dtype), first, first, state.personal_best_cost[0])
+    best = (state.global_best, state.global_best_cost)
+    (best, pending), (position, velocity, personal_best, personal_best_cost) = jax.lax.scan(
+        functools.partial(group_step, inertia), (best, nothing), (*state[:4], r1, r2)
     )
+    best, last = absorb(best, pending)
+    # the absorbed groups come out one step late: group g - 1 at step g
+    personal_best, personal_best_cost = jax.tree.map(lambda done, tail: jnp.concatenate([done[1:], tail[None]]),
+                                                     (personal_best, personal_best_cost), last)
+    return SwarmState(position, velocity, personal_best, personal_best_cost, *best, state.box, state.seed,
+                      iteration + 1, state.evaluations + groups * group_size)
 
 
-@functools.partial(
-    jax.jit,
-    static_argnames=("encoding", "n_nodes", "population", "iterations", "inertia_damping", "inertia_schedule",
-                     "azimuth_window", "max_init_draws", "update_groups", "polish_steps"),
-)
-def _plan_with_swarm(key, scenario, initial_path, inertia, cognitive, social, velocity_fraction, angle_range,
-                     azimuth_range, polish_learning_rate, step_floor, *,
-                     encoding, n_nodes, population, iterations, inertia_damping, inertia_schedule, azimuth_window,
-                     max_init_draws, update_groups, polish_steps):
-    if encoding == "spherical":
-        box = spherical_search_box(scenario, n_nodes, angle_range=angle_range, azimuth_window=azimuth_window,
-                                   step_floor=step_floor, azimuth_range=azimuth_range)
-        into_box = steps_in_box
+def swarm_result(state: SwarmState, scenario: Scenario, params: SwarmParams, settings: SwarmSettings,
+                 history: jax.Array) -> PlanResult:
+    """The swarm's global best as a :class:`~spso_jax.PlanResult`.
 
-        def decode(omega):
-            return decode_spherical(omega, scenario)
-
-        def evaluate(steps):
-            return cost_by_axis(*decode_by_axis(steps, scenario), scenario)
-    else:
-        box = cartesian_search_box(scenario, n_nodes)
-
-        def into_box(points, box):
-            return jnp.clip(points[1:-1], box.lower, box.upper)
-
-        def decode(nodes):
-            return with_endpoints(nodes, scenario)
-
-        def evaluate(nodes):
-            # restacked node by node: under vmap the nodes then lead the batch, and the cost kernel
-            # reads each node's row contiguously (the state's rows keep the batch in front)
-            rows = (stack_rows([row[i] for i in range(n_nodes)]) for row in nodes)
-            return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(rows)), scenario)
-
-    known = None
-    if initial_path is not None:
-        initial_path, known_cost, known = warm_start(initial_path, scenario, box, into_box)
-    outcome = run_swarm(
-        key,
-        box,
-        evaluate,
-        population=population,
-        iterations=iterations,
-        inertia_schedule=inertia_schedule or optax.exponential_decay(inertia, 1, inertia_damping),
-        cognitive=cognitive,
-        social=social,
-        velocity_fraction=velocity_fraction,
-        max_init_draws=max_init_draws,
-        update_groups=update_groups,
-        known=known,
-    )
-    best_position, best_cost, evaluations = outcome.best_position, outcome.best_cost, outcome.evaluations
-    if polish_steps:
-        best_position, best_cost = polish(best_position, best_cost, scenario, box, steps=polish_steps,
-                                          learning_rate=polish_learning_rate)
-        evaluations = evaluations + 1
-    points = decode(best_position)
-    result = PlanResult(
-        best_omega=best_position if encoding == "spherical" else encode_spherical(points),
+    Args:
+      history: (T,) the best cost after each iteration, as the caller recorded it.
+    """
+    position = jnp.stack(state.global_best, axis=-1)
+    points = _problem(scenario, params, settings).decode(position)
+    return PlanResult(
+        best_omega=position if settings.encoding == "spherical" else encode_spherical(points),
         best_points=points,
-        best_cost=best_cost,
+        best_cost=state.global_best_cost,
         best_terms=cost_terms(points, scenario),
-        history=outcome.history,
-        evaluations=evaluations,
+        history=history,
+        evaluations=state.evaluations,
     )
-    if initial_path is None:
-        return result
-    return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))

@@ -79,7 +79,8 @@ def reference_rows():
 
 # Test files whose compiled programs are shared run in the same pytest-xdist worker
 # (`--dist loadgroup`): the flight program of tests/flights.py, and the SMALL optimiser programs.
-SHARED_PROGRAMS = {"test_study.py": "test_dynamic.py", "test_spso.py": "test_optimizers.py"}
+SHARED_PROGRAMS = {"test_study.py": "test_dynamic.py", "test_spso.py": "test_optimizers.py",
+                   "test_swarm_api.py": "test_optimizers.py"}
 
 
 def pytest_collection_modifyitems(config, items):

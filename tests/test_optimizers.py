@@ -8,9 +8,9 @@ import pytest
 from conftest import SMALL
 from spso_jax import OPTIMIZERS, path_cost, weighted_cost
 from spso_jax.ga import _ga
-from spso_jax.swarm import _plan_with_swarm
+from spso_jax.swarm_plan import swarm_run
 
-COMPILED = {"spso": _plan_with_swarm, "pso": _plan_with_swarm, "ga": _ga}
+COMPILED = {"spso": swarm_run, "pso": swarm_run, "ga": _ga}
 
 
 @pytest.fixture(scope="module")

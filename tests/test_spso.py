@@ -12,8 +12,8 @@ import pytest
 from conftest import SMALL
 from spso_jax import paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
 from spso_jax import spso as spso_module_function
-from spso_jax import swarm
-from spso_jax.swarm import default_update_groups
+from spso_jax import swarm_plan
+from spso_jax.swarm_plan import default_update_groups
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +88,7 @@ def test_every_grouping_keeps_the_best_cost_falling(scenario, groups):
 )
 def test_bad_settings_raise_before_tracing(scenario, setting, value, message, monkeypatch):
     calls = []  # the jitted planner is never called, so nothing is traced or run, static or traced settings alike
-    monkeypatch.setattr(swarm, "_plan_with_swarm", lambda *arguments, **settings: calls.append(settings))
+    monkeypatch.setattr(swarm_plan, "swarm_run", lambda *arguments, **settings: calls.append(settings))
     with pytest.raises(ValueError, match=re.escape(message)):
         spso(jax.random.key(0), scenario, **{**SMALL, setting: value})
     assert calls == []

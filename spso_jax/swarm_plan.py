@@ -1,0 +1,175 @@
+"""Planning with the swarm: checked parameters and settings, and the jitted whole run (init, steps, result)."""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Callable
+
+import jax
+import jax.numpy as jnp
+
+from .cost import cost_terms
+from .paths import AZIMUTH_WINDOWS, decode_spherical
+from .plan_result import PlanResult, known_path, prefer_known_path
+from .polish import polish
+from .scenario import Scenario, validate_scenario
+from .swarm import ENCODINGS, SwarmParams, SwarmSettings, known_particle, swarm_init, swarm_result, swarm_step
+from .validation import check_choice, check_int, check_plan_sizes, check_range
+
+
+GROUP_SIZE = 10
+
+
+def default_update_groups(population: int) -> int:
+    """The number of groups whose size is the divisor of ``population`` closest to 10.
+
+    500 particles give 50 groups of 10, 24 give 2 groups of 12, 23 give 23 groups of 1.
+    """
+    divisors = [d for d in range(1, population + 1) if population % d == 0]
+    return min(divisors, key=lambda groups: (abs(population / groups - GROUP_SIZE), groups))
+
+
+def swarm_params(*, inertia: float = 1.0, inertia_damping: float = 0.98, cognitive: float = 1.5, social: float = 1.5,
+                 velocity_fraction: float = 0.5, angle_range: float = math.pi / 4, azimuth_range: float | None = None,
+                 step_floor: float = 0.0) -> SwarmParams:
+    """Checked :class:`SwarmParams` (the reference program's defaults), float leaves of the default dtype.
+
+    Raises:
+      ValueError: a coefficient out of range, naming it and the allowed range.
+    """
+    check_range("inertia", inertia, 0.0, math.inf)
+    check_range("inertia_damping", inertia_damping, 0.0, 1.0, low_open=True)
+    check_range("cognitive", cognitive, 0.0, math.inf)
+    check_range("social", social, 0.0, math.inf)
+    check_range("velocity_fraction", velocity_fraction, 0.0, 1.0, low_open=True)
+    check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
+    azimuth_range = angle_range if azimuth_range is None else azimuth_range
+    check_range("azimuth_range", azimuth_range, 0.0, math.pi, low_open=True)
+    check_range("step_floor", step_floor, 0.0, 2.0)
+    dtype = jnp.result_type(float)
+    return SwarmParams(*(jnp.asarray(value, dtype) for value in (inertia, inertia_damping, cognitive, social,
+                                                                  velocity_fraction, angle_range, azimuth_range,
+                                                                  step_floor)))
+
+
+def swarm_settings(*, encoding: str, n_nodes: int, population: int, update_groups: int | None = None,
+                   max_init_draws: int = 20, azimuth_window: str = "bearing") -> SwarmSettings:
+    """Checked :class:`SwarmSettings`; ``update_groups=None`` picks :func:`default_update_groups`.
+
+    Raises:
+      ValueError: a setting out of range, naming it and the allowed range.
+    """
+    check_choice("encoding", encoding, ENCODINGS)
+    check_plan_sizes(n_nodes, population, 1, max_init_draws)
+    if update_groups is None:
+        update_groups = default_update_groups(population)
+    check_int("update_groups", update_groups, 1)
+    if population % update_groups:
+        raise ValueError(f"update_groups must divide population ({population}), got {update_groups}")
+    check_choice("azimuth_window", azimuth_window, AZIMUTH_WINDOWS)
+    return SwarmSettings(encoding, int(n_nodes), int(population), int(update_groups), int(max_init_draws),
+                         azimuth_window if encoding == "spherical" else "bearing")
+
+
+def plan_with_swarm(
+    key: jax.Array,
+    scenario: Scenario,
+    *,
+    encoding: str,
+    n_nodes: int,
+    population: int,
+    iterations: int,
+    inertia: float,
+    inertia_damping: float,
+    inertia_schedule: Callable | None,
+    cognitive: float,
+    social: float,
+    velocity_fraction: float,
+    max_init_draws: int,
+    update_groups: int | None,
+    angle_range: float = math.pi / 4,
+    azimuth_window: str = "bearing",
+    polish_steps: int = 0,
+    polish_learning_rate: float = 1e-3,
+    step_floor: float = 0.0,
+    azimuth_range: float | None = None,
+    initial_path: jax.Array | None = None,
+) -> PlanResult:
+    """Checks the settings eagerly, then plans with the jit-compiled swarm (:func:`swarm_init`, then
+    ``iterations`` x :func:`swarm_step` in a scan).
+
+    ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
+    nodes (PSO). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
+    ``angle_range``, ``azimuth_range``, ``azimuth_window``, ``step_floor`` and the polish
+    (spherical steps only). An ``inertia_schedule`` is evaluated here, eagerly, at iterations
+    0..T-1: its values are traced, so a new schedule object does not recompile.
+    """
+    settings = swarm_settings(encoding=encoding, n_nodes=n_nodes, population=population, update_groups=update_groups,
+                              max_init_draws=max_init_draws, azimuth_window=azimuth_window)
+    check_plan_sizes(n_nodes, population, iterations, max_init_draws)
+    params = swarm_params(inertia=inertia, inertia_damping=inertia_damping, cognitive=cognitive, social=social,
+                          velocity_fraction=velocity_fraction, angle_range=angle_range, azimuth_range=azimuth_range,
+                          step_floor=step_floor)
+    check_int("polish_steps", polish_steps, 0)
+    check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)
+    validate_scenario(scenario)
+    initial_path = known_path(initial_path, n_nodes)
+    inertia_weights = None
+    if inertia_schedule is not None:
+        inertia_weights = jnp.asarray([inertia_schedule(t) for t in range(int(iterations))], jnp.result_type(float))
+    return swarm_run(key, scenario, params, settings, iterations=int(iterations), initial_path=initial_path,
+                     inertia_weights=inertia_weights,
+                     polish_steps=int(polish_steps) if encoding == "spherical" else 0,
+                     polish_learning_rate=jnp.asarray(polish_learning_rate, jnp.result_type(float)))
+
+
+@functools.partial(jax.jit, static_argnames=("settings", "iterations", "polish_steps"))
+def swarm_run(key: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings, *, iterations: int,
+              initial_path: jax.Array | None = None, inertia_weights: jax.Array | None = None, polish_steps: int = 0,
+              polish_learning_rate: jax.Array | float = 1e-3) -> PlanResult:
+    """A whole plan, jitted: :func:`swarm_init`, ``iterations`` x :func:`swarm_step` in a scan, the result.
+
+    :func:`spso_jax.spso` and :func:`spso_jax.pso` check their settings and call this. Every leaf of
+    ``params`` is traced, so ``jax.vmap`` over a coefficient compiles once; ``settings``,
+    ``iterations`` and ``polish_steps`` are static. Inside a caller's ``jit`` nothing is checked:
+    build ``params`` with :func:`swarm_params` and ``settings`` with :func:`swarm_settings` (both
+    check eagerly), and check the scenario with :func:`~spso_jax.validate_scenario`.
+
+    Args:
+      key: PRNG key.
+      scenario: the problem.
+      params, settings: see :class:`SwarmParams` and :class:`SwarmSettings`.
+      iterations: T >= 1.
+      initial_path: None, or (N + 2, 3) a known path (a warm start): the result is never worse.
+      inertia_weights: None, or (T,) w of each iteration instead of the params' exponential decay.
+      polish_steps: Adam steps of the gradient polish after the search (spherical only; 0: none).
+      polish_learning_rate: the polish's Adam learning rate.
+
+    Returns:
+      A :class:`~spso_jax.PlanResult`.
+    """
+    known = None
+    if initial_path is not None:
+        initial_path, known_cost, known = known_particle(initial_path, scenario, params, settings)
+    state = swarm_init(key, scenario, params, settings, known=known)
+
+    def iterate(state, inertia):
+        state = swarm_step(state, scenario, params, settings, inertia=inertia)
+        return state, state.global_best_cost
+
+    if inertia_weights is None:
+        state, history = jax.lax.scan(lambda state, _: iterate(state, None), state, None, length=iterations)
+    else:
+        state, history = jax.lax.scan(iterate, state, inertia_weights)
+    result = swarm_result(state, scenario, params, settings, history)
+    if polish_steps:
+        box = state.box
+        best_position, best_cost = polish(jnp.stack(state.global_best, axis=-1), state.global_best_cost, scenario, box,
+                                          steps=polish_steps, learning_rate=polish_learning_rate)
+        points = decode_spherical(best_position, scenario)
+        result = result._replace(best_omega=best_position, best_points=points, best_cost=best_cost,
+                                 best_terms=cost_terms(points, scenario), evaluations=result.evaluations + 1)
+    if initial_path is None:
+        return result
+    return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))

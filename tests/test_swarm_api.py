@@ -1,0 +1,117 @@
+"""The swarm as init and step: a hand-written loop equals the wrapper, parameters are traced pytrees."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import spso_jax
+from spso_jax import (SwarmParams, paper_scenario, path_cost, pso, spso, swarm_init, swarm_params, swarm_result,
+                      swarm_settings, swarm_step, synthetic_terrain)
+
+from conftest import SMALL
+
+NODES, POPULATION, ITERATIONS = SMALL["n_nodes"], SMALL["population"], SMALL["iterations"]  # the wrappers' programs
+TINY = dict(n_nodes=2, population=4)  # programs of their own, kept small
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return paper_scenario(synthetic_terrain(), "base")
+
+
+@pytest.mark.slow  # init and step programs of their own
+@pytest.mark.parametrize("encoding, wrapper", [("spherical", spso), ("cartesian", pso)])
+def test_a_hand_written_loop_of_steps_is_the_wrapper_bitwise(scenario, encoding, wrapper):
+    settings = swarm_settings(encoding=encoding, n_nodes=NODES, population=POPULATION)
+    params = swarm_params()
+    init = jax.jit(swarm_init, static_argnames="settings")
+    step = jax.jit(swarm_step, static_argnames="settings")
+    key = jax.random.key(7)
+    state = init(key, scenario, params, settings)
+    history = []
+    for iteration in range(ITERATIONS):
+        assert int(state.iteration) == iteration
+        state = step(state, scenario, params, settings)
+        history.append(state.global_best_cost)
+    mine = swarm_result(state, scenario, params, settings, jnp.stack(history))
+    theirs = wrapper(key, scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
+    for field in ("best_points", "best_omega", "best_cost", "best_terms", "history", "evaluations"):
+        np.testing.assert_array_equal(getattr(mine, field), getattr(theirs, field), err_msg=field)
+    assert int(state.evaluations) == int(theirs.evaluations) >= POPULATION * (ITERATIONS + 1)
+
+
+def test_a_vmap_over_a_coefficient_traces_the_step_once(scenario):
+    traces = []
+
+    def counted_step(*arguments, **settings):  # runs only while a program is traced
+        traces.append(1)
+        return swarm_step(*arguments, **settings)
+
+    settings = swarm_settings(encoding="spherical", **TINY)
+    params = swarm_params()
+
+    @jax.jit
+    def sweep(cognitive, inertia):
+        def one(c1, w):
+            here = params._replace(cognitive=c1, inertia=w)
+            state = counted_step(swarm_init(jax.random.key(1), scenario, here, settings), scenario, here, settings)
+            return counted_step(state, scenario, here, settings).velocity[0]
+
+        return jax.vmap(one)(cognitive, inertia)
+
+    velocities = sweep(jnp.asarray([0.5, 1.5, 2.5]), jnp.asarray([1.0, 0.8, 0.6]))
+    assert len(traces) == 2  # the two steps, traced once for all three members
+    again = sweep(jnp.asarray([1.0, 2.0, 3.0]), jnp.asarray([0.9, 0.7, 0.5]))
+    assert len(traces) == 2  # new coefficients: no new trace
+    # every member moved with its own coefficients, from the same key
+    assert np.isfinite(velocities).all() and not np.array_equal(velocities[0], velocities[1])
+    assert not np.array_equal(velocities, again)
+
+
+@pytest.mark.slow  # an init program of its own
+def test_a_warm_started_state_is_never_worse_than_its_known_path(scenario):
+    settings = swarm_settings(encoding="spherical", n_nodes=NODES, population=POPULATION)
+    params = swarm_params()
+    known_plan = spso(jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
+    path, cost, known = spso_jax.known_particle(known_plan.best_points, scenario, params, settings)
+    assert np.isfinite(cost) and bool(known[1])
+    state = swarm_init(jax.random.key(3), scenario, params, settings, known=known)
+    # the known particle is particle 0 of the swarm, re-encoded into the box: it costs what the path costs
+    particle = jnp.stack([kind[0, :, 0] for kind in state.position], axis=-1)
+    np.testing.assert_allclose(path_cost(spso_jax.decode_spherical(particle, scenario), scenario), cost, rtol=1e-4)
+    assert float(state.global_best_cost) <= float(cost) * (1 + 1e-5)
+    for _ in range(2):
+        state = swarm_step(state, scenario, params, settings)
+    assert float(state.global_best_cost) <= float(cost) * (1 + 1e-5)
+
+
+def test_params_and_settings_are_checked_where_they_are_made():
+    with pytest.raises(ValueError, match=r"cognitive must be in \[0, inf\]"):
+        swarm_params(cognitive=-1.0)
+    with pytest.raises(ValueError, match=r"inertia_damping must be in \(0, 1\]"):
+        swarm_params(inertia_damping=0.0)
+    with pytest.raises(ValueError, match="update_groups must divide population"):
+        swarm_settings(encoding="spherical", n_nodes=3, population=10, update_groups=3)
+    with pytest.raises(ValueError, match="encoding must be one of"):
+        swarm_settings(encoding="polar", n_nodes=3, population=10)
+    params = swarm_params()
+    assert isinstance(params, SwarmParams) and all(leaf.shape == () for leaf in params)
+    assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(swarm_params(social=2.0))
+
+
+@pytest.mark.slow  # a plan program of its own
+def test_a_new_inertia_schedule_object_reuses_the_compiled_plan(scenario, monkeypatch):
+    import optax
+
+    traces = []
+    step = spso_jax.swarm_plan.swarm_step
+    monkeypatch.setattr(spso_jax.swarm_plan, "swarm_step", lambda *a, **k: (traces.append(1), step(*a, **k))[1])
+    small = dict(n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
+    first = spso(jax.random.key(0), scenario, inertia_schedule=optax.linear_schedule(1.0, 0.2, ITERATIONS), **small)
+    traced = len(traces)
+    second = spso(jax.random.key(0), scenario, inertia_schedule=optax.linear_schedule(1.0, 0.2, ITERATIONS), **small)
+    assert len(traces) == traced
+    np.testing.assert_array_equal(first.history, second.history)
+    other = spso(jax.random.key(0), scenario, inertia_schedule=optax.constant_schedule(0.3), **small)
+    assert len(traces) == traced and not np.array_equal(other.history, first.history)
