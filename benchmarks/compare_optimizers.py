@@ -1,9 +1,12 @@
-"""SPSO against the Cartesian PSO and the GA: 10 seeds each on the paper's map, same budget.
+"""SPSO against the Cartesian PSO, the GA and evosax's strategies: 10 seeds each on the paper's map, same budget.
 
 Christmas map, base weights (1, 5, 10, 1), 8 free nodes from the paper's start, population 500
-and 200 iterations (generations), each method's seeds run as one vmapped call.
+and 200 iterations (generations), each method's seeds run as one vmapped call. With evosax
+installed (``pip install -e ".[evosax]"``), each of ``--strategies`` runs through
+``spso_jax.evosax_planner`` on SPSO's spherical box at the same budget.
 
-Run: python benchmarks/compare_optimizers.py [--terrain PATH] [--seeds 10] [--json OUT]
+Run: python benchmarks/compare_optimizers.py [--terrain PATH] [--seeds 10] [--strategies CMA_ES SNES ...]
+     [--json OUT]
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import jax
 import numpy as np
 
 from spso_jax import OPTIMIZERS, open_terrain, paper_scenario
+from spso_jax.optimizers import PAPER_OPTIMIZERS
 
 
 
@@ -27,6 +31,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--case", default="base")
     parser.add_argument("--json", default=None)
+    parser.add_argument("--strategies", nargs="*", default=["CMA_ES", "DifferentialEvolution", "SNES", "PSO"],
+                        help="evosax strategies to compare (when evosax is installed)")
     args = parser.parse_args()
     scenario = paper_scenario(open_terrain(args.terrain), args.case)
     keys = jax.random.split(jax.random.key(0), args.seeds)
@@ -36,8 +42,12 @@ def main() -> None:
           f"8 free nodes, 500 x 200, jax {jax.__version__} on {jax.devices()[0].device_kind}\n")
     print("| method | mean F | std | best | worst | feasible | evaluations per run | compile s | run s |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for name, optimizer in OPTIMIZERS.items():
-        batched = jax.jit(jax.vmap(lambda k, optimizer=optimizer: optimizer(k, scenario, **settings)))
+    methods = {name.upper(): (OPTIMIZERS[name], {}) for name in PAPER_OPTIMIZERS}
+    if "evosax" in OPTIMIZERS:
+        methods |= {f"evosax {strategy}": (OPTIMIZERS["evosax"], dict(strategy=strategy)) for strategy in args.strategies}
+    for name, (optimizer, extra) in methods.items():
+        batched = jax.jit(jax.vmap(lambda k, optimizer=optimizer, extra=extra: optimizer(k, scenario, **settings,
+                                                                                       **extra)))
         started = time.perf_counter()
         compiled = batched.lower(keys).compile()
         compile_s = time.perf_counter() - started
@@ -49,8 +59,8 @@ def main() -> None:
         evaluations = np.asarray(result.evaluations)
         report[name] = dict(costs=costs.tolist(), terms=np.asarray(result.best_terms).tolist(),
                             evaluations=evaluations.tolist(), compile_s=compile_s, run_s=run_s)
-        finite = costs[feasible]
-        print(f"| {name.upper()} | {finite.mean():.1f} | {finite.std():.1f} | {finite.min():.1f} | {finite.max():.1f} | "
+        finite = costs[feasible] if feasible.any() else np.asarray([np.inf])
+        print(f"| {name} | {finite.mean():.1f} | {finite.std():.1f} | {finite.min():.1f} | {finite.max():.1f} | "
               f"{feasible.sum()}/{costs.size} | {evaluations.min():,}-{evaluations.max():,} | {compile_s:.1f} | {run_s:.2f} |")
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2))

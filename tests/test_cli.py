@@ -15,6 +15,7 @@ from matplotlib.image import imread
 from omegaconf import OmegaConf
 
 from spso_jax import OPTIMIZERS
+from spso_jax.optimizers import PAPER_OPTIMIZERS
 from spso_jax.app.cli import experiment_tests
 from spso_jax.app.config import check_config
 from spso_jax.dynamic import MOTION_MODELS, PLANNERS
@@ -76,7 +77,7 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     runs = document["runs"]
     # per algorithm: Test 1 3 cases x 1 run, Test 2 3 cases x 2 runs, Test 3 3 radii x 2 runs
     assert len(runs) == 3 * (3 + 6 + 6)
-    assert {(r["algorithm"], r["test"]) for r in runs} == {(a, t) for a in OPTIMIZERS for t in PAPER_TESTS}
+    assert {(r["algorithm"], r["test"]) for r in runs} == {(a, t) for a in PAPER_OPTIMIZERS for t in PAPER_TESTS}
     for record in runs:
         assert set(RUN_KEYS) <= set(record)
         assert record["weights"] == list(WEIGHT_CASES[record["case"]])
@@ -100,7 +101,7 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     assert "radius_sweep base R=200" in done.stdout and "wrote" in done.stdout
     figures = {path.name for path in tmp_path.glob("*.png")} | {path.name for path in tmp_path.glob("*.gif")}
     assert figures == {f"mean_costs_{t}.png" for t in PAPER_TESTS} | {f"convergence_{t}.png" for t in PAPER_TESTS} | {
-        f"checkpoints_fixed_motion_{a}.png" for a in OPTIMIZERS} | {"flight_3d_fixed_motion_spso.png",
+        f"checkpoints_fixed_motion_{a}.png" for a in PAPER_OPTIMIZERS} | {"flight_3d_fixed_motion_spso.png",
                                                                       "flight_fixed_motion_spso.gif"}
     for name in figures:
         assert f"wrote {tmp_path / name}" in done.stdout

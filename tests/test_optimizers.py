@@ -1,5 +1,7 @@
 """Properties every optimiser of the registry shares: monotone history, bounds, batching, budgets."""
 
+import importlib.util
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -7,10 +9,15 @@ import pytest
 
 from conftest import SMALL
 from spso_jax import OPTIMIZERS, path_cost, weighted_cost
+from spso_jax.optimizers import PAPER_OPTIMIZERS
 from spso_jax.ga import _ga
 from spso_jax.swarm_plan import swarm_run
 
 COMPILED = {"spso": swarm_run, "pso": swarm_run, "ga": _ga}
+if "evosax" in OPTIMIZERS:
+    from spso_jax.evosax_planner import _evosax_plan
+
+    COMPILED["evosax"] = _evosax_plan
 
 
 @pytest.fixture(scope="module")
@@ -18,13 +25,16 @@ def scenario(small_scenario):
     return small_scenario
 
 
-@pytest.fixture(scope="module", params=sorted(OPTIMIZERS))
+# evosax's planner (the optional extra, when installed) compiles programs of its own: slow tier
+@pytest.fixture(scope="module", params=[pytest.param(name, marks=pytest.mark.slow) if name == "evosax" else name
+                                        for name in sorted(OPTIMIZERS)])
 def name(request):
     return request.param
 
 
 def test_registry_names():
-    assert set(OPTIMIZERS) == {"spso", "pso", "ga"}
+    assert set(OPTIMIZERS) - {"evosax"} == set(PAPER_OPTIMIZERS) == {"spso", "pso", "ga"}
+    assert ("evosax" in OPTIMIZERS) == (importlib.util.find_spec("evosax") is not None)
 
 
 def test_history_bounds_and_consistency(scenario, name):
@@ -42,8 +52,8 @@ def test_history_bounds_and_consistency(scenario, name):
     assert result.best_omega.shape == (SMALL["n_nodes"], 3)
 
 
-def test_equal_settings_give_equal_budgets(scenario):
-    budgets = {n: int(f(jax.random.key(1), scenario, **SMALL).evaluations) for n, f in OPTIMIZERS.items()}
+def test_equal_settings_give_equal_budgets(scenario):  # (evosax's: test_evosax.py)
+    budgets = {n: int(OPTIMIZERS[n](jax.random.key(1), scenario, **SMALL).evaluations) for n in PAPER_OPTIMIZERS}
     assert set(budgets.values()) == {SMALL["population"] * (SMALL["iterations"] + 1)}, budgets
 
 

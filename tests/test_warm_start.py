@@ -18,7 +18,7 @@ def scenario():
 
 # A program pair (cold and warm) per optimiser, so these run in the slow tier; the fast tier's
 # flights warm-start every re-plan (test_dynamic.py).
-WARM_STARTED = [pytest.param(name, marks=pytest.mark.slow) for name in sorted(OPTIMIZERS)]
+WARM_STARTED = [pytest.param(name, marks=pytest.mark.slow) for name in sorted(OPTIMIZERS)]  # evosax's too, if installed
 
 
 @pytest.fixture(scope="module")

@@ -143,6 +143,8 @@ def check_config(config) -> None:
     weights = list(config.case.weights)
     if len(weights) != 4 or not all(math.isfinite(w) and w >= 0 for w in weights):
         raise ValueError(f"case.weights must be 4 finite values >= 0 (b1..b4), got {weights}")
+    if config.algorithm.name == "evosax" and "evosax" not in OPTIMIZERS:
+        raise ValueError('algorithm=evosax needs evosax: python -m pip install -e ".[evosax]"')
     check_choice("algorithm", config.algorithm.name, list(OPTIMIZERS))
     _check_settings(config.algorithm.name, config.algorithm.settings)
     for name in config.experiment.algorithms or ():
