@@ -34,6 +34,7 @@ from .ga import ga as ga
 from .motion import drift_threats as drift_threats
 from .motion import move_threats as move_threats
 from .optimizers import OPTIMIZERS as OPTIMIZERS
+from .optimizers import get_optimizer as get_optimizer
 from .paths import SearchBox as SearchBox
 from .paths import cartesian_search_box as cartesian_search_box
 from .paths import decode_spherical as decode_spherical

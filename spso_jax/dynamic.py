@@ -16,7 +16,7 @@ import jax.numpy as jnp
 from .cost import cost_terms, weighted_cost
 from .geometry import segment_clearance
 from .motion import drift_threats, initial_headings, move_threats
-from .optimizers import OPTIMIZERS
+from .optimizers import get_optimizer
 from .prediction import estimate_velocities, observe
 from .scenario import Scenario, validate_scenario
 from .validation import check_choice, check_int, check_range
@@ -193,8 +193,7 @@ def plan_dynamic(
     check_choice("planner", planner, PLANNERS)
     check_choice("motion_model", motion_model, MOTION_MODELS)
     if isinstance(optimizer, str):
-        check_choice("optimizer", optimizer, OPTIMIZERS)
-        optimizer = OPTIMIZERS[optimizer]
+        optimizer = get_optimizer(optimizer)
     for name in ("n_nodes", "initial_path"):
         if name in optimizer_settings:
             raise ValueError(f"{name} is set by the planner, not by the optimizer settings")

@@ -22,8 +22,7 @@ def ga(
     *,
     n_nodes: int = 10,
     population: int = 500,
-    generations: int | None = None,
-    iterations: int | None = None,
+    iterations: int = 200,
     tournament_size: int = 2,
     crossover_rate: float = 0.9,
     crossover_eta: float = 15.0,
@@ -55,8 +54,7 @@ def ga(
       scenario: the problem.
       n_nodes: N free nodes, >= 1.
       population: P, >= 2.
-      generations: G >= 1 (default 200); ``iterations`` is accepted as its synonym so that all
-        optimisers share one signature.
+      iterations: G >= 1 generations (the name every optimiser of the registry shares).
       tournament_size: in [1, P].
       crossover_rate, mutation_rate: probabilities in [0, 1].
       crossover_eta, mutation_eta: distribution indices >= 0 (larger: children nearer parents).
@@ -70,11 +68,8 @@ def ga(
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
       best path's nodes; ``history`` the best cost after each generation.
     """
-    if generations is not None and iterations is not None and generations != iterations:
-        raise ValueError(f"give generations or iterations, not both ({generations} != {iterations})")
-    given = "iterations" if generations is None and iterations is not None else "generations"
-    generations = generations if generations is not None else (iterations if iterations is not None else 200)
-    check_plan_sizes(n_nodes, population, generations, max_init_draws, iterations_name=given)
+    check_plan_sizes(n_nodes, population, iterations, max_init_draws)
+    generations = int(iterations)
     check_int("tournament_size", tournament_size, 1)
     if tournament_size > population:
         raise ValueError(f"tournament_size must be in [1, population={population}], got {tournament_size}")

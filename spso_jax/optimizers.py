@@ -3,14 +3,31 @@
 from __future__ import annotations
 
 import importlib.util
+from typing import Protocol
+
+import jax
 
 from .ga import ga
+from .plan_result import PlanResult
 from .pso import pso
+from .scenario import Scenario
 from .spso import spso
+from .validation import check_choice
 
-# Each entry is called as OPTIMIZERS[name](key, scenario, *, n_nodes, population, iterations,
-# **settings) and returns a PlanResult; the same population and iterations give the same budget.
-OPTIMIZERS = {"spso": spso, "pso": pso, "ga": ga}
+
+class Optimizer(Protocol):
+    """What every entry of :data:`OPTIMIZERS` is: a planner of one path, checked eagerly, jittable.
+
+    The same ``population`` and ``iterations`` give the same budget, P x (T + 1) evaluations
+    (initial redraws counted on top). Each optimiser's other settings are keywords with their
+    defaults, which the Hydra configs under ``configs/algorithm/`` repeat (a test checks they agree).
+    """
+
+    def __call__(self, key: jax.Array, scenario: Scenario, *, n_nodes: int = ..., population: int = ...,
+                 iterations: int = ..., initial_path: jax.Array | None = ..., **settings) -> PlanResult: ...
+
+
+OPTIMIZERS: dict[str, Optimizer] = {"spso": spso, "pso": pso, "ga": ga}
 # The seed paper's three, which its experiment compares.
 PAPER_OPTIMIZERS = ("spso", "pso", "ga")
 
@@ -18,3 +35,16 @@ if importlib.util.find_spec("evosax") is not None:  # the optional extra: any ev
     from .evosax_planner import evosax_plan
 
     OPTIMIZERS["evosax"] = evosax_plan
+
+
+def get_optimizer(name: str) -> Optimizer:
+    """The optimiser registered as ``name``.
+
+    Raises:
+      ValueError: no such optimiser ("optimizer must be one of ..."), or ``"evosax"`` without
+        evosax installed (naming the extra to install).
+    """
+    if name == "evosax" and name not in OPTIMIZERS:
+        raise ValueError('optimizer "evosax" needs evosax: python -m pip install -e ".[evosax]"')
+    check_choice("optimizer", name, OPTIMIZERS)
+    return OPTIMIZERS[name]

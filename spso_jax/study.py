@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from .dynamic import DynamicResult, plan_dynamic
-from .optimizers import OPTIMIZERS
+from .optimizers import OPTIMIZERS, get_optimizer
 from .plan_result import PlanResult
 from .scenario import WEIGHT_CASES, Scenario, validate_scenario
 from .sharding import drop_padding, per_device, replicated, spread_over_devices
@@ -21,7 +21,7 @@ from .validation import check_choice, check_int, check_range
 
 
 def _check_optimizer(optimizer: str) -> None:
-    check_choice("optimizer", optimizer, OPTIMIZERS)
+    get_optimizer(optimizer)
 
 
 def case_weights(cases) -> list[tuple[float, ...]]:

@@ -38,9 +38,9 @@ def check_range(name: str, value, low: float, high: float, *, low_open: bool = F
         raise ValueError(f"{name} must be in {bracket}{low:g}, {high:g}], got {number:g}")
 
 
-def check_plan_sizes(n_nodes, population, iterations, max_init_draws, *, iterations_name: str = "iterations") -> None:
+def check_plan_sizes(n_nodes, population, iterations, max_init_draws) -> None:
     """The shape settings every optimiser shares: N >= 1, P >= 2, T >= 1, initial draws >= 1."""
     check_int("n_nodes", n_nodes, 1)
     check_int("population", population, 2)
-    check_int(iterations_name, iterations, 1)
+    check_int("iterations", iterations, 1)
     check_int("max_init_draws", max_init_draws, 1)

@@ -47,15 +47,6 @@ def test_elites_and_worst_equal_the_stable_argsort_with_ties(seed):
         np.testing.assert_array_equal(worst, np.argsort(np.asarray(child_costs), kind="stable")[40 - elites:])
 
 
-def test_generations_and_iterations_are_synonyms():
-    scenario = paper_scenario(synthetic_terrain(), threats=np.zeros((0, 4)))
-    by_generations = ga(jax.random.key(0), scenario, n_nodes=3, population=10, generations=4)
-    by_iterations = ga(jax.random.key(0), scenario, n_nodes=3, population=10, iterations=4)
-    np.testing.assert_array_equal(by_generations.history, by_iterations.history)
-    with pytest.raises(ValueError, match="give generations or iterations, not both"):
-        ga(jax.random.key(0), scenario, generations=4, iterations=5)
-
-
 @pytest.mark.parametrize(
     "setting, value, message",
     [
@@ -68,4 +59,4 @@ def test_generations_and_iterations_are_synonyms():
 def test_bad_ga_settings(setting, value, message):
     scenario = paper_scenario(synthetic_terrain(), threats=np.zeros((0, 4)))
     with pytest.raises(ValueError, match=message):
-        ga(jax.random.key(0), scenario, n_nodes=3, population=10, generations=2, **{setting: value})
+        ga(jax.random.key(0), scenario, n_nodes=3, population=10, iterations=2, **{setting: value})

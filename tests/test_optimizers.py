@@ -9,7 +9,7 @@ import pytest
 
 from conftest import SMALL
 from spso_jax import OPTIMIZERS, path_cost, weighted_cost
-from spso_jax.optimizers import PAPER_OPTIMIZERS
+from spso_jax.optimizers import PAPER_OPTIMIZERS, get_optimizer
 from spso_jax.ga import _ga
 from spso_jax.swarm_plan import swarm_run
 
@@ -35,6 +35,19 @@ def name(request):
 def test_registry_names():
     assert set(OPTIMIZERS) - {"evosax"} == set(PAPER_OPTIMIZERS) == {"spso", "pso", "ga"}
     assert ("evosax" in OPTIMIZERS) == (importlib.util.find_spec("evosax") is not None)
+    assert all(get_optimizer(name) is OPTIMIZERS[name] for name in OPTIMIZERS)
+    with pytest.raises(ValueError, match="optimizer must be one of"):
+        get_optimizer("sppso")
+
+
+def test_every_optimiser_has_the_registry_signature():
+    import inspect
+
+    for name, optimizer in OPTIMIZERS.items():
+        parameters = inspect.signature(optimizer).parameters
+        assert list(parameters)[:2] == ["key", "scenario"], name
+        assert {"n_nodes", "population", "iterations", "initial_path"} <= set(parameters), name
+        assert all(p.kind is inspect.Parameter.KEYWORD_ONLY for p in list(parameters.values())[2:]), name
 
 
 def test_history_bounds_and_consistency(scenario, name):

@@ -123,7 +123,7 @@ def check_config(config) -> None:
     Raises:
       ValueError: naming the setting, its value and the allowed range or choices.
     """
-    from ..optimizers import OPTIMIZERS
+    from ..optimizers import OPTIMIZERS, get_optimizer
     from ..scenario import WEIGHT_CASES
 
     unknown = _unknown_keys(config, Config)
@@ -143,8 +143,8 @@ def check_config(config) -> None:
     weights = list(config.case.weights)
     if len(weights) != 4 or not all(math.isfinite(w) and w >= 0 for w in weights):
         raise ValueError(f"case.weights must be 4 finite values >= 0 (b1..b4), got {weights}")
-    if config.algorithm.name == "evosax" and "evosax" not in OPTIMIZERS:
-        raise ValueError('algorithm=evosax needs evosax: python -m pip install -e ".[evosax]"')
+    if config.algorithm.name == "evosax":
+        get_optimizer("evosax")  # names the extra when evosax is missing
     check_choice("algorithm", config.algorithm.name, list(OPTIMIZERS))
     _check_settings(config.algorithm.name, config.algorithm.settings)
     for name in config.experiment.algorithms or ():
@@ -180,7 +180,7 @@ def _check_settings(algorithm: str, settings) -> None:
     from ..optimizers import OPTIMIZERS
 
     parameters = inspect.signature(OPTIMIZERS[algorithm]).parameters
-    reserved = {"key", "scenario", "n_nodes", "population", "iterations", "generations", "initial_path"}
+    reserved = {"key", "scenario", "n_nodes", "population", "iterations", "initial_path"}
     allowed = sorted(name for name in parameters if name not in reserved and name != "inertia_schedule")
     for name in settings:
         if name not in allowed:
