@@ -1,4 +1,8 @@
-"""Figures of flights: checkpoint panels, 3-D views and GIFs, and the colours every figure shares."""
+"""Figures of flights: checkpoint panels, 3-D views and GIFs, and the colours every figure shares.
+
+About 290 lines: the three flight figures share the map relief, the threat drawing, the legend and
+the input checks, which stay beside them.
+"""
 
 from __future__ import annotations
 
