@@ -32,7 +32,8 @@ def test_a_strategy_plans_a_feasible_path_on_the_paper_map_at_spsos_budget(chris
     np.testing.assert_allclose(path_cost(result.best_points, christmas), result.best_cost, rtol=1e-5)
     assert int(result.evaluations) == BUDGET["population"] * (BUDGET["iterations"] + 1)
     history = np.asarray(result.history)
-    assert history.shape == (BUDGET["iterations"],) and np.all(np.diff(history) <= 0)
+    # the best so far: +inf until a feasible path is found, then never rising
+    assert history.shape == (BUDGET["iterations"],) and np.array_equal(np.minimum.accumulate(history), history)
     assert history[-1] == float(result.best_cost)
     # a warm start from that path never ends worse
     warm = evosax_plan(jax.random.key(1), christmas, strategy=strategy, initial_path=result.best_points, **BUDGET)

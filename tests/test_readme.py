@@ -27,7 +27,7 @@ def test_the_readme_examples_run_and_do_what_they_say():
     for example in _examples():  # one namespace: the second example uses the first one's plan
         exec(compile(example, str(README), "exec"), namespace)
     history = np.asarray(namespace["history"])
-    assert np.all(np.diff(history) <= 0) and np.isfinite(history[-1])  # the best only improves
+    assert np.array_equal(np.minimum.accumulate(history), history) and np.isfinite(history[-1])  # never rises
     assert float(namespace["plan"].best_cost) == history[-1]
     costs = np.asarray(namespace["costs"])
     assert costs.shape == (5,) and np.isfinite(costs).all() and len(np.unique(costs)) > 1

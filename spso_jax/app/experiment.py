@@ -278,5 +278,6 @@ def run_experiment(
         say(f"{phase.label}: {phase.what} in {seconds:.1f} s ({evaluations / max(seconds, 1e-9) / 1e6:.2f}M evaluations/s)")
         phase_records, phase_examples = _records(phase, jax.tree_util.tree_map(np.asarray, outcome), scenario)
         records += phase_records
-        examples = {**phase_examples, **examples}
+        for test_algorithm, example in phase_examples.items():  # the first phase's stays: figures follow its order
+            examples.setdefault(test_algorithm, example)
     return ExperimentOutcome(records, timing, examples)
