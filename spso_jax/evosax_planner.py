@@ -75,7 +75,6 @@ def evosax_plan(
       ValueError: a setting out of range, or a strategy evosax does not have.
       ImportError: evosax is not installed.
     """
-    check_choice("strategy", strategy, strategy_names())
     check_plan_sizes(n_nodes, population, iterations, 1)
     check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
     azimuth_range = angle_range if azimuth_range is None else azimuth_range
@@ -83,6 +82,7 @@ def evosax_plan(
     check_range("step_floor", step_floor, 0.0, 2.0)
     check_range("std_init", std_init, 0.0, math.inf, low_open=True)
     validate_scenario(scenario)
+    check_choice("strategy", strategy, strategy_names())  # last: it imports evosax (seconds)
     dtype = jnp.result_type(float)
     coefficients = tuple(jnp.asarray(v, dtype) for v in (angle_range, azimuth_range, step_floor, std_init))
     return _evosax_plan(key, scenario, known_path(initial_path, n_nodes), *coefficients, strategy=strategy,

@@ -10,13 +10,19 @@ from spso_jax.evosax_planner import evosax_plan, strategy_names
 BUDGET = dict(n_nodes=8, population=60, iterations=40)
 
 
-def test_registered_with_spsos_box_settings_and_checked_before_work(small_scenario):
+def test_registered_and_checked_before_work(small_scenario):  # (evosax itself is imported in the slow tier only)
     assert OPTIMIZERS["evosax"] is evosax_plan
+    with pytest.raises(ValueError, match=r"std_init must be in \(0, inf\]"):
+        evosax_plan(jax.random.key(0), small_scenario, std_init=0.0)
+    with pytest.raises(ValueError, match=r"azimuth_range must be in \(0, 3.14159\]"):
+        evosax_plan(jax.random.key(0), small_scenario, azimuth_range=4.0)
+
+
+@pytest.mark.slow  # imports evosax (seconds)
+def test_strategies_are_evosaxs_and_an_unknown_one_is_refused(small_scenario):
     assert {"CMA_ES", "DifferentialEvolution", "PSO", "SNES"} <= set(strategy_names())
     with pytest.raises(ValueError, match="strategy must be one of"):
         evosax_plan(jax.random.key(0), small_scenario, strategy="NO_SUCH_ES")
-    with pytest.raises(ValueError, match=r"std_init must be in \(0, inf\]"):
-        evosax_plan(jax.random.key(0), small_scenario, std_init=0.0)
 
 
 @pytest.fixture(scope="module")

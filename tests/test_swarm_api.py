@@ -41,6 +41,7 @@ def test_a_hand_written_loop_of_steps_is_the_wrapper_bitwise(scenario, encoding,
     assert int(state.evaluations) == int(theirs.evaluations) >= POPULATION * (ITERATIONS + 1)
 
 
+@pytest.mark.slow  # a program of its own
 def test_a_vmap_over_a_coefficient_traces_the_step_once(scenario):
     traces = []
 
