@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 
 from .cost import cost_terms
-from .paths import AZIMUTH_WINDOWS, decode_spherical
+from .paths import AZIMUTH_WINDOWS
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .polish import polish
 from .scenario import Scenario, validate_scenario
@@ -107,7 +107,7 @@ def plan_with_swarm(
     """
     settings = swarm_settings(encoding=encoding, n_nodes=n_nodes, population=population, update_groups=update_groups,
                               max_init_draws=max_init_draws, azimuth_window=azimuth_window)
-    check_plan_sizes(n_nodes, population, iterations, max_init_draws)
+    check_int("iterations", iterations, 1)  # (swarm_settings checked the other sizes)
     params = swarm_params(inertia=inertia, inertia_damping=inertia_damping, cognitive=cognitive, social=social,
                           velocity_fraction=velocity_fraction, angle_range=angle_range, azimuth_range=azimuth_range,
                           step_floor=step_floor)
@@ -162,14 +162,12 @@ def swarm_run(key: jax.Array, scenario: Scenario, params: SwarmParams, settings:
         state, history = jax.lax.scan(lambda state, _: iterate(state, None), state, None, length=iterations)
     else:
         state, history = jax.lax.scan(iterate, state, inertia_weights)
+    if polish_steps:  # the polished best replaces the swarm's, for one more evaluation
+        best_position, best_cost = polish(jnp.stack(state.global_best, axis=-1), state.global_best_cost, scenario,
+                                          state.box, steps=polish_steps, learning_rate=polish_learning_rate)
+        state = state._replace(global_best=tuple(best_position.T), global_best_cost=best_cost,
+                               evaluations=state.evaluations + 1)
     result = swarm_result(state, scenario, params, settings, history)
-    if polish_steps:
-        box = state.box
-        best_position, best_cost = polish(jnp.stack(state.global_best, axis=-1), state.global_best_cost, scenario, box,
-                                          steps=polish_steps, learning_rate=polish_learning_rate)
-        points = decode_spherical(best_position, scenario)
-        result = result._replace(best_omega=best_position, best_points=points, best_cost=best_cost,
-                                 best_terms=cost_terms(points, scenario), evaluations=result.evaluations + 1)
     if initial_path is None:
         return result
     return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))
