@@ -45,7 +45,8 @@ from .scenario import WEIGHT_CASES as WEIGHT_CASES
 from .scenario import Scenario as Scenario
 from .scenario import make_scenario as make_scenario
 from .scenario import paper_scenario as paper_scenario
-from .scenario import validate_scenario as validate_scenario
+from .scenario_checks import checkify_scenario as checkify_scenario
+from .scenario_checks import validate_scenario as validate_scenario
 from .spso import spso as spso
 from .swarm import SwarmParams as SwarmParams
 from .swarm import SwarmSettings as SwarmSettings

@@ -15,6 +15,7 @@ import numpy as np
 from .geometry import distance_sq_from_parts
 from .paths import horner
 from .scenario import Scenario
+from .scenario_checks import moving_threats
 from .terrain import ground_height
 
 TURNING_MAX_DEG = 45.0
@@ -192,7 +193,7 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
       x, y, z: (M, ...) coordinates of M >= 2 points per path, start and goal included; x and y
         in grid units, z above ground in metres.
       scenario: the problem (terrain, threats, altitude limits, D and S are used; with
-        ``threat_velocities`` set, J2 takes each segment against the threats' predicted centres).
+        (K, 2) ``threat_velocities``, J2 takes each segment against the threats' predicted centres).
 
     Returns:
       (4, ...) J1 (length), J2 (threats), J3 (altitude), J4 (smoothness, degrees). +inf marks a
@@ -226,8 +227,8 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
         outer = inner + jnp.asarray(scenario.danger_distance, dtype)
         per_threat = (threats[:, 0], threats[:, 1], inner, outer)
         ahead = None
-        if scenario.threat_velocities is not None:  # predicted centres: segment j is flown j - p checkpoints on
-            velocities = jnp.asarray(scenario.threat_velocities).astype(dtype)
+        if moving_threats(scenario):  # predicted centres: segment j is flown j - p checkpoints on
+            velocities = scenario.threat_velocities.astype(dtype)
             per_threat += (velocities[:, 0], velocities[:, 1])
             ahead = [jnp.maximum(j - pinned, 0).astype(dtype) for j in range(m - 1)]
         j2 = _sum_blocks(_threat_cost, per_threat, (xs, ys, dx, dy, length_sq, costed_segment, ahead))
@@ -294,7 +295,8 @@ def _weighted_rows(terms, weights: jax.Array) -> jax.Array:
     weights = weights.astype(terms[0].dtype)
     finite = [jnp.isfinite(term) for term in terms]
     total = _sum_rows([jnp.where(f, t, 0.0) * w for f, t, w in zip(finite, terms, weights)])
-    return jnp.where(finite[0] & finite[1] & finite[2] & finite[3], total, jnp.inf)
+    # a non-finite weight (possible only unchecked, under a caller's jit) gives +inf, never NaN
+    return jnp.where(finite[0] & finite[1] & finite[2] & finite[3] & jnp.isfinite(total), total, jnp.inf)
 
 
 def weighted_cost(terms: jax.Array, weights: jax.Array) -> jax.Array:

@@ -18,7 +18,8 @@ from .geometry import segment_clearance
 from .motion import drift_threats, initial_headings, move_threats
 from .optimizers import get_optimizer
 from .prediction import estimate_velocities, observe
-from .scenario import Scenario, validate_scenario
+from .scenario import Scenario
+from .scenario_checks import validate_scenario
 from .validation import check_choice, check_int, check_range
 
 
@@ -93,7 +94,7 @@ def flown_path_terms(waypoints: jax.Array, layouts: jax.Array, scenario: Scenari
       altitude, J4 smoothness (+inf marks a collision or a node below ground), and the (W - 1,)
       J2 of each segment, +inf where it crossed a collision zone: the test every plan passes.
     """
-    still = scenario._replace(threats=layouts[0], pinned_nodes=0, threat_velocities=None)
+    still = scenario._replace(threats=layouts[0], pinned_nodes=0, threat_velocities=None)  # standing
     terms = cost_terms(waypoints, still)
     segments = jnp.stack([waypoints[:-1], waypoints[1:]], axis=1)  # (W - 1, 2, 3)
     per_segment = jax.vmap(lambda segment, layout: cost_terms(segment, still._replace(threats=layout))[1])

@@ -13,7 +13,8 @@ from .paths import decode_spherical, spherical_search_box, steps_in_box
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .polish import smooth_cost
 from .population import finite_or_inf
-from .scenario import Scenario, validate_scenario
+from .scenario import Scenario
+from .scenario_checks import validate_scenario
 from .validation import check_choice, check_plan_sizes, check_range
 
 # An infeasible path's fitness: this offset plus its smooth cost (+inf would break evosax's fitness

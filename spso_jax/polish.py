@@ -10,6 +10,7 @@ from .cost import CLIMB_MAX_DEG, TURNING_MAX_DEG, path_cost
 from .geometry import point_segment_distance
 from .paths import SearchBox, decode_spherical
 from .scenario import Scenario
+from .scenario_checks import moving_threats
 
 
 
@@ -65,9 +66,9 @@ def smooth_cost(points: jax.Array, scenario: Scenario, *, sharpness: float = 1.0
 
     a, b = points[:-1, None, :2], points[1:, None, :2]
     centre = scenario.threats[None, :, :2].astype(dtype)
-    if scenario.threat_velocities is not None:  # each segment against the predicted centres
+    if moving_threats(scenario):  # each segment against the predicted centres
         ahead = jnp.maximum(jnp.arange(count - 1) - pinned, 0).astype(dtype)
-        centre = centre + ahead[:, None, None] * jnp.asarray(scenario.threat_velocities).astype(dtype)[None]
+        centre = centre + ahead[:, None, None] * scenario.threat_velocities.astype(dtype)[None]
     radius = scenario.threats[None, :, 3].astype(dtype)
     distance = point_segment_distance(centre, a, b)
     zone = radius + scenario.drone_size

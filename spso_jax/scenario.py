@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .scenario_checks import validate_scenario
 from .terrain import Terrain
 from .validation import check_choice
 
@@ -34,11 +35,28 @@ WEIGHT_CASES = {
 }
 
 
-class Scenario(NamedTuple):
+class _ScenarioFields(NamedTuple):
+    terrain: Terrain
+    start: jax.Array
+    goal: jax.Array
+    threats: jax.Array
+    lower: jax.Array
+    upper: jax.Array
+    drone_size: jax.Array
+    danger_distance: jax.Array
+    weights: jax.Array
+    pinned_nodes: jax.Array
+    threat_velocities: jax.Array
+
+
+class Scenario(_ScenarioFields):
     """A path-planning problem. Every field is an array leaf, so a study can vmap over any of them.
 
     Coordinates are 1-based grid units for x (columns) and y (rows); z is height above ground
-    in metres.
+    in metres. However it is built (directly, by :func:`make_scenario`, or by ``_replace``) a
+    scenario has one tree structure with the same leaf dtypes: ``pinned_nodes`` becomes an int32
+    array and missing ``threat_velocities`` an empty (0, 2) array, so mixing routes never
+    retraces a jitted caller.
 
     Attributes:
       terrain: the ground-height grid.
@@ -50,28 +68,42 @@ class Scenario(NamedTuple):
       drone_size: () UAV size D.
       danger_distance: () width S of the danger band around each collision zone.
       weights: (4,) b1..b4 of F = b1 J1 + b2 J2 + b3 J3 + b4 J4.
-      pinned_nodes: () int, the number of leading free nodes pinned to the start (default 0).
+      pinned_nodes: () int32, the number of leading free nodes pinned to the start (default 0).
         A re-plan from a checkpoint with fewer nodes left keeps the path's shape: its first
         ``pinned_nodes`` nodes sit on the start, and the cost skips their segments, nodes and
         angles, so it equals the cost of the shorter path.
-      threat_velocities: None (default: the threats stand still), or (K, 2) each threat's
-        predicted motion in grid units per flown segment. Then the threat cost J2 of segment s
-        is taken against the centres moved by ``max(s - pinned_nodes, 0)`` times the velocity:
-        where the threats will be when the UAV flies that segment, one segment a checkpoint
-        (the predictive planner, :func:`~spso_jax.plan_dynamic`).
+      threat_velocities: (K, 2) each threat's predicted motion in grid units per flown segment,
+        or (0, 2) (the default, from ``None``) for threats that stand still. With (K, 2) the
+        threat cost J2 of segment s is taken against the centres moved by
+        ``max(s - pinned_nodes, 0)`` times the velocity: where the threats will be when the UAV
+        flies that segment, one segment a checkpoint (the predictive planner,
+        :func:`~spso_jax.plan_dynamic`). Standing threats have an empty array rather than zeros
+        because moving threats need every segment's own offsets: zeros would give the same
+        costs at a much slower kernel (see the README's "Decisions").
     """
 
-    terrain: Terrain
-    start: jax.Array
-    goal: jax.Array
-    threats: jax.Array
-    lower: jax.Array
-    upper: jax.Array
-    drone_size: jax.Array
-    danger_distance: jax.Array
-    weights: jax.Array
-    pinned_nodes: jax.Array | int = 0
-    threat_velocities: jax.Array | None = None
+    __slots__ = ()
+
+    def __new__(cls, terrain, start, goal, threats, lower, upper, drone_size, danger_distance, weights,
+                pinned_nodes=0, threat_velocities=None):
+        # Only the defaults' Python forms are converted: JAX rebuilds scenarios from tracers and
+        # placeholders when it unflattens, and those pass through untouched.
+        if isinstance(pinned_nodes, int) and not isinstance(pinned_nodes, bool):
+            pinned_nodes = jnp.asarray(pinned_nodes, jnp.int32)
+        if threat_velocities is None and hasattr(threats, "shape") and hasattr(threats, "dtype"):
+            threat_velocities = _standing(threats)
+        return super().__new__(cls, terrain, start, goal, threats, lower, upper, drone_size, danger_distance,
+                               weights, pinned_nodes, threat_velocities)
+
+    def _replace(self, **changes) -> "Scenario":
+        """A copy with ``changes``, built through the constructor (``None`` velocities: standing)."""
+        return type(self)(**{**self._asdict(), **changes})
+
+
+def _standing(threats) -> jax.Array:
+    """The (0, 2) velocities of standing threats, of the threats' float dtype."""
+    dtype = threats.dtype if jnp.issubdtype(threats.dtype, jnp.floating) else jnp.result_type(float)
+    return jnp.zeros((0, 2), dtype)
 
 
 def _floats(values, width: int, name: str) -> jax.Array:
@@ -104,7 +136,7 @@ def make_scenario(
       weights: (4,) b1..b4.
       altitude: (zmin, zmax) above ground, metres.
       drone_size, danger_distance: D and S of the threat cost.
-      validate: check the values (see :func:`validate_scenario`).
+      validate: check the values (see :func:`~spso_jax.validate_scenario`).
     """
     height, width = terrain.heights.shape
     threats = np.asarray(threats, dtype=np.float64) if np.size(threats) else np.zeros((0, 4))
@@ -118,7 +150,6 @@ def make_scenario(
         drone_size=jnp.asarray(float(drone_size)),
         danger_distance=jnp.asarray(float(danger_distance)),
         weights=_floats(weights, 4, "weights"),
-        pinned_nodes=jnp.asarray(0, jnp.int32),
     )
     if validate:
         validate_scenario(scenario)
@@ -137,7 +168,7 @@ def paper_scenario(terrain: Terrain, case: str = "base", *, start=None, goal=Non
       weights: (4,) replacing the case's weights.
 
     Raises:
-      ValueError: an unknown case or invalid values (see :func:`validate_scenario`).
+      ValueError: an unknown case or invalid values (see :func:`~spso_jax.validate_scenario`).
     """
     check_choice("case", case, WEIGHT_CASES)
     return make_scenario(
@@ -147,74 +178,3 @@ def paper_scenario(terrain: Terrain, case: str = "base", *, start=None, goal=Non
         PAPER_THREATS if threats is None else threats,
         weights=WEIGHT_CASES[case] if weights is None else weights,
     )
-
-
-def is_concrete(*arrays) -> bool:
-    """True when none of ``arrays`` is a tracer, so their values can be checked in Python."""
-    return not any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(arrays))
-
-
-def validate_scenario(scenario: Scenario) -> None:
-    """Checks a scenario's values eagerly, in plain Python.
-
-    Skipped for traced scenarios (inside a caller's jit or vmap): validate before tracing.
-
-    Raises:
-      ValueError: naming the setting, its value and the allowed range.
-    """
-    if not is_concrete(scenario):
-        return
-    heights = np.asarray(scenario.terrain.heights)
-    if heights.ndim != 2:
-        raise ValueError(f"terrain heights must be a 2-D (H, W) grid, got shape {heights.shape}")
-    if not np.isfinite(heights).all():
-        raise ValueError(f"terrain heights have {int((~np.isfinite(heights)).sum())} non-finite cells")
-    lower, upper = np.asarray(scenario.lower, np.float64), np.asarray(scenario.upper, np.float64)
-    if not (lower[2] < upper[2]):
-        raise ValueError(f"altitude limits need zmin < zmax, got zmin={lower[2]:g}, zmax={upper[2]:g}")
-    if lower[2] < 0:
-        raise ValueError(f"zmin must be >= 0 metres above ground, got {lower[2]:g}")
-    map_high = (heights.shape[1], heights.shape[0])
-    for axis, name in enumerate("xy"):
-        if not (1 <= lower[axis] < upper[axis] <= map_high[axis]):
-            raise ValueError(
-                f"{name} bounds must satisfy 1 <= {name}min < {name}max <= {map_high[axis]}, "
-                f"got [{lower[axis]:g}, {upper[axis]:g}]"
-            )
-    weights = np.asarray(scenario.weights, np.float64)
-    if weights.shape != (4,) or not np.isfinite(weights).all() or (weights < 0).any():
-        raise ValueError(f"weights must be 4 finite values >= 0, got {weights.tolist()}")
-    drone, danger = float(scenario.drone_size), float(scenario.danger_distance)
-    if not drone >= 0 or not danger >= 0:
-        raise ValueError(f"drone_size and danger_distance must be >= 0, got {drone:g} and {danger:g}")
-    threats = np.asarray(scenario.threats, np.float64)
-    if threats.ndim != 2 or threats.shape[1] != 4:
-        raise ValueError(f"threats must have shape (K, 4) of x, y, z, R, got {threats.shape}")
-    if not np.isfinite(threats).all():
-        raise ValueError("threats must be finite")
-    for k, (_, _, _, radius) in enumerate(threats):
-        if not radius > 0:
-            raise ValueError(f"threat {k + 1} radius R must be > 0, got {radius:g}")
-    if scenario.threat_velocities is not None:
-        velocities = np.asarray(scenario.threat_velocities, np.float64)
-        if velocities.shape != (threats.shape[0], 2) or not np.isfinite(velocities).all():
-            raise ValueError(f"threat_velocities must be None or {threats.shape[0]} finite (vx, vy) rows, "
-                             f"got shape {velocities.shape}")
-    for name, point in (("start", scenario.start), ("goal", scenario.goal)):
-        point = np.asarray(point, np.float64)
-        if point.shape != (3,) or not np.isfinite(point).all():
-            raise ValueError(f"{name} must be 3 finite values x, y, z, got {point.tolist()}")
-        for axis, label in enumerate("xy"):
-            if not lower[axis] <= point[axis] <= upper[axis]:
-                raise ValueError(
-                    f"{name} {label} must be in [{lower[axis]:g}, {upper[axis]:g}], got {point[axis]:g}"
-                )
-        if point[2] < 0:
-            raise ValueError(f"{name} z must be >= 0 metres above ground, got {point[2]:g}")
-        for k, (tx, ty, _, radius) in enumerate(threats):
-            distance = float(np.hypot(point[0] - tx, point[1] - ty))
-            if distance < radius + drone:
-                raise ValueError(
-                    f"{name} ({point[0]:g}, {point[1]:g}) lies inside threat {k + 1}'s collision "
-                    f"zone: distance {distance:.1f} < R + D = {radius + drone:g}"
-                )

@@ -15,7 +15,8 @@ import jax.numpy as jnp
 from .dynamic import DynamicResult, plan_dynamic
 from .optimizers import OPTIMIZERS, get_optimizer
 from .plan_result import PlanResult
-from .scenario import WEIGHT_CASES, Scenario, validate_scenario
+from .scenario import WEIGHT_CASES, Scenario
+from .scenario_checks import validate_scenario
 from .sharding import drop_padding, per_device, replicated, spread_over_devices
 from .validation import check_choice, check_int, check_range
 

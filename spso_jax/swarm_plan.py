@@ -13,7 +13,8 @@ from .cost import cost_terms
 from .paths import AZIMUTH_WINDOWS
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .polish import polish
-from .scenario import Scenario, validate_scenario
+from .scenario import Scenario
+from .scenario_checks import validate_scenario
 from .swarm import ENCODINGS, SwarmParams, SwarmSettings, known_particle, swarm_init, swarm_result, swarm_step
 from .validation import check_choice, check_int, check_plan_sizes, check_range
 

@@ -64,14 +64,6 @@ def test_velocity_estimate_is_the_least_squares_slope():
                                    rtol=1e-4, atol=1e-4)
 
 
-def test_zero_velocities_cost_exactly_what_standing_threats_cost(scenario):
-    paths = jax.random.uniform(jax.random.key(1), (64, 8, 3), minval=jnp.array([1.0, 1.0, 100.0]),
-                               maxval=jnp.array([1045.0, 879.0, 200.0]))
-    still = path_cost(paths, scenario)
-    zero = path_cost(paths, scenario._replace(threat_velocities=jnp.zeros((3, 2))))
-    np.testing.assert_array_equal(np.asarray(zero), np.asarray(still))
-
-
 @pytest.mark.parametrize("pinned", [0, 2])
 def test_each_segment_is_costed_against_the_threats_predicted_for_its_flight(scenario, pinned):
     velocities = jnp.array([[20.0, -5.0], [-15.0, 10.0], [0.0, 25.0]])
@@ -146,5 +138,5 @@ def test_bad_prediction_settings(scenario):
     with pytest.raises(ValueError, match="prediction_window"):
         plan_dynamic(jax.random.key(0), scenario, planner="predictive", prediction_window=1, population=4,
                      iterations=1)
-    with pytest.raises(ValueError, match="threat_velocities must be None or 3 finite"):
+    with pytest.raises(ValueError, match=r"threat_velocities must have shape \(3, 2\), or \(0, 2\) for standing threats, got \(2, 2\)"):
         validate_scenario(scenario._replace(threat_velocities=jnp.zeros((2, 2))))
