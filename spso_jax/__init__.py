@@ -30,7 +30,17 @@ from .cost import path_cost as path_cost
 from .cost import weighted_cost as weighted_cost
 from .dynamic import DynamicResult as DynamicResult
 from .dynamic import plan_dynamic as plan_dynamic
+from .ga import GAParams as GAParams
+from .ga import GASettings as GASettings
+from .ga import GAState as GAState
 from .ga import ga as ga
+from .ga import ga_init as ga_init
+from .ga import ga_params as ga_params
+from .ga import ga_result as ga_result
+from .ga import ga_run as ga_run
+from .ga import ga_settings as ga_settings
+from .ga import ga_step as ga_step
+from .ga import known_genome as known_genome
 from .motion import drift_threats as drift_threats
 from .motion import move_threats as move_threats
 from .optimizers import OPTIMIZERS as OPTIMIZERS

@@ -1,19 +1,123 @@
-"""GA: a real-coded genetic algorithm on the free nodes' Cartesian coordinates (baseline)."""
+"""GA: a real-coded genetic algorithm on the free nodes' Cartesian coordinates (baseline), as init and step.
+
+About 300 lines: the parameters, settings and state, the two functions that read them
+(:func:`ga_init` and :func:`ga_step`), and the checked wrapper :func:`ga` change together.
+"""
 
 from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
 from .cost import cost_terms, path_cost
-from .paths import cartesian_search_box, encode_spherical, with_endpoints
-from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed, warm_start
+from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
+from .paths import SearchBox, cartesian_search_box, encode_spherical, with_endpoints
 from .plan_result import PlanResult, known_path, prefer_known_path
-from .scenario import Scenario, validate_scenario
+from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed, warm_start
+from .scenario import Scenario
+from .scenario_checks import validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
+
+
+class GAParams(NamedTuple):
+    """The GA's numeric coefficients, every one a traced leaf: a vmap over any of them compiles once.
+
+    Attributes:
+      crossover_rate: () probability that a pair of parents is crossed, in [0, 1].
+      crossover_eta: () SBX distribution index, >= 0 (larger: children nearer their parents).
+      mutation_rate: () probability that a variable mutates, in [0, 1].
+      mutation_eta: () polynomial mutation's distribution index, >= 0.
+    """
+
+    crossover_rate: jax.Array
+    crossover_eta: jax.Array
+    mutation_rate: jax.Array
+    mutation_eta: jax.Array
+
+
+class GASettings(NamedTuple):
+    """The GA's static settings (hashable; jit's static argument).
+
+    Attributes:
+      n_nodes: N free nodes.
+      population: P genomes.
+      tournament_size: entrants of each tournament, in [1, P].
+      elites: the best genomes kept into the next generation, in [0, P - 1].
+      max_init_draws: bound on the initial draws while every genome is infeasible.
+    """
+
+    n_nodes: int
+    population: int
+    tournament_size: int = 2
+    elites: int = 2
+    max_init_draws: int = 20
+
+
+class GAState(NamedTuple):
+    """A GA between two generations. The children of the last step are evaluated but have not yet
+    survived: the next :func:`ga_step` (or :func:`ga_result`) lets them, so ``best_cost`` lags them
+    by one generation (used in the step that computes them, their costs would have XLA copy the
+    cost kernel's tail into every operator's loop).
+
+    Attributes:
+      genomes: (P, N, 3) the surviving population; costs: (P,) its costs.
+      children: (P, N, 3) the evaluated children; child_costs: (P,) their costs.
+      best_genome: (N, 3) the best genome that has survived; best_cost: () its cost.
+      draws: the next generation's uniforms, one array a stream (drawn one generation ahead).
+      box: the (N, 3) search box.
+      seed: (2,) uint32 counter-hash seed of the draws.
+      generation: () int32, the generation whose children are pending (1 after :func:`ga_init`).
+      evaluations: () int32, cost evaluations so far, initial draws included.
+    """
+
+    genomes: jax.Array
+    costs: jax.Array
+    children: jax.Array
+    child_costs: jax.Array
+    best_genome: jax.Array
+    best_cost: jax.Array
+    draws: tuple[jax.Array, ...]
+    box: SearchBox
+    seed: jax.Array
+    generation: jax.Array
+    evaluations: jax.Array
+
+
+def ga_params(*, crossover_rate: float = 0.9, crossover_eta: float = 15.0, mutation_rate: float,
+              mutation_eta: float = 20.0) -> GAParams:
+    """Checked :class:`GAParams`, float leaves of the default dtype (``mutation_rate`` has no default:
+    :func:`ga` uses 1 / (3 N)).
+
+    Raises:
+      ValueError: a coefficient out of range, naming it and the allowed range.
+    """
+    check_range("crossover_rate", crossover_rate, 0.0, 1.0)
+    check_range("mutation_rate", mutation_rate, 0.0, 1.0)
+    check_range("crossover_eta", crossover_eta, 0.0, math.inf)
+    check_range("mutation_eta", mutation_eta, 0.0, math.inf)
+    dtype = jnp.result_type(float)
+    return GAParams(*(jnp.asarray(v, dtype) for v in (crossover_rate, crossover_eta, mutation_rate, mutation_eta)))
+
+
+def ga_settings(*, n_nodes: int, population: int, tournament_size: int = 2, elites: int = 2,
+                max_init_draws: int = 20) -> GASettings:
+    """Checked :class:`GASettings`.
+
+    Raises:
+      ValueError: a setting out of range, naming it and the allowed range.
+    """
+    check_plan_sizes(n_nodes, population, 1, max_init_draws)
+    check_int("tournament_size", tournament_size, 1)
+    if tournament_size > population:
+        raise ValueError(f"tournament_size must be in [1, population={population}], got {tournament_size}")
+    check_int("elites", elites, 0)
+    if elites >= population:
+        raise ValueError(f"elites must be in [0, population - 1 = {population - 1}], got {elites}")
+    return GASettings(int(n_nodes), int(population), int(tournament_size), int(elites), int(max_init_draws))
 
 
 def ga(
@@ -68,165 +172,148 @@ def ga(
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
       best path's nodes; ``history`` the best cost after each generation.
     """
-    check_plan_sizes(n_nodes, population, iterations, max_init_draws)
-    generations = int(iterations)
-    check_int("tournament_size", tournament_size, 1)
-    if tournament_size > population:
-        raise ValueError(f"tournament_size must be in [1, population={population}], got {tournament_size}")
-    check_int("elites", elites, 0)
-    if elites >= population:
-        raise ValueError(f"elites must be in [0, population - 1 = {population - 1}], got {elites}")
-    if mutation_rate is None:
-        mutation_rate = 1.0 / (3 * n_nodes)
-    check_range("crossover_rate", crossover_rate, 0.0, 1.0)
-    check_range("mutation_rate", mutation_rate, 0.0, 1.0)
-    check_range("crossover_eta", crossover_eta, 0.0, math.inf)
-    check_range("mutation_eta", mutation_eta, 0.0, math.inf)
+    settings = ga_settings(n_nodes=n_nodes, population=population, tournament_size=tournament_size, elites=elites,
+                           max_init_draws=max_init_draws)
+    check_int("iterations", iterations, 1)
+    params = ga_params(crossover_rate=crossover_rate, crossover_eta=crossover_eta,
+                       mutation_rate=1.0 / (3 * n_nodes) if mutation_rate is None else mutation_rate,
+                       mutation_eta=mutation_eta)
     validate_scenario(scenario)
-    initial_path = known_path(initial_path, n_nodes)
-    dtype = jnp.result_type(float)
-    return _ga(
-        key,
-        scenario,
-        initial_path,
-        *(jnp.asarray(v, dtype) for v in (crossover_rate, crossover_eta, mutation_rate, mutation_eta)),
-        n_nodes=int(n_nodes),
-        population=int(population),
-        generations=int(generations),
-        tournament_size=int(tournament_size),
-        elites=int(elites),
-        max_init_draws=int(max_init_draws),
-    )
+    return ga_run(key, scenario, params, settings, iterations=int(iterations),
+                  initial_path=known_path(initial_path, n_nodes))
 
 
-GA_STREAMS = 6  # uniform streams a generation: SBX 0-2, mutation 3-4, tournaments 5
+def _evaluate(nodes: jax.Array, scenario: Scenario) -> jax.Array:
+    """(P,) costs of (P, N, 3) free nodes."""
+    return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
 
 
-def _sbx(uniform, first, second, rate, eta):
-    """Simulated binary crossover of paired parents (pairs, N, 3), children unclamped.
-
-    ``uniform(stream, shape)`` draws uniforms in [0, 1); streams 0-2 are used.
-    """
-    u = uniform(0, first.shape)
-    exponent = 1.0 / (eta + 1.0)
-    beta = jnp.where(u <= 0.5, 2.0 * u, 0.5 / (1.0 - u)) ** exponent  # one power a variable
-    crossed = (uniform(1, first.shape[:1]) < rate)[:, None, None] & (uniform(2, first.shape) < 0.5)
-    beta = jnp.where(crossed, beta, 1.0)  # beta = 1 leaves both parents as they are
-    mean, half_gap = 0.5 * (first + second), 0.5 * (second - first)
-    return mean - beta * half_gap, mean + beta * half_gap
-
-
-def _elites_and_worst(costs, child_costs, elites: int):
-    """``argsort(costs)[:elites]`` and ``argsort(child_costs)[-elites:]`` (stable sorts: equal
-    costs in index order), without sorting the population: ``top_k`` takes the lower index first
-    among equal values, so the worst are taken from the reversed costs."""
-    elite = jax.lax.top_k(-costs, elites)[1]
-    worst = (child_costs.shape[0] - 1 - jax.lax.top_k(child_costs[::-1], elites)[1])[::-1]
-    return elite, worst
-
-
-def _polynomial_mutation(uniform, genomes, lower, upper, rate, eta):
-    """Polynomial mutation of each variable with probability ``rate``, children unclamped.
-
-    ``uniform(stream, shape)`` draws uniforms in [0, 1); streams 3-4 are used.
-    """
-    u = uniform(3, genomes.shape)
-    exponent = 1.0 / (eta + 1.0)
-    below = u < 0.5
-    power = jnp.where(below, 2.0 * u, 2.0 * (1.0 - u)) ** exponent  # one power a variable
-    delta = jnp.where(below, power - 1.0, 1.0 - power)
-    mutate = uniform(4, genomes.shape) < rate
-    return jnp.where(mutate, genomes + delta * (upper - lower), genomes)
-
-
-@functools.partial(
-    jax.jit, static_argnames=("n_nodes", "population", "generations", "tournament_size", "elites", "max_init_draws")
-)
-def _ga(key, scenario, initial_path, crossover_rate, crossover_eta, mutation_rate, mutation_eta, *, n_nodes, population,
-        generations, tournament_size, elites, max_init_draws):
-    box = cartesian_search_box(scenario, n_nodes)
-    lower, upper = box.lower[None], box.upper[None]
-
-    def evaluate(nodes):
-        return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
-
-    known = None
-    if initial_path is not None:
-        initial_path, known_cost, known = warm_start(initial_path, scenario, box,
-                                                     lambda path, box: jnp.clip(path[1:-1], box.lower, box.upper))
-    init_key, loop_key = jax.random.split(key)
-    genomes, costs, init_draws = initial_population(init_key, box, population, evaluate, max_init_draws, known)
-    pairs = (population + 1) // 2
-    seed = stream_seed(loop_key)
-    dtype = box.lower.dtype
-
+def _draws(seed: jax.Array, generation: jax.Array, settings: GASettings, dtype) -> tuple[jax.Array, ...]:
+    """A generation's uniforms, one array a stream (streams 0-5), from the counter hash (threefry's
+    draws cost about three times the generation's evaluations on a CPU)."""
+    pairs, shape = (settings.population + 1) // 2, (settings.n_nodes, 3)
     # (stream, shape) of every draw of a generation, in the order the operators take them
-    draw_shapes = ((0, (pairs, n_nodes, 3)), (1, (pairs,)), (2, (pairs, n_nodes, 3)), (3, (population, n_nodes, 3)),
-                   (4, (population, n_nodes, 3)), (5, (2 * pairs, tournament_size)))
+    draw_shapes = ((0, (pairs, *shape)), (1, (pairs,)), (2, (pairs, *shape)), (3, (settings.population, *shape)),
+                   (4, (settings.population, *shape)), (5, (2 * pairs, settings.tournament_size)))
+    return tuple(hashed_uniform(seed, generation * GA_STREAMS + stream, draw_shape, dtype)
+                 for stream, draw_shape in draw_shapes)
 
-    def draws(generation):
-        """The generation's uniforms, one array a stream (streams 0-5), from the counter hash
-        (threefry's draws cost about three times the generation's evaluations on a CPU)."""
-        return tuple(hashed_uniform(seed, generation * GA_STREAMS + stream, shape, dtype)
-                     for stream, shape in draw_shapes)
 
-    def survive(genomes, costs, children, child_costs, best_genome, best_cost):
-        """The next population (children, the elites replacing the worst) and the best ever."""
-        if elites:
-            elite, worst = _elites_and_worst(costs, child_costs, elites)
-            children = children.at[worst].set(genomes[elite])
-            child_costs = child_costs.at[worst].set(costs[elite])
-        champion = jnp.argmin(child_costs)
-        better = child_costs[champion] < best_cost  # the best ever, kept even without elites
-        best_genome = jnp.where(better, children[champion], best_genome)
-        best_cost = jnp.where(better, child_costs[champion], best_cost)
-        return children, child_costs, best_genome, best_cost
+def _breed(draws, genomes, costs, box: SearchBox, params: GAParams, settings: GASettings) -> jax.Array:
+    """Tournament selection, SBX and polynomial mutation: (P, N, 3) children, clamped."""
+    population, pairs = settings.population, (settings.population + 1) // 2
 
-    def breed(generation_draws, genomes, costs):
-        """Tournament selection, SBX and polynomial mutation: (P, N, 3) children, clamped."""
+    def uniform(stream, shape):
+        assert draws[stream].shape == shape
+        return draws[stream]
 
-        def uniform(stream, shape):
-            assert generation_draws[stream].shape == shape
-            return generation_draws[stream]
+    picks = jnp.floor(uniform(5, (2 * pairs, settings.tournament_size)) * population).astype(jnp.int32)
+    entrants = jnp.minimum(picks, population - 1)  # u * P may round up to P
+    winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
+    parents = genomes[winners]
+    first, second = sbx(uniform, parents[:pairs], parents[pairs:], params.crossover_rate, params.crossover_eta)
+    children = jnp.concatenate([first, second])[:population]
+    lower, upper = box.lower[None], box.upper[None]
+    children = polynomial_mutation(uniform, children, lower, upper, params.mutation_rate, params.mutation_eta)
+    return jnp.clip(children, lower, upper)
 
-        picks = jnp.floor(uniform(5, (2 * pairs, tournament_size)) * population).astype(jnp.int32)
-        entrants = jnp.minimum(picks, population - 1)  # u * P may round up to P
-        winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
-        parents = genomes[winners]
-        first, second = _sbx(uniform, parents[:pairs], parents[pairs:], crossover_rate, crossover_eta)
-        children = jnp.concatenate([first, second])[:population]
-        children = _polynomial_mutation(uniform, children, lower, upper, mutation_rate, mutation_eta)
-        return jnp.clip(children, lower, upper)
 
-    # Each step first lets the previous step's children survive, then breeds and evaluates the
-    # next ones, so that their costs cross the loop boundary before the sorts and selects use
-    # them: used in the step that computes them, they would have XLA copy the cost kernel's tail
-    # into every consumer (see swarm.swarm_step).
-    # The draws are made one generation ahead for the same reason: consumed in the step that makes
-    # them, the hash is copied into each of the operators' loops and computed several times over.
-    def generation(carry, index):
-        population_now, pending, generation_draws = carry
-        genomes, costs, best_genome, best_cost = survive(*population_now, *pending)
-        children = breed(generation_draws, genomes, costs)
-        pending = (children, evaluate(children), best_genome, best_cost)
-        return ((genomes, costs), pending, draws(index + 1)), best_cost
+def _survive(state: GAState, elites: int):
+    """The next population (the children, the elites replacing the worst) and the best ever."""
+    children, child_costs = state.children, state.child_costs
+    if elites:
+        elite, worst = elites_and_worst(state.costs, child_costs, elites)
+        children = children.at[worst].set(state.genomes[elite])
+        child_costs = child_costs.at[worst].set(state.costs[elite])
+    champion = jnp.argmin(child_costs)
+    better = child_costs[champion] < state.best_cost  # the best ever, kept even without elites
+    best_genome = jnp.where(better, children[champion], state.best_genome)
+    best_cost = jnp.where(better, child_costs[champion], state.best_cost)
+    return children, child_costs, best_genome, best_cost
 
+
+def ga_init(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASettings, *,
+            known: tuple[jax.Array, jax.Array] | None = None) -> GAState:
+    """A GA's first state: a population uniform in the bounds (redrawn while wholly infeasible, like
+    the swarms) and its first children, evaluated. Pure and jittable (``settings`` static).
+
+    Args:
+      key: PRNG key of the whole run.
+      scenario: the problem.
+      params, settings: see :class:`GAParams` and :class:`GASettings`.
+      known: None, or ``(genome, use)``: an (N, 3) genome in the bounds that becomes member 0
+        where the () bool ``use`` is true (a warm start; :func:`known_genome` makes one from a path).
+    """
+    box = cartesian_search_box(scenario, settings.n_nodes)
+    init_key, loop_key = jax.random.split(key)
+    genomes, costs, init_draws = initial_population(init_key, box, settings.population,
+                                                    lambda nodes: _evaluate(nodes, scenario), settings.max_init_draws,
+                                                    known)
+    seed, dtype = stream_seed(loop_key), box.lower.dtype
     first = jnp.argmin(costs)
     # generation 0 starts from the initial population as if it had just survived
-    children = breed(draws(0), genomes, costs)
-    carry = ((genomes, costs), (children, evaluate(children), genomes[first], costs[first]), draws(1))
-    (population_now, pending, _), history = jax.lax.scan(generation, carry, jnp.arange(1, generations))
-    _, _, best_genome, best_cost = survive(*population_now, *pending)
-    history = jnp.concatenate([history, best_cost[None]])
+    children = _breed(_draws(seed, 0, settings, dtype), genomes, costs, box, params, settings)
+    return GAState(genomes, costs, children, _evaluate(children, scenario), genomes[first], costs[first],
+                   _draws(seed, 1, settings, dtype), box, seed, jnp.int32(1),
+                   ((init_draws + 1) * settings.population).astype(jnp.int32))
+
+
+def known_genome(path: jax.Array, scenario: Scenario, settings: GASettings):
+    """A known (N + 2, 3) path as ``(path, cost, known)``: the ``known`` argument of :func:`ga_init`."""
+    box = cartesian_search_box(scenario, settings.n_nodes)
+    return warm_start(path, scenario, box, lambda path, box: jnp.clip(path[1:-1], box.lower, box.upper))
+
+
+def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASettings) -> GAState:
+    """One generation: the pending children survive, then the next ones are bred and evaluated.
+
+    Pure and jittable (``settings`` static); the state alone decides the step.
+    """
+    genomes, costs, best_genome, best_cost = _survive(state, settings.elites)
+    children = _breed(state.draws, genomes, costs, state.box, params, settings)
+    return GAState(genomes, costs, children, _evaluate(children, scenario), best_genome, best_cost,
+                   _draws(state.seed, state.generation + 1, settings, state.box.lower.dtype), state.box, state.seed,
+                   state.generation + 1, state.evaluations + settings.population)
+
+
+def ga_result(state: GAState, scenario: Scenario, settings: GASettings, history: jax.Array) -> PlanResult:
+    """The plan of a state: its pending children survive, and the best genome becomes the result.
+
+    ``history`` holds the best cost after each earlier generation; the last one is appended.
+    """
+    _, _, best_genome, best_cost = _survive(state, settings.elites)
     points = with_endpoints(best_genome, scenario)
-    result = PlanResult(
-        best_omega=encode_spherical(points),
-        best_points=points,
-        best_cost=best_cost,
-        best_terms=cost_terms(points, scenario),
-        history=history,
-        evaluations=((init_draws + generations) * population).astype(jnp.int32),
-    )
+    return PlanResult(best_omega=encode_spherical(points), best_points=points, best_cost=best_cost,
+                      best_terms=cost_terms(points, scenario), history=jnp.concatenate([history, best_cost[None]]),
+                      evaluations=state.evaluations)
+
+
+@functools.partial(jax.jit, static_argnames=("settings", "iterations"))
+def ga_run(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASettings, *, iterations: int,
+           initial_path: jax.Array | None = None) -> PlanResult:
+    """A whole GA plan, jitted: :func:`ga_init`, ``iterations - 1`` x :func:`ga_step` in a scan, the result.
+
+    :func:`ga` checks its settings and calls this. Every leaf of ``params`` is traced; ``settings``
+    and ``iterations`` are static. Inside a caller's ``jit`` nothing is checked.
+
+    Args:
+      key: PRNG key.
+      scenario: the problem.
+      params, settings: see :class:`GAParams` and :class:`GASettings`.
+      iterations: G >= 1 generations.
+      initial_path: None, or (N + 2, 3) a known path (a warm start): the result is never worse.
+    """
+    known = None
+    if initial_path is not None:
+        initial_path, known_cost, known = known_genome(initial_path, scenario, settings)
+    state = ga_init(key, scenario, params, settings, known=known)
+
+    def generation(state, _):
+        state = ga_step(state, scenario, params, settings)
+        return state, state.best_cost
+
+    state, history = jax.lax.scan(generation, state, None, length=iterations - 1)
+    result = ga_result(state, scenario, settings, history)
     if initial_path is None:
         return result
     return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))

@@ -10,10 +10,10 @@ import pytest
 from conftest import SMALL
 from spso_jax import OPTIMIZERS, path_cost, weighted_cost
 from spso_jax.optimizers import PAPER_OPTIMIZERS, get_optimizer
-from spso_jax.ga import _ga
+from spso_jax.ga import ga_run
 from spso_jax.swarm_plan import swarm_run
 
-COMPILED = {"spso": swarm_run, "pso": swarm_run, "ga": _ga}
+COMPILED = {"spso": swarm_run, "pso": swarm_run, "ga": ga_run}
 if "evosax" in OPTIMIZERS:
     from spso_jax.evosax_planner import _evosax_plan
 

@@ -1,4 +1,4 @@
-"""The swarm as init and step: a hand-written loop equals the wrapper, parameters are traced pytrees."""
+"""The swarm and the GA as init and step: a hand-written loop equals the wrapper, parameters are traced pytrees."""
 
 import jax
 import jax.numpy as jnp
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import spso_jax
-from spso_jax import (SwarmParams, paper_scenario, path_cost, pso, spso, swarm_init, swarm_params, swarm_result,
-                      swarm_settings, swarm_step, synthetic_terrain)
+from spso_jax import (SwarmParams, ga, ga_init, ga_params, ga_result, ga_settings, ga_step, paper_scenario, path_cost,
+                      pso, spso, swarm_init, swarm_params, swarm_result, swarm_settings, swarm_step, synthetic_terrain)
 
 from conftest import SMALL
 
@@ -96,6 +96,11 @@ def test_params_and_settings_are_checked_where_they_are_made():
         swarm_settings(encoding="spherical", n_nodes=3, population=10, update_groups=3)
     with pytest.raises(ValueError, match="encoding must be one of"):
         swarm_settings(encoding="polar", n_nodes=3, population=10)
+    with pytest.raises(ValueError, match=r"crossover_rate must be in \[0, 1\]"):
+        ga_params(crossover_rate=1.5, mutation_rate=0.1)
+    with pytest.raises(ValueError, match=r"elites must be in \[0, population - 1 = 9\]"):
+        ga_settings(n_nodes=3, population=10, elites=10)
+    assert all(leaf.shape == () for leaf in ga_params(mutation_rate=0.1))
     params = swarm_params()
     assert isinstance(params, SwarmParams) and all(leaf.shape == () for leaf in params)
     assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(swarm_params(social=2.0))
@@ -116,3 +121,60 @@ def test_a_new_inertia_schedule_object_reuses_the_compiled_plan(scenario, monkey
     np.testing.assert_array_equal(first.history, second.history)
     other = spso(jax.random.key(0), scenario, inertia_schedule=optax.constant_schedule(0.3), **small)
     assert len(traces) == traced and not np.array_equal(other.history, first.history)
+
+
+@pytest.mark.slow  # init and step programs of their own
+def test_a_hand_written_loop_of_ga_steps_is_ga_bitwise(scenario):
+    settings = ga_settings(n_nodes=NODES, population=POPULATION)
+    params = ga_params(mutation_rate=1.0 / (3 * NODES))
+    init = jax.jit(ga_init, static_argnames="settings")
+    step = jax.jit(ga_step, static_argnames="settings")
+    key = jax.random.key(7)
+    state = init(key, scenario, params, settings)
+    history = []
+    for generation in range(1, ITERATIONS):
+        assert int(state.generation) == generation
+        state = step(state, scenario, params, settings)
+        history.append(state.best_cost)
+    mine = ga_result(state, scenario, settings, jnp.stack(history))
+    theirs = ga(key, scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
+    for field in ("best_points", "best_omega", "best_cost", "best_terms", "history", "evaluations"):
+        np.testing.assert_array_equal(getattr(mine, field), getattr(theirs, field), err_msg=field)
+    assert int(theirs.evaluations) >= POPULATION * (ITERATIONS + 1)
+
+
+@pytest.mark.slow  # programs of their own
+def test_ga_params_vmap_in_one_trace_and_a_known_genome_is_never_beaten_down(scenario):
+    traces = []
+
+    def counted_step(*arguments, **settings):  # runs only while a program is traced
+        traces.append(1)
+        return ga_step(*arguments, **settings)
+
+    settings = ga_settings(**TINY)
+    params = ga_params(mutation_rate=0.2)
+
+    @jax.jit
+    def sweep(rates):
+        def one(rate):
+            here = params._replace(crossover_rate=rate, mutation_rate=rate)
+            return counted_step(ga_init(jax.random.key(1), scenario, here, settings), scenario, here, settings).children
+
+        return jax.vmap(one)(rates)
+
+    children = sweep(jnp.asarray([0.0, 0.5, 1.0]))
+    sweep(jnp.asarray([0.1, 0.6, 0.9]))
+    assert len(traces) == 1
+    # rates 0: neither crossed nor mutated, every child is one of the initial genomes (SBX's
+    # mean - half gap returns a parent up to rounding)
+    parents = np.asarray(ga_init(jax.random.key(1), scenario, params, settings).genomes)
+    gaps = np.abs(np.asarray(children[0])[:, None] - parents[None]).max(axis=(2, 3)).min(axis=1)
+    assert gaps.max() <= 1e-3 * np.abs(parents).max()
+    assert not np.array_equal(children[0], children[2])
+
+    known_plan = spso(jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
+    path, cost, known = spso_jax.known_genome(known_plan.best_points, scenario, ga_settings(n_nodes=NODES,
+                                                                                            population=POPULATION))
+    state = ga_init(jax.random.key(3), scenario, ga_params(mutation_rate=0.1),
+                    ga_settings(n_nodes=NODES, population=POPULATION), known=known)
+    assert bool(known[1]) and float(state.best_cost) <= float(cost) * (1 + 1e-5)
