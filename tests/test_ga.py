@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spso_jax import ga, paper_scenario, synthetic_terrain
-from spso_jax.ga import _elites_and_worst, _polynomial_mutation, _sbx
+from spso_jax.ga_operators import elites_and_worst, polynomial_mutation, sbx
 
 
 def _uniform(seed):
@@ -17,10 +17,10 @@ def _uniform(seed):
 def test_sbx_keeps_each_pair_mean_and_is_identity_without_crossover():
     first = jax.random.uniform(jax.random.key(0), (64, 4, 3)) * 100
     second = jax.random.uniform(jax.random.key(1), (64, 4, 3)) * 100
-    child_a, child_b = _sbx(_uniform(0), first, second, jnp.float32(1.0), jnp.float32(15.0))
+    child_a, child_b = sbx(_uniform(0), first, second, jnp.float32(1.0), jnp.float32(15.0))
     np.testing.assert_allclose(child_a + child_b, first + second, rtol=1e-5)
     assert not np.allclose(child_a, first)
-    same_a, same_b = _sbx(_uniform(0), first, second, jnp.float32(0.0), jnp.float32(15.0))
+    same_a, same_b = sbx(_uniform(0), first, second, jnp.float32(0.0), jnp.float32(15.0))
     np.testing.assert_allclose(same_a, first, atol=1e-4)
     np.testing.assert_allclose(same_b, second, atol=1e-4)
 
@@ -28,7 +28,7 @@ def test_sbx_keeps_each_pair_mean_and_is_identity_without_crossover():
 def test_polynomial_mutation_rate_and_reach():
     genomes = jnp.full((2000, 5, 3), 50.0)
     lower, upper = jnp.zeros((1, 5, 3)), jnp.full((1, 5, 3), 100.0)
-    mutated = _polynomial_mutation(_uniform(3), genomes, lower, upper, jnp.float32(0.1), jnp.float32(20.0))
+    mutated = polynomial_mutation(_uniform(3), genomes, lower, upper, jnp.float32(0.1), jnp.float32(20.0))
     changed = np.asarray(mutated != genomes)
     assert abs(changed.mean() - 0.1) < 0.01
     delta = np.abs(np.asarray(mutated - genomes))[changed]
@@ -42,7 +42,7 @@ def test_elites_and_worst_equal_the_stable_argsort_with_ties(seed):
     values = np.array([3.0, 1.0, 7.0, np.inf], np.float32)
     costs, child_costs = (jnp.asarray(rng.choice(values, 40)) for _ in range(2))
     for elites in (1, 2, 5):
-        elite, worst = _elites_and_worst(costs, child_costs, elites)
+        elite, worst = elites_and_worst(costs, child_costs, elites)
         np.testing.assert_array_equal(elite, np.argsort(np.asarray(costs), kind="stable")[:elites])
         np.testing.assert_array_equal(worst, np.argsort(np.asarray(child_costs), kind="stable")[40 - elites:])
 
