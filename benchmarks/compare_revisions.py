@@ -1,13 +1,16 @@
 """A/B of this checkout's spso_jax against the package at another git revision, calls alternating.
 
 Both versions are imported into one process (the other one as ``spso_rev``, from ``git archive``),
-each compiles the same batch of static plans (``study.compile_plans``) or dynamic flights
-(``study.compile_flights``), and then their calls alternate, so that the machine's drift falls
-on both alike. Prints compile time, the median wall time of each, their ratio, and whether every
-output leaf is bitwise the same.
+each compiles the same work: a batch of static plans (``study.compile_plans``, the default),
+dynamic flights (``--flights``, ``study.compile_flights``), one unbatched plan (``--single``), or
+the public kernel as a user calls it, ``path_cost(decode_spherical(omega))`` on ``--batch``
+spherical paths of 8 nodes (``--kernel``). Then their calls alternate, so that the machine's drift
+falls on both alike. Prints compile time, the median wall time of each, their ratio, and whether
+every output leaf is bitwise the same.
 
-Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso] [--flights]
-     [--runs 30] [--population 500] [--iterations 50] [--repeats 7] [--json OUT]
+Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso]
+     [--flights | --single | --kernel] [--runs 30] [--batch 50000] [--population 500]
+     [--iterations 50] [--repeats 7] [--json OUT]
 """
 
 from __future__ import annotations
@@ -49,7 +52,17 @@ def compiled_batch(package, args):
     keys = jax.random.split(jax.random.key(0), args.runs)
     weights = jnp.tile(scenario.weights[None], (args.runs, 1))
     started = time.perf_counter()
-    if args.flights:
+    if args.kernel:
+        box = package.spherical_search_box(scenario, 8)
+        omega = jax.random.uniform(jax.random.key(0), (args.batch, 8, 3), minval=box.lower, maxval=box.upper)
+        run = jax.jit(lambda o: package.path_cost(package.decode_spherical(o, scenario), scenario))
+        run, arguments = run.lower(omega).compile(), (omega,)
+    elif args.single:
+        plan = getattr(package, args.optimizer)
+        run = jax.jit(lambda key: plan(key, scenario, n_nodes=8, population=args.population,
+                                       iterations=args.iterations))
+        run, arguments = run.lower(keys[0]).compile(), (keys[0],)
+    elif args.flights:
         motion_keys = jax.random.split(jax.random.key(1), args.runs)
         run, arguments = study.compile_flights(keys, motion_keys, jnp.full((args.runs,), 50.0), weights, scenario,
                                                optimizer=args.optimizer, population=args.population,
@@ -64,7 +77,11 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("revision")
     parser.add_argument("--optimizer", default="spso")
-    parser.add_argument("--flights", action="store_true", help="dynamic flights instead of static plans")
+    work = parser.add_mutually_exclusive_group()
+    work.add_argument("--flights", action="store_true", help="dynamic flights instead of static plans")
+    work.add_argument("--single", action="store_true", help="one unbatched plan (8 nodes)")
+    work.add_argument("--kernel", action="store_true", help="decode + cost of --batch spherical paths")
+    parser.add_argument("--batch", type=int, default=50_000)
     parser.add_argument("--runs", type=int, default=30)
     parser.add_argument("--population", type=int, default=500)
     parser.add_argument("--iterations", type=int, default=50)
@@ -86,14 +103,21 @@ def main(argv=None) -> dict:
     first, second = (jax.tree.leaves(out) for out in outputs.values())
     identical = len(first) == len(second) and all(np.array_equal(a, b) for a, b in zip(first, second))
     medians = {name: statistics.median(times) for name, times in samples.items()}
-    what = f"{args.runs} {'flights' if args.flights else 'plans'}, {args.optimizer}, {args.population} x {args.iterations}"
+    if args.kernel:
+        what = f"decode + path_cost of {args.batch} paths of 8 nodes"
+    elif args.single:
+        what = f"one unbatched plan, {args.optimizer}, 8 nodes, {args.population} x {args.iterations}"
+    else:
+        what = (f"{args.runs} {'flights' if args.flights else 'plans'}, {args.optimizer}, "
+                f"{args.population} x {args.iterations}")
     print(f"{what}, jax {jax.__version__}, {jax.local_device_count()} {jax.default_backend()} devices, "
           f"{time.strftime('%Y-%m-%d %H:%M')}\n")
     print("| version | compile s | wall s (median) |\n|---|---|---|")
     for name, (_, _, compile_s) in batches.items():
         print(f"| {name} | {compile_s:.1f} | {medians[name]:.3f} |")
     speedup = medians[args.revision] / medians["checkout"]
-    print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}; outputs bitwise the same: {identical}")
+    rate = f" ({args.batch / medians['checkout'] / 1e6:.2f} M evaluations/s)" if args.kernel else ""
+    print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}{rate}; outputs bitwise the same: {identical}")
     result = dict(what=what, compile_s={n: b[2] for n, b in batches.items()}, samples=samples, medians=medians,
                   speedup=speedup, identical=identical)
     if args.json:

@@ -172,8 +172,12 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
       (..., N + 2, 3) way-points x, y, z (z above ground) from start to goal.
     """
     omega = jnp.asarray(omega)
-    by_axis = tuple(jnp.moveaxis(omega[..., k], -1, 0) for k in range(3))  # r, psi, phi: (N, ...)
-    return jnp.stack([jnp.moveaxis(c, 0, -1) for c in decode_by_axis(by_axis, scenario)], axis=-1)
+    # One trigonometric pass in the input's layout, then one transpose into node-major rows. Fed
+    # straight into the chain of clamps, the trigonometry would be recomputed for every node of
+    # the output (XLA's concatenation fusion evaluates its operands row by row): 14 times the
+    # flops, measured.
+    steps = jnp.moveaxis(jnp.stack(_steps(omega[..., 0], omega[..., 1], omega[..., 2])), -1, 1)  # (3, N, ...)
+    return jnp.stack([jnp.moveaxis(c, 0, -1) for c in _clamped_path(tuple(steps), scenario)], axis=-1)
 
 
 def decode_by_axis(omega, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax.Array]:
@@ -182,9 +186,18 @@ def decode_by_axis(omega, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax
     This is the layout :func:`~spso_jax.cost.terms_by_axis` takes; in a jitted program the rows
     go straight into the cost kernel's loop, with no (..., N + 2, 3) array in between.
     """
-    r, (sin_psi, cos_psi), (sin_phi, cos_phi) = omega[0], sin_cos(omega[1]), sin_cos(omega[2])
+    return _clamped_path(_steps(*omega), scenario)
+
+
+def _steps(r, psi, phi) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """The Cartesian steps r cos(psi) sin(phi), r cos(psi) cos(phi), r sin(psi), elementwise."""
+    (sin_psi, cos_psi), (sin_phi, cos_phi) = sin_cos(psi), sin_cos(phi)
     horizontal = r * cos_psi
-    steps = (horizontal * sin_phi, horizontal * cos_phi, r * sin_psi)  # (N, ...) each
+    return horizontal * sin_phi, horizontal * cos_phi, r * sin_psi
+
+
+def _clamped_path(steps, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """x, y, z rows (N + 2, ...) of the path from (N, ...) steps per axis, each node clamped to the bounds."""
     # Coordinate by coordinate, node by node (N is small and static: unrolled chains of clamps).
     coordinates = []
     for axis, step in enumerate(steps):
