@@ -25,5 +25,6 @@ scenario:             # null: the paper's geometry
   goal: null          # [x, y, z]
   threats: null       # [[x, y, z, R], ...]
 plots: true           # figures (PNG, and one GIF) next to results.json
-progress: true        # a line per phase and per checkpoint (false: programs go to the compilation cache)
+progress: true        # a line per phase: tracing, compiling, running
+checkpoint_progress: false  # also a line per checkpoint, from inside the flights (keeps their programs out of the compilation cache)
 compilation_cache: true  # keep compiled programs in the user cache folder for later runs

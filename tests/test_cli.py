@@ -106,9 +106,28 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
     for name in figures:
         assert f"wrote {tmp_path / name}" in done.stdout
     assert np.asarray(imread(tmp_path / "mean_costs_averaged.png")).std() > 0.05  # not blank
-    assert "spso: tracing 10 flights" in done.stdout and "spso: compiling" in done.stdout  # by phase, then checkpoint
-    reported = [line.split()[3] for line in done.stdout.splitlines() if line.startswith("ga: planning checkpoint")]
-    assert sorted(reported) == [f"{k}/8" for k in range(1, 9)]  # each once; a tiny run may report out of order
+    assert "spso: tracing 10 flights" in done.stdout and "spso: compiling" in done.stdout  # by phase
+    assert "planning checkpoint" not in done.stdout  # by checkpoint only when asked (next test)
+
+
+@pytest.mark.slow
+def test_flight_programs_reach_the_compilation_cache_unless_checkpoints_report(tmp_path):
+    """Per-checkpoint lines are host callbacks inside the flights, which JAX's persistent cache
+    cannot hold: off by default, so that a second run loads its programs."""
+    for checkpoint_progress in (True, False):
+        cache, run = tmp_path / f"cache_{checkpoint_progress}", tmp_path / f"run_{checkpoint_progress}"
+        run.mkdir()
+        environment = {**os.environ, **OFFLINE, "JAX_PLATFORMS": "cpu", "SPSO_JAX_CACHE": str(cache)}
+        done = _spso_jax(*TINY, "experiment=dynamic", "runs=1", "n_waypoints=5", "plots=false",
+                         f"checkpoint_progress={str(checkpoint_progress).lower()}", cwd=run, environment=environment)
+        assert done.returncode == 0, done.stderr
+        reported = [line.split()[3] for line in done.stdout.splitlines() if line.startswith("spso: planning checkpoint")]
+        cached = list((cache / "jax").glob("jit__flights-*"))
+        if checkpoint_progress:
+            assert sorted(reported) == [f"{k}/3" for k in range(1, 4)]  # each once; a tiny run may report out of order
+            assert cached == []
+        else:
+            assert reported == [] and len(cached) == 1
 
 
 @pytest.mark.slow

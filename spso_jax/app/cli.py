@@ -145,7 +145,8 @@ def run(config: DictConfig, output_dir: Path) -> str:
         motion_seed=None if config.motion_seed is None else int(config.motion_seed),
         n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), motion_model=str(config.motion_model),
         prediction_window=int(config.prediction_window), motion_at_start=bool(config.motion_at_start),
-        warm_start=bool(config.warm_start), progress=say, compile_threads=usable_cores(),
+        warm_start=bool(config.warm_start), progress=say, checkpoint_progress=bool(config.checkpoint_progress),
+        compile_threads=usable_cores(),
     )
     sha256 = heights_sha256(terrain)
     document = dict(

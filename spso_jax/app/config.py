@@ -80,6 +80,7 @@ class Config:
     scenario: ScenarioConf = field(default_factory=ScenarioConf)
     plots: bool = True
     progress: bool = True
+    checkpoint_progress: bool = False
     compilation_cache: bool = True
 
 

@@ -208,6 +208,7 @@ def run_experiment(
     motion_at_start: bool = True,
     warm_start: bool = True,
     progress: Callable[[str], None] | None = print,
+    checkpoint_progress: bool = False,
     compile_threads: int | None = None,
 ) -> ExperimentOutcome:
     """Runs every test with every algorithm; each algorithm's flights are one compiled call.
@@ -230,9 +231,10 @@ def run_experiment(
         that name none.
       prediction_window: observations of the predictive planner's velocity estimate.
       motion_at_start, warm_start: the dynamic protocol (see :func:`~spso_jax.plan_dynamic`).
-      progress: called with one line per phase and per checkpoint; ``None`` for silence.
-        Checkpoint reports are host callbacks, which keep those programs out of JAX's
-        persistent compilation cache.
+      progress: called with one line per phase (tracing, compiling, running); ``None`` for silence.
+      checkpoint_progress: also a line per checkpoint of the flights, through ``progress``. Those
+        reports are host callbacks inside the flights' programs, which keep the programs out of
+        JAX's persistent compilation cache: off by default, so that a second run loads them.
       compile_threads: programs compiled at once (XLA releases Python's lock while it
         compiles); default one a CPU.
 
@@ -257,7 +259,7 @@ def run_experiment(
     with ThreadPoolExecutor(max_workers=compile_threads or os.cpu_count() or 1) as pool:
         for phase in phases:
             say(f"{phase.label}: tracing {phase.what} ...")
-            lowered.append(_lower(phase, scenario, algorithms[phase.algorithm], say, progress=progress is not None,
+            lowered.append(_lower(phase, scenario, algorithms[phase.algorithm], say, progress=checkpoint_progress and progress is not None,
                                   n_nodes=n_nodes, n_waypoints=n_waypoints, **protocol))
             say(f"{phase.label}: compiling ...")
             compiling.append(pool.submit(compile_batch, lowered[-1]))
