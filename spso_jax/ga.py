@@ -15,7 +15,7 @@ import jax.numpy as jnp
 
 from .cost import cost_terms, path_cost
 from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
-from .paths import SearchBox, cartesian_search_box, encode_spherical, with_endpoints
+from .paths import SearchBox, cartesian_search_box, encode_spherical, nodes_in_box, with_endpoints
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed, warm_start
 from .scenario import Scenario
@@ -261,7 +261,7 @@ def ga_init(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASe
 def known_genome(path: jax.Array, scenario: Scenario, settings: GASettings):
     """A known (N + 2, 3) path as ``(path, cost, known)``: the ``known`` argument of :func:`ga_init`."""
     box = cartesian_search_box(scenario, settings.n_nodes)
-    return warm_start(path, scenario, box, lambda path, box: jnp.clip(path[1:-1], box.lower, box.upper))
+    return warm_start(path, scenario, box, nodes_in_box)
 
 
 def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASettings) -> GAState:

@@ -249,6 +249,16 @@ def steps_in_box(points: jax.Array, box: SearchBox) -> jax.Array:
     return jnp.clip(steps.at[:, 2].set(phi), box.lower, box.upper)
 
 
+def nodes_in_box(points: jax.Array, box: SearchBox) -> jax.Array:
+    """A path's (N, 3) free nodes clamped into a Cartesian box: a warm start for PSO and GA.
+
+    Args:
+      points: (N + 2, 3) a path, start and goal included.
+      box: (N, 3) bounds of the nodes x, y, z.
+    """
+    return jnp.clip(points[1:-1], box.lower, box.upper)
+
+
 def encode_spherical(points: jax.Array) -> jax.Array:
     """The spherical steps between consecutive free nodes: the inverse of decoding without clamps.
 

@@ -19,6 +19,7 @@ from .paths import (
     decode_by_axis,
     decode_spherical,
     encode_spherical,
+    nodes_in_box,
     spherical_search_box,
     stack_rows,
     steps_in_box,
@@ -129,11 +130,8 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
         rows = (stack_rows([row[i] for i in range(settings.n_nodes)]) for row in nodes)
         return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(rows)), scenario)
 
-    def into_box(points, box):
-        return jnp.clip(points[1:-1], box.lower, box.upper)
-
     return _Problem(cartesian_search_box(scenario, settings.n_nodes), evaluate,
-                    lambda nodes: with_endpoints(nodes, scenario), into_box)
+                    lambda nodes: with_endpoints(nodes, scenario), nodes_in_box)
 
 
 def swarm_init(key: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings, *,

@@ -255,11 +255,12 @@ def run_experiment(
         say(f"{lowered.phase.label}: compiled ({time.perf_counter() - started:.1f} s)")
         return run
 
+    report_checkpoints = checkpoint_progress and progress is not None
     lowered, compiling = [], []
     with ThreadPoolExecutor(max_workers=compile_threads or os.cpu_count() or 1) as pool:
         for phase in phases:
             say(f"{phase.label}: tracing {phase.what} ...")
-            lowered.append(_lower(phase, scenario, algorithms[phase.algorithm], say, progress=checkpoint_progress and progress is not None,
+            lowered.append(_lower(phase, scenario, algorithms[phase.algorithm], say, progress=report_checkpoints,
                                   n_nodes=n_nodes, n_waypoints=n_waypoints, **protocol))
             say(f"{phase.label}: compiling ...")
             compiling.append(pool.submit(compile_batch, lowered[-1]))
