@@ -199,19 +199,43 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
       (4, ...) J1 (length), J2 (threats), J3 (altitude), J4 (smoothness, degrees). +inf marks a
       collision or a node below ground; never NaN for finite input.
     """
+    z_abs = z + ground_height(scenario.terrain, x, y).astype(z.dtype)
+    m = x.shape[0]
+    return jnp.stack(_terms_of_rows(*([a[i] for i in range(m)] for a in (x, y, z, z_abs)), scenario))
+
+
+def terms_of_rows(xs, ys, zs, scenario: Scenario) -> tuple[jax.Array, ...]:
+    """:func:`terms_by_axis` of paths given as M rows per coordinate: the swarm's layout.
+
+    Args:
+      xs, ys, zs: sequences of M >= 2 same-shape arrays (...): coordinate x, y or z (above
+        ground) of each point, start and goal included.
+      scenario: the problem.
+
+    Returns:
+      The 4 terms J1..J4, each (...). In a jitted program a decoder's rows go straight into the
+      kernel's loop, with no (M, ...) array assembled from them (on CPU a concatenation of more
+      than 8 rows is a loop of its own, and so is each of its rows).
+    """
+    dtype = xs[0].dtype
+    z_abs = [z + ground_height(scenario.terrain, a, b).astype(dtype) for a, b, z in zip(xs, ys, zs)]
+    return _terms_of_rows(list(xs), list(ys), list(zs), z_abs, scenario)
+
+
+def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Array, ...]:
+    """J1..J4 from M rows each of x, y, z above ground and z above sea level (``zs``)."""
     # Everything below works on rows of the batch shape, one per point, segment or threat-segment
     # pair. Same-shape elementwise work is what XLA fuses into a single loop over the batch; array
     # slices, broadcasts and reductions over the small leading axes would each cut the loop and
-    # materialise (rows, batch) intermediates. Only the terrain gather stays a loop of its own
-    # (inside the main loop it would stop the vectorisation).
-    dtype = x.dtype
-    m = x.shape[0]
+    # materialise (rows, batch) intermediates. From terms_by_axis's arrays the terrain gather
+    # stays a loop of its own; fused into the main loop (as terms_of_rows's rows are) it stops
+    # the loop's vectorisation, which only many paths a call pay for (see spso_jax.layout).
+    dtype = xs[0].dtype
+    m = len(xs)
     # Pinned nodes (points 1..p, on the start) are skipped: segment j and point i count when
     # j >= p and i > p.
     pinned = jnp.asarray(scenario.pinned_nodes, jnp.int32)
     costed_segment = [j >= pinned for j in range(m - 1)]
-    z_abs = z + ground_height(scenario.terrain, x, y).astype(dtype)
-    xs, ys, zs = [x[i] for i in range(m)], [y[i] for i in range(m)], [z_abs[i] for i in range(m)]
     dx = [xs[j + 1] - xs[j] for j in range(m - 1)]
     dy = [ys[j + 1] - ys[j] for j in range(m - 1)]
     dz = [zs[j + 1] - zs[j] for j in range(m - 1)]
@@ -237,7 +261,7 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
 
     # J3: deviation of the free nodes from mid-altitude; below ground is infinite.
     mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
-    free = [jnp.where(i > pinned, jnp.where(z[i] < 0, jnp.inf, jnp.abs(z[i] - mid)), 0.0) for i in range(1, m - 1)]
+    free = [jnp.where(i > pinned, jnp.where(above_ground[i] < 0, jnp.inf, jnp.abs(above_ground[i] - mid)), 0.0) for i in range(1, m - 1)]
     j3 = _sum_rows(free) if free else jnp.zeros_like(j1)
 
     # J4: turning and climb angles above 45 degrees at the interior points, skipping segments
@@ -257,7 +281,7 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
         j4 = _sum_blocks(_point_smoothness, tuple(jnp.stack(rows) for rows in zip(*points)), ())
     else:
         j4 = jnp.zeros_like(j1)
-    return jnp.stack([j1, j2, j3, j4])
+    return j1, j2, j3, j4
 
 
 def _terms_of_points(points: jax.Array, scenario: Scenario) -> jax.Array:
@@ -327,6 +351,11 @@ def path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     # without moving the terms to the last axis (a fused transpose there costs more than the
     # whole kernel on CPU: its loop would run over (..., 4) with one branch per element).
     return _weighted_rows(list(_terms_of_points(points, scenario)), scenario.weights)
+
+
+def cost_of_rows(xs, ys, zs, scenario: Scenario) -> jax.Array:
+    """:func:`path_cost` of paths given as rows (see :func:`terms_of_rows`); returns (...)."""
+    return _weighted_rows(terms_of_rows(xs, ys, zs, scenario), scenario.weights)
 
 
 def cost_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) -> jax.Array:

@@ -177,16 +177,20 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
     # the output (XLA's concatenation fusion evaluates its operands row by row): 14 times the
     # flops, measured.
     steps = jnp.moveaxis(jnp.stack(_steps(omega[..., 0], omega[..., 1], omega[..., 2])), -1, 1)  # (3, N, ...)
-    return jnp.stack([jnp.moveaxis(c, 0, -1) for c in _clamped_path(tuple(steps), scenario)], axis=-1)
+    rows = _clamped_nodes(tuple(steps), scenario)
+    path = [with_ends_by_axis(stack_rows(nodes), scenario, axis) for axis, nodes in enumerate(rows)]
+    return jnp.stack([jnp.moveaxis(c, 0, -1) for c in path], axis=-1)
 
 
-def decode_by_axis(omega, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """:func:`decode_spherical` by axis: steps r, psi, phi (3 arrays (N, ...)) to x, y, z (N + 2, ...).
+def decode_by_axis(omega, scenario: Scenario) -> tuple[list[jax.Array], list[jax.Array], list[jax.Array]]:
+    """:func:`decode_spherical` by axis and node: steps r, psi, phi (3 arrays (N, ...)) to the
+    x, y and z rows of the N + 2 points, each row (...).
 
-    This is the layout :func:`~spso_jax.cost.terms_by_axis` takes; in a jitted program the rows
-    go straight into the cost kernel's loop, with no (..., N + 2, 3) array in between.
+    This is the layout :func:`~spso_jax.cost.terms_of_rows` takes; in a jitted program the rows
+    go straight into the cost kernel's loop, with no array assembled in between.
     """
-    return _clamped_path(_steps(*omega), scenario)
+    return tuple(with_ends_of_rows(nodes, scenario, axis)
+                 for axis, nodes in enumerate(_clamped_nodes(_steps(*omega), scenario)))
 
 
 def _steps(r, psi, phi) -> tuple[jax.Array, jax.Array, jax.Array]:
@@ -196,8 +200,8 @@ def _steps(r, psi, phi) -> tuple[jax.Array, jax.Array, jax.Array]:
     return horizontal * sin_phi, horizontal * cos_phi, r * sin_psi
 
 
-def _clamped_path(steps, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """x, y, z rows (N + 2, ...) of the path from (N, ...) steps per axis, each node clamped to the bounds."""
+def _clamped_nodes(steps, scenario: Scenario) -> list[list[jax.Array]]:
+    """Per axis, the N free nodes' rows (...) from (N, ...) steps, each node clamped to the bounds."""
     # Coordinate by coordinate, node by node (N is small and static: unrolled chains of clamps).
     coordinates = []
     for axis, step in enumerate(steps):
@@ -207,8 +211,8 @@ def _clamped_path(steps, scenario: Scenario) -> tuple[jax.Array, jax.Array, jax.
         for i in range(step.shape[0]):
             node = jnp.clip(node + step[i], lower, upper)
             nodes.append(node)
-        coordinates.append(with_ends_by_axis(stack_rows(nodes), scenario, axis))
-    return tuple(coordinates)
+        coordinates.append(nodes)
+    return coordinates
 
 
 def stack_rows(rows):
@@ -227,6 +231,13 @@ def with_ends_by_axis(nodes: jax.Array, scenario: Scenario, axis: int) -> jax.Ar
     start = jnp.broadcast_to(scenario.start[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
     goal = jnp.broadcast_to(scenario.goal[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
     return jnp.concatenate([start, nodes, goal])
+
+
+def with_ends_of_rows(nodes, scenario: Scenario, axis: int) -> list[jax.Array]:
+    """Coordinate ``axis`` of the start and goal around N free nodes' rows (...): N + 2 rows."""
+    start, goal = (jnp.broadcast_to(end[axis].astype(nodes[0].dtype), nodes[0].shape)
+                   for end in (scenario.start, scenario.goal))
+    return [start, *nodes, goal]
 
 
 def steps_in_box(points: jax.Array, box: SearchBox) -> jax.Array:

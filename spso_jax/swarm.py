@@ -12,7 +12,8 @@ from typing import Callable, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .cost import cost_by_axis, cost_terms
+from .cost import cost_by_axis, cost_of_rows, cost_terms
+from .layout import rows_unless_vmapped
 from .paths import (
     SearchBox,
     cartesian_search_box,
@@ -25,6 +26,7 @@ from .paths import (
     steps_in_box,
     with_endpoints,
     with_ends_by_axis,
+    with_ends_of_rows,
 )
 from .population import finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
 from .plan_result import PlanResult
@@ -112,24 +114,46 @@ class _Problem(NamedTuple):
     into_box: Callable  # (path, box) -> (N, 3) position
 
 
+def _spherical_rows(steps: Rows, scenario: Scenario) -> jax.Array:
+    """Costs of B particles' steps (3 x (N, B)), the decoded rows straight into the kernel."""
+    return cost_of_rows(*decode_by_axis(steps, scenario), scenario)
+
+
+def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
+    """:func:`_spherical_rows` through (N + 2, B) arrays of the path, which vectorise for many paths."""
+    return cost_by_axis(*(with_ends_by_axis(stack_rows(rows[1:-1]), scenario, axis)
+                          for axis, rows in enumerate(decode_by_axis(steps, scenario))), scenario)
+
+
+def _cartesian_rows(nodes: Rows, scenario: Scenario) -> jax.Array:
+    """Costs of B particles' nodes (3 x (N, B)), each node's row straight into the kernel."""
+    return cost_of_rows(*(with_ends_of_rows(list(row), scenario, axis) for axis, row in enumerate(nodes)), scenario)
+
+
+def _cartesian_arrays(nodes: Rows, scenario: Scenario) -> jax.Array:
+    """:func:`_cartesian_rows` through (N + 2, B) arrays."""
+    # restacked node by node: under vmap the nodes then lead the batch, and the cost kernel
+    # reads each node's row contiguously (the state's rows keep the batch in front)
+    return cost_by_axis(*(with_ends_by_axis(stack_rows(list(row)), scenario, axis) for axis, row in enumerate(nodes)),
+                        scenario)
+
+
+_EVALUATE = {"spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays),
+             "cartesian": rows_unless_vmapped(_cartesian_rows, _cartesian_arrays)}
+
+
 def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
     """The search box and the cost of positions for the settings' encoding."""
+    kernel = _EVALUATE[settings.encoding]
+
+    def evaluate(position: Rows) -> jax.Array:
+        return kernel(position, scenario)
+
     if settings.encoding == "spherical":
         box = spherical_search_box(scenario, settings.n_nodes, angle_range=params.angle_range,
                                    azimuth_window=settings.azimuth_window, step_floor=params.step_floor,
                                    azimuth_range=params.azimuth_range)
-
-        def evaluate(steps):
-            return cost_by_axis(*decode_by_axis(steps, scenario), scenario)
-
         return _Problem(box, evaluate, lambda omega: decode_spherical(omega, scenario), steps_in_box)
-
-    def evaluate(nodes):
-        # restacked node by node: under vmap the nodes then lead the batch, and the cost kernel
-        # reads each node's row contiguously (the state's rows keep the batch in front)
-        rows = (stack_rows([row[i] for i in range(settings.n_nodes)]) for row in nodes)
-        return cost_by_axis(*(with_ends_by_axis(row, scenario, axis) for axis, row in enumerate(rows)), scenario)
-
     return _Problem(cartesian_search_box(scenario, settings.n_nodes), evaluate,
                     lambda nodes: with_endpoints(nodes, scenario), nodes_in_box)
 

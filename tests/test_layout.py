@@ -1,0 +1,59 @@
+"""The swarm's kernel in its two layouts: the same costs, rows unbatched and arrays under vmap."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from spso_jax import decode_spherical, path_cost, spherical_search_box
+from spso_jax.paths import cartesian_search_box, with_endpoints
+from spso_jax import layout, swarm
+
+
+def _particles(box, key, batch):
+    """(batch, N, 3) uniform positions in the box and their 3 rows by kind, each (N, batch)."""
+    drawn = jax.random.uniform(key, (batch,) + box.lower.shape, minval=box.lower, maxval=box.upper)
+    return drawn, swarm.by_kind(drawn)
+
+
+@pytest.mark.parametrize("encoding", ["spherical", pytest.param("cartesian", marks=pytest.mark.slow)])
+def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_arrays_vmapped(small_scenario, encoding):
+    scenario = small_scenario._replace(threat_velocities=jnp.ones((2, 2)), pinned_nodes=1)  # moving, pinned
+    n_nodes, batch = 5, 7
+    if encoding == "spherical":
+        box, decode = spherical_search_box(scenario, n_nodes), decode_spherical
+        rows_kernel, arrays_kernel = swarm._spherical_rows, swarm._spherical_arrays
+    else:
+        box, decode = cartesian_search_box(scenario, n_nodes), with_endpoints
+        rows_kernel, arrays_kernel = swarm._cartesian_rows, swarm._cartesian_arrays
+    drawn, rows = _particles(box, jax.random.key(3), batch)
+    expected = np.asarray(path_cost(decode(drawn, scenario), scenario))
+    assert np.isfinite(expected).sum() >= 2  # the check covers feasible paths, not only +inf
+
+    by_rows = np.asarray(jax.jit(rows_kernel)(rows, scenario))
+    by_arrays = np.asarray(jax.jit(arrays_kernel)(rows, scenario))
+    for costs in (by_rows, by_arrays):
+        np.testing.assert_array_equal(np.isfinite(costs), np.isfinite(expected))
+        finite = np.isfinite(expected)
+        np.testing.assert_allclose(costs[finite], expected[finite], rtol=2e-5)
+
+    # unbatched: the rows' program alone; vmapped over the rows and the scenario's weights
+    # together: the arrays' program (bitwise), whatever else is traced on the way
+    traced = []
+
+    def recorded(name, kernel):
+        def run(rows, scenario):
+            traced.append(name)
+            return kernel(rows, scenario)
+        return run
+
+    dispatch = layout.rows_unless_vmapped(recorded("rows", rows_kernel), recorded("arrays", arrays_kernel))
+    np.testing.assert_array_equal(np.asarray(jax.jit(dispatch)(rows, scenario)), by_rows)
+    assert "arrays" not in traced
+    stacked = jax.tree.map(lambda a: jnp.stack([a, a[..., ::-1]]), rows)
+    weights = jnp.stack([scenario.weights, 2.0 * scenario.weights])
+    vmapped = jax.jit(jax.vmap(lambda r, w: dispatch(r, scenario._replace(weights=w))))(stacked, weights)
+    assert "arrays" in traced
+    reference = jax.jit(jax.vmap(lambda r, w: arrays_kernel(r, scenario._replace(weights=w))))(stacked, weights)
+    np.testing.assert_array_equal(np.asarray(vmapped), np.asarray(reference))
+    np.testing.assert_array_equal(np.asarray(vmapped[0]), by_arrays)
