@@ -281,10 +281,20 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
         moved = [move(inertia, *kind) for kind in zip(position, velocity, personal_best, best[0], r1, r2, lower, upper,
                                                        velocity_limit)]
         position, velocity = tuple(x for x, _ in moved), tuple(v for _, v in moved)
-        pending = (finite_or_inf(evaluate(position)), position, personal_best, personal_best_cost)
+        pending = (evaluate_apart(position), position, personal_best, personal_best_cost)
         return (best, pending), (position, velocity) + absorbed
 
     iteration = state.iteration
+
+    def evaluate_apart(position):
+        """(P / G,) finite-or-inf costs; with one group, inside a conditional, so that they stay apart."""
+        if groups > 1:
+            return finite_or_inf(evaluate(position))
+        # One group's scan is inlined by XLA, and the costs would meet their consumers in one
+        # computation: a conditional XLA cannot decide keeps them in a loop of their own.
+        return jax.lax.cond(iteration >= 0, lambda p: finite_or_inf(evaluate(p)),
+                            lambda p: jnp.full(p[0].shape[-1:], jnp.inf, dtype), position)
+
     # the uniforms of hashed_uniform(seed, iteration, (2, G, P / G, N, 3)), drawn by kind
     r1, r2 = ((tuple(uniform_at(state.seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
               for draw in range(2))
