@@ -182,15 +182,15 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
     return jnp.stack([jnp.moveaxis(c, 0, -1) for c in path], axis=-1)
 
 
-def decode_by_axis(omega, scenario: Scenario) -> tuple[list[jax.Array], list[jax.Array], list[jax.Array]]:
-    """:func:`decode_spherical` by axis and node: steps r, psi, phi (3 arrays (N, ...)) to the
-    x, y and z rows of the N + 2 points, each row (...).
+def decode_by_axis(omega, scenario: Scenario) -> list[list[jax.Array]]:
+    """:func:`decode_spherical` by axis and node, without the ends: steps r, psi, phi (3 arrays
+    (N, ...)) to the x, y and z rows of the N free nodes, each row (...).
 
-    This is the layout :func:`~spso_jax.cost.terms_of_rows` takes; in a jitted program the rows
-    go straight into the cost kernel's loop, with no array assembled in between.
+    The swarm's layout: :func:`with_ends_of_rows` makes the rows that
+    :func:`~spso_jax.cost.terms_of_rows` takes, :func:`stack_rows` and :func:`with_ends_by_axis`
+    the arrays of :func:`~spso_jax.cost.terms_by_axis`.
     """
-    return tuple(with_ends_of_rows(nodes, scenario, axis)
-                 for axis, nodes in enumerate(_clamped_nodes(_steps(*omega), scenario)))
+    return _clamped_nodes(_steps(*omega), scenario)
 
 
 def _steps(r, psi, phi) -> tuple[jax.Array, jax.Array, jax.Array]:

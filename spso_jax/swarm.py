@@ -116,13 +116,14 @@ class _Problem(NamedTuple):
 
 def _spherical_rows(steps: Rows, scenario: Scenario) -> jax.Array:
     """Costs of B particles' steps (3 x (N, B)), the decoded rows straight into the kernel."""
-    return cost_of_rows(*decode_by_axis(steps, scenario), scenario)
+    return cost_of_rows(*(with_ends_of_rows(nodes, scenario, axis)
+                          for axis, nodes in enumerate(decode_by_axis(steps, scenario))), scenario)
 
 
 def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
     """:func:`_spherical_rows` through (N + 2, B) arrays of the path, which vectorise for many paths."""
-    return cost_by_axis(*(with_ends_by_axis(stack_rows(rows[1:-1]), scenario, axis)
-                          for axis, rows in enumerate(decode_by_axis(steps, scenario))), scenario)
+    return cost_by_axis(*(with_ends_by_axis(stack_rows(nodes), scenario, axis)
+                          for axis, nodes in enumerate(decode_by_axis(steps, scenario))), scenario)
 
 
 def _cartesian_rows(nodes: Rows, scenario: Scenario) -> jax.Array:
