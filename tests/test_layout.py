@@ -30,13 +30,6 @@ def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_array
     expected = np.asarray(path_cost(decode(drawn, scenario), scenario))
     assert np.isfinite(expected).sum() >= 2  # the check covers feasible paths, not only +inf
 
-    by_rows = np.asarray(jax.jit(rows_kernel)(rows, scenario))
-    by_arrays = np.asarray(jax.jit(arrays_kernel)(rows, scenario))
-    for costs in (by_rows, by_arrays):
-        np.testing.assert_array_equal(np.isfinite(costs), np.isfinite(expected))
-        finite = np.isfinite(expected)
-        np.testing.assert_allclose(costs[finite], expected[finite], rtol=2e-5)
-
     # unbatched: the rows' program alone; vmapped over the rows and the scenario's weights
     # together: the arrays' program (bitwise), whatever else is traced on the way
     traced = []
@@ -48,12 +41,16 @@ def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_array
         return run
 
     dispatch = layout.rows_unless_vmapped(recorded("rows", rows_kernel), recorded("arrays", arrays_kernel))
-    np.testing.assert_array_equal(np.asarray(jax.jit(dispatch)(rows, scenario)), by_rows)
-    assert "arrays" not in traced
+    by_rows = np.asarray(jax.jit(dispatch)(rows, scenario))
+    assert traced == ["rows"]
     stacked = jax.tree.map(lambda a: jnp.stack([a, a[..., ::-1]]), rows)
     weights = jnp.stack([scenario.weights, 2.0 * scenario.weights])
     vmapped = jax.jit(jax.vmap(lambda r, w: dispatch(r, scenario._replace(weights=w))))(stacked, weights)
     assert "arrays" in traced
     reference = jax.jit(jax.vmap(lambda r, w: arrays_kernel(r, scenario._replace(weights=w))))(stacked, weights)
     np.testing.assert_array_equal(np.asarray(vmapped), np.asarray(reference))
-    np.testing.assert_array_equal(np.asarray(vmapped[0]), by_arrays)
+
+    finite = np.isfinite(expected)
+    for costs in (by_rows, np.asarray(vmapped[0])):  # both layouts are path_cost
+        np.testing.assert_array_equal(np.isfinite(costs), finite)
+        np.testing.assert_allclose(costs[finite], expected[finite], rtol=2e-5)
