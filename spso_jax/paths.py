@@ -177,8 +177,7 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
     # the output (XLA's concatenation fusion evaluates its operands row by row): 14 times the
     # flops, measured.
     steps = jnp.moveaxis(jnp.stack(_steps(omega[..., 0], omega[..., 1], omega[..., 2])), -1, 1)  # (3, N, ...)
-    rows = _clamped_nodes(tuple(steps), scenario)
-    path = [with_ends_by_axis(stack_rows(nodes), scenario, axis) for axis, nodes in enumerate(rows)]
+    path = path_arrays(_clamped_nodes(tuple(steps), scenario), scenario)
     return jnp.stack([jnp.moveaxis(c, 0, -1) for c in path], axis=-1)
 
 
@@ -186,9 +185,8 @@ def decode_by_axis(omega, scenario: Scenario) -> list[list[jax.Array]]:
     """:func:`decode_spherical` by axis and node, without the ends: steps r, psi, phi (3 arrays
     (N, ...)) to the x, y and z rows of the N free nodes, each row (...).
 
-    The swarm's layout: :func:`with_ends_of_rows` makes the rows that
-    :func:`~spso_jax.cost.terms_of_rows` takes, :func:`stack_rows` and :func:`with_ends_by_axis`
-    the arrays of :func:`~spso_jax.cost.terms_by_axis`.
+    The swarm's layout: :func:`path_rows` makes the rows that :func:`~spso_jax.cost.terms_of_rows`
+    takes, :func:`path_arrays` the arrays of :func:`~spso_jax.cost.terms_by_axis`.
     """
     return _clamped_nodes(_steps(*omega), scenario)
 
@@ -215,7 +213,7 @@ def _clamped_nodes(steps, scenario: Scenario) -> list[list[jax.Array]]:
     return coordinates
 
 
-def stack_rows(rows):
+def _stack_rows(rows):
     """jnp.stack(rows), in blocks of at most 8 rows.
 
     XLA on CPU does not fuse a concatenation of more than 8 arrays: each node of the chain of
@@ -226,18 +224,31 @@ def stack_rows(rows):
     return jnp.concatenate([jnp.stack(rows[i:i + 8]) for i in range(0, len(rows), 8)])
 
 
-def with_ends_by_axis(nodes: jax.Array, scenario: Scenario, axis: int) -> jax.Array:
-    """Coordinate ``axis`` of the start and goal around (N, ...) free nodes: (N + 2, ...)."""
-    start = jnp.broadcast_to(scenario.start[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
-    goal = jnp.broadcast_to(scenario.goal[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
-    return jnp.concatenate([start, nodes, goal])
+def path_arrays(nodes_by_axis, scenario: Scenario) -> tuple[jax.Array, ...]:
+    """Paths by axis from their free nodes' rows: x, y, z, each (N + 2, ...), start and goal added.
+
+    Args:
+      nodes_by_axis: per axis x, y, z, a sequence of N free nodes' rows (...).
+      scenario: the problem (its start and goal are the ends).
+    """
+    path = []
+    for axis, nodes in enumerate(nodes_by_axis):
+        nodes = _stack_rows(list(nodes))
+        start, goal = (jnp.broadcast_to(end[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
+                       for end in (scenario.start, scenario.goal))
+        path.append(jnp.concatenate([start, nodes, goal]))
+    return tuple(path)
 
 
-def with_ends_of_rows(nodes, scenario: Scenario, axis: int) -> list[jax.Array]:
-    """Coordinate ``axis`` of the start and goal around N free nodes' rows (...): N + 2 rows."""
-    start, goal = (jnp.broadcast_to(end[axis].astype(nodes[0].dtype), nodes[0].shape)
-                   for end in (scenario.start, scenario.goal))
-    return [start, *nodes, goal]
+def path_rows(nodes_by_axis, scenario: Scenario) -> tuple[list[jax.Array], ...]:
+    """:func:`path_arrays` as rows: per axis, the N + 2 rows (...) from start to goal."""
+    path = []
+    for axis, nodes in enumerate(nodes_by_axis):
+        nodes = list(nodes)
+        start, goal = (jnp.broadcast_to(end[axis].astype(nodes[0].dtype), nodes[0].shape)
+                       for end in (scenario.start, scenario.goal))
+        path.append([start, *nodes, goal])
+    return tuple(path)
 
 
 def steps_in_box(points: jax.Array, box: SearchBox) -> jax.Array:

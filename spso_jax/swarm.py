@@ -21,12 +21,11 @@ from .paths import (
     decode_spherical,
     encode_spherical,
     nodes_in_box,
+    path_arrays,
+    path_rows,
     spherical_search_box,
-    stack_rows,
     steps_in_box,
     with_endpoints,
-    with_ends_by_axis,
-    with_ends_of_rows,
 )
 from .population import finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
 from .plan_result import PlanResult
@@ -116,27 +115,24 @@ class _Problem(NamedTuple):
 
 def _spherical_rows(steps: Rows, scenario: Scenario) -> jax.Array:
     """Costs of B particles' steps (3 x (N, B)), the decoded rows straight into the kernel."""
-    return cost_of_rows(*(with_ends_of_rows(nodes, scenario, axis)
-                          for axis, nodes in enumerate(decode_by_axis(steps, scenario))), scenario)
+    return cost_of_rows(*path_rows(decode_by_axis(steps, scenario), scenario), scenario)
 
 
 def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
     """:func:`_spherical_rows` through (N + 2, B) arrays of the path, which vectorise for many paths."""
-    return cost_by_axis(*(with_ends_by_axis(stack_rows(nodes), scenario, axis)
-                          for axis, nodes in enumerate(decode_by_axis(steps, scenario))), scenario)
+    return cost_by_axis(*path_arrays(decode_by_axis(steps, scenario), scenario), scenario)
 
 
 def _cartesian_rows(nodes: Rows, scenario: Scenario) -> jax.Array:
     """Costs of B particles' nodes (3 x (N, B)), each node's row straight into the kernel."""
-    return cost_of_rows(*(with_ends_of_rows(list(row), scenario, axis) for axis, row in enumerate(nodes)), scenario)
+    return cost_of_rows(*path_rows(nodes, scenario), scenario)
 
 
 def _cartesian_arrays(nodes: Rows, scenario: Scenario) -> jax.Array:
     """:func:`_cartesian_rows` through (N + 2, B) arrays."""
     # restacked node by node: under vmap the nodes then lead the batch, and the cost kernel
     # reads each node's row contiguously (the state's rows keep the batch in front)
-    return cost_by_axis(*(with_ends_by_axis(stack_rows(list(row)), scenario, axis) for axis, row in enumerate(nodes)),
-                        scenario)
+    return cost_by_axis(*path_arrays(nodes, scenario), scenario)
 
 
 _EVALUATE = {"spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays),
