@@ -4,12 +4,13 @@ Both versions are imported into one process (the other one as ``spso_rev``, from
 each compiles the same work: a batch of static plans (``study.compile_plans``, the default),
 dynamic flights (``--flights``, ``study.compile_flights``), one unbatched plan (``--single``), or
 the public kernel as a user calls it, ``path_cost(decode_spherical(omega))`` on ``--batch``
-spherical paths of 8 nodes (``--kernel``). Then their calls alternate, so that the machine's drift
+spherical paths of 8 nodes (``--kernel``), or ``path_cost`` alone on those paths, decoded
+beforehand (``--cost``). Then their calls alternate, so that the machine's drift
 falls on both alike. Prints compile time, the median wall time of each, their ratio, and whether
 every output leaf is bitwise the same.
 
 Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso]
-     [--flights | --single | --kernel] [--runs 30] [--batch 50000] [--population 500]
+     [--flights | --single | --kernel | --cost] [--runs 30] [--batch 50000] [--population 500]
      [--iterations 50] [--repeats 7] [--json OUT]
 """
 
@@ -29,7 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from spso_jax import christmas_terrain
+from spso_jax import christmas_terrain, decode_spherical
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -52,11 +53,15 @@ def compiled_batch(package, args):
     keys = jax.random.split(jax.random.key(0), args.runs)
     weights = jnp.tile(scenario.weights[None], (args.runs, 1))
     started = time.perf_counter()
-    if args.kernel:
+    if args.kernel or args.cost:
         box = package.spherical_search_box(scenario, 8)
         omega = jax.random.uniform(jax.random.key(0), (args.batch, 8, 3), minval=box.lower, maxval=box.upper)
-        run = jax.jit(lambda o: package.path_cost(package.decode_spherical(o, scenario), scenario))
-        run, arguments = run.lower(omega).compile(), (omega,)
+        if args.cost:
+            points = decode_spherical(omega, scenario)  # this checkout's decoder: both cost the same points
+            run, arguments = jax.jit(lambda p: package.path_cost(p, scenario)), (points,)
+        else:
+            run, arguments = jax.jit(lambda o: package.path_cost(package.decode_spherical(o, scenario), scenario)), (omega,)
+        run = run.lower(*arguments).compile()
     elif args.single:
         plan = getattr(package, args.optimizer)
         run = jax.jit(lambda key: plan(key, scenario, n_nodes=8, population=args.population,
@@ -81,6 +86,7 @@ def main(argv=None) -> dict:
     work.add_argument("--flights", action="store_true", help="dynamic flights instead of static plans")
     work.add_argument("--single", action="store_true", help="one unbatched plan (8 nodes)")
     work.add_argument("--kernel", action="store_true", help="decode + cost of --batch spherical paths")
+    work.add_argument("--cost", action="store_true", help="path_cost alone of --batch decoded paths")
     parser.add_argument("--batch", type=int, default=50_000)
     parser.add_argument("--runs", type=int, default=30)
     parser.add_argument("--population", type=int, default=500)
@@ -103,8 +109,8 @@ def main(argv=None) -> dict:
     first, second = (jax.tree.leaves(out) for out in outputs.values())
     identical = len(first) == len(second) and all(np.array_equal(a, b) for a, b in zip(first, second))
     medians = {name: statistics.median(times) for name, times in samples.items()}
-    if args.kernel:
-        what = f"decode + path_cost of {args.batch} paths of 8 nodes"
+    if args.kernel or args.cost:
+        what = f"{'path_cost' if args.cost else 'decode + path_cost'} of {args.batch} paths of 8 nodes"
     elif args.single:
         what = f"one unbatched plan, {args.optimizer}, 8 nodes, {args.population} x {args.iterations}"
     else:
@@ -116,7 +122,7 @@ def main(argv=None) -> dict:
     for name, (_, _, compile_s) in batches.items():
         print(f"| {name} | {compile_s:.1f} | {medians[name]:.3f} |")
     speedup = medians[args.revision] / medians["checkout"]
-    rate = f" ({args.batch / medians['checkout'] / 1e6:.2f} M evaluations/s)" if args.kernel else ""
+    rate = f" ({args.batch / medians['checkout'] / 1e6:.2f} M evaluations/s)" if args.kernel or args.cost else ""
     print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}{rate}; outputs bitwise the same: {identical}")
     result = dict(what=what, compile_s={n: b[2] for n, b in batches.items()}, samples=samples, medians=medians,
                   speedup=speedup, identical=identical)

@@ -284,15 +284,32 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
     return j1, j2, j3, j4
 
 
-def _terms_of_points(points: jax.Array, scenario: Scenario) -> jax.Array:
-    """Checks (..., M, 3) points and returns the (4, ...) terms of :func:`terms_by_axis`."""
+def _checked_points(points: jax.Array) -> jax.Array:
+    """(..., M, 3) points as a float array, or a clear error for any other shape."""
     points = jnp.asarray(points)
     if points.shape[-1] != 3 or points.ndim < 2 or points.shape[-2] < 2:
         raise ValueError(f"points must have shape (..., M, 3) with M >= 2, got {points.shape}")
     if not jnp.issubdtype(points.dtype, jnp.floating):
         points = points.astype(jnp.result_type(float))
-    by_axis = jnp.moveaxis(points, (-2, -1), (1, 0))  # (3, M, ...)
-    return terms_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario)
+    return points
+
+
+def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, ...]:
+    """Checks (..., M, 3) points and returns their 4 terms (...) from rows, one a point and axis.
+
+    Each row is read straight from the points' layout into the kernel's loop, and the terrain
+    lookup is fused into it; through (M, ...) arrays (:func:`terms_by_axis`) the points would
+    first be transposed, and the kernel takes about 1.3 times as long at 50 000 paths.
+    """
+    points = _checked_points(points)
+    return terms_of_rows(*([points[..., i, axis] for i in range(points.shape[-2])] for axis in range(3)), scenario)
+
+
+def cost_of_points_by_axis(points: jax.Array, scenario: Scenario) -> jax.Array:
+    """:func:`path_cost` through :func:`terms_by_axis`'s (M, ...) arrays: the layout for many
+    small batches under ``vmap`` (the optimisers' populations inside batched flights)."""
+    by_axis = jnp.moveaxis(_checked_points(points), (-2, -1), (1, 0))  # (3, M, ...)
+    return cost_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario)
 
 
 @jax.jit
@@ -308,7 +325,7 @@ def cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
       (..., 4) J1 length (grid units and metres), J2 threat proximity, J3 altitude deviation
       (metres, free nodes only), J4 smoothness (degrees). Infeasible terms are +inf.
     """
-    return jnp.moveaxis(_terms_of_points(points, scenario), 0, -1)
+    return jnp.stack(_terms_of_points(points, scenario), axis=-1)
 
 
 def _weighted_rows(terms, weights: jax.Array) -> jax.Array:
@@ -347,8 +364,8 @@ def path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     Returns:
       (...) total cost; +inf for infeasible paths.
     """
-    # Straight from the (4, ...) rows: the same arithmetic as weighted_cost(cost_terms(...)),
-    # without moving the terms to the last axis (a fused transpose there costs more than the
+    # Straight from the 4 terms' rows: the same arithmetic as weighted_cost(cost_terms(...)),
+    # without stacking the terms on the last axis (a fused stack there costs more than the
     # whole kernel on CPU: its loop would run over (..., 4) with one branch per element).
     return _weighted_rows(list(_terms_of_points(points, scenario)), scenario.weights)
 
