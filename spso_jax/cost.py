@@ -7,6 +7,7 @@ bit for bit are read together, so that their order of operations can be checked 
 from __future__ import annotations
 
 import functools
+import math
 
 import jax
 import jax.numpy as jnp
@@ -294,22 +295,24 @@ def _checked_points(points: jax.Array) -> jax.Array:
     return points
 
 
-def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, ...]:
-    """Checks (..., M, 3) points and returns their 4 terms (...) from rows, one a point and axis.
+# From this many paths a call on, the points' rows go straight into the kernel's loop.
+ROWS_FROM_PATHS = 10_000
 
-    Each row is read straight from the points' layout into the kernel's loop, and the terrain
-    lookup is fused into it; through (M, ...) arrays (:func:`terms_by_axis`) the points would
-    first be transposed, and the kernel takes about 1.3 times as long at 50 000 paths.
+
+def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, ...]:
+    """Checks (..., M, 3) points and returns their 4 terms, each (...).
+
+    For at least :data:`ROWS_FROM_PATHS` paths each point's row is read straight from the
+    points' layout into the kernel's loop, with the terrain lookup fused into it: about 1.3 times
+    as fast at 50 000 paths as through :func:`terms_by_axis`'s (M, ...) arrays, which need the
+    points transposed first. Fewer paths take the arrays, which compile faster (a smaller call's
+    time is mostly its compilation and launch).
     """
     points = _checked_points(points)
-    return terms_of_rows(*([points[..., i, axis] for i in range(points.shape[-2])] for axis in range(3)), scenario)
-
-
-def cost_of_points_by_axis(points: jax.Array, scenario: Scenario) -> jax.Array:
-    """:func:`path_cost` through :func:`terms_by_axis`'s (M, ...) arrays: the layout for many
-    small batches under ``vmap`` (the optimisers' populations inside batched flights)."""
-    by_axis = jnp.moveaxis(_checked_points(points), (-2, -1), (1, 0))  # (3, M, ...)
-    return cost_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario)
+    if math.prod(points.shape[:-2]) >= ROWS_FROM_PATHS:
+        return terms_of_rows(*([points[..., i, axis] for i in range(points.shape[-2])] for axis in range(3)), scenario)
+    by_axis = jnp.moveaxis(points, (-2, -1), (1, 0))  # (3, M, ...)
+    return tuple(terms_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario))
 
 
 @jax.jit

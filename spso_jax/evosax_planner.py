@@ -8,7 +8,7 @@ import math
 import jax
 import jax.numpy as jnp
 
-from .cost import cost_of_points_by_axis, cost_terms, path_cost
+from .cost import cost_terms, path_cost
 from .paths import decode_spherical, spherical_search_box, steps_in_box
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .polish import smooth_cost
@@ -51,7 +51,7 @@ def evosax_plan(
 
     The strategy searches the unit cube [0, 1]^(N x 3), mapped affinely onto the box
     :func:`~spso_jax.spherical_search_box` gives SPSO for the same settings; its candidates are
-    clamped into the cube before they are costed as :func:`~spso_jax.path_cost` costs them. An infeasible
+    clamped into the cube before they are costed with :func:`~spso_jax.path_cost`. An infeasible
     path is told to the strategy as :data:`INFEASIBLE_FITNESS` plus its smooth cost
     (:func:`~spso_jax.polish.smooth_cost`), so that all-infeasible candidates still rank. The
     budget is SPSO's for the same population and iterations, P x (T + 1) evaluations: P uniform
@@ -114,7 +114,7 @@ def _traced_plan(key, scenario, initial_path, angle_range, azimuth_range, step_f
             unit.shape[:-1] + (n_nodes, 3))
 
     def costs(units):  # (P, N x 3) -> (P,) costs, +inf infeasible
-        return finite_or_inf(cost_of_points_by_axis(decode_spherical(steps(units), scenario), scenario))
+        return finite_or_inf(path_cost(decode_spherical(steps(units), scenario), scenario))
 
     def fitness(units, cost):  # what the strategy ranks: the cost, or the offset smooth cost if infeasible
         smooth = jax.vmap(lambda path: smooth_cost(path, scenario))(decode_spherical(steps(units), scenario))

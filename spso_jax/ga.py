@@ -13,7 +13,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .cost import cost_of_points_by_axis, cost_terms
+from .cost import cost_terms, path_cost
 from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
 from .paths import SearchBox, cartesian_search_box, encode_spherical, nodes_in_box, with_endpoints
 from .plan_result import PlanResult, known_path, prefer_known_path
@@ -185,7 +185,7 @@ def ga(
 
 def _evaluate(nodes: jax.Array, scenario: Scenario) -> jax.Array:
     """(P,) costs of (P, N, 3) free nodes."""
-    return finite_or_inf(cost_of_points_by_axis(with_endpoints(nodes, scenario), scenario))
+    return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
 
 
 def _draws(seed: jax.Array, generation: jax.Array, settings: GASettings, dtype) -> tuple[jax.Array, ...]:

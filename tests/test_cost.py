@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import reference_loop
-from spso_jax import cost_terms, decode_spherical, make_scenario, path_cost, paper_scenario, weighted_cost
+from spso_jax import cost as cost_module
+from spso_jax import (cost_terms, decode_spherical, make_scenario, path_cost, paper_scenario, spherical_search_box,
+                      weighted_cost)
 from spso_jax.paths import sin_cos
 
 
@@ -25,7 +27,7 @@ def _assert_terms_match(ours, reference, rtol):
     np.testing.assert_allclose(ours[finite], reference[finite], rtol=rtol, atol=rtol)
 
 
-@pytest.mark.parametrize("x64, rtol", [(False, 1e-4), (True, 1e-9)])
+@pytest.mark.parametrize("x64, rtol", [(False, 1e-4), pytest.param(True, 1e-9, marks=pytest.mark.slow)])  # float64: 10 programs
 def test_reference_rows_term_by_term(christmas, reference_rows, x64, rtol):
     with jax.enable_x64(x64):
         terrain = type(christmas)(jnp.asarray(christmas.heights))
@@ -152,6 +154,34 @@ def test_batched_over_leading_dimensions(christmas):
     flat = jax.vmap(cost_terms, in_axes=(0, None))(points.reshape(-1, 6, 3), scenario)
     np.testing.assert_allclose(terms.reshape(-1, 4), flat, rtol=1e-6)  # layouts sum in other orders
     np.testing.assert_array_equal(path_cost(points, scenario), weighted_cost(terms, scenario.weights))
+
+
+def test_many_paths_take_the_rows_layout_with_the_same_costs(christmas):
+    """From ROWS_FROM_PATHS paths on the points' rows go straight into the kernel: the same
+    terms as the arrays' layout of smaller calls, within float32 rounding (fusions differ)."""
+    scenario = paper_scenario(christmas)
+    count = cost_module.ROWS_FROM_PATHS
+    box = spherical_search_box(scenario, 4)
+    omega = jax.random.uniform(jax.random.key(5), (2, count // 2, 4, 3), minval=box.lower, maxval=box.upper)
+    points = decode_spherical(omega, scenario)
+    traced = []
+    real_terms_of_rows = cost_module.terms_of_rows
+
+    def recorded(*args):
+        traced.append("rows")
+        return real_terms_of_rows(*args)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(cost_module, "terms_of_rows", recorded)
+        many = jax.jit(lambda p: cost_terms(p, scenario))(points)  # count paths: rows
+        assert traced == ["rows"]
+        halves = [jax.jit(lambda p: cost_terms(p, scenario))(half) for half in points]  # count / 2: arrays
+        assert traced == ["rows"]
+    few = np.concatenate([np.asarray(h)[None] for h in halves])
+    finite = np.isfinite(few)
+    np.testing.assert_array_equal(np.isfinite(np.asarray(many)), finite)
+    assert finite.all(axis=-1).sum() > 100 and (~finite).any()  # feasible and infeasible paths both
+    np.testing.assert_allclose(np.asarray(many)[finite], few[finite], rtol=2e-6, atol=1e-4)
 
 
 def test_weighted_cost_is_inf_not_nan_for_zero_weight():
