@@ -53,7 +53,7 @@ def compiled_batch(package, args):
     keys = jax.random.split(jax.random.key(0), args.runs)
     weights = jnp.tile(scenario.weights[None], (args.runs, 1))
     started = time.perf_counter()
-    if args.kernel or args.cost:
+    if args.kernel_work:
         box = package.spherical_search_box(scenario, 8)
         omega = jax.random.uniform(jax.random.key(0), (args.batch, 8, 3), minval=box.lower, maxval=box.upper)
         if args.cost:
@@ -94,6 +94,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json")
     args = parser.parse_args(argv)
+    args.kernel_work = args.kernel or args.cost  # --batch paths of 8 nodes, not plans or flights
     sys.path.insert(0, str(ROOT))
     with tempfile.TemporaryDirectory() as folder:
         packages = {"checkout": importlib.import_module("spso_jax"),
@@ -109,7 +110,7 @@ def main(argv=None) -> dict:
     first, second = (jax.tree.leaves(out) for out in outputs.values())
     identical = len(first) == len(second) and all(np.array_equal(a, b) for a, b in zip(first, second))
     medians = {name: statistics.median(times) for name, times in samples.items()}
-    if args.kernel or args.cost:
+    if args.kernel_work:
         what = f"{'path_cost' if args.cost else 'decode + path_cost'} of {args.batch} paths of 8 nodes"
     elif args.single:
         what = f"one unbatched plan, {args.optimizer}, 8 nodes, {args.population} x {args.iterations}"
@@ -122,7 +123,7 @@ def main(argv=None) -> dict:
     for name, (_, _, compile_s) in batches.items():
         print(f"| {name} | {compile_s:.1f} | {medians[name]:.3f} |")
     speedup = medians[args.revision] / medians["checkout"]
-    rate = f" ({args.batch / medians['checkout'] / 1e6:.2f} M evaluations/s)" if args.kernel or args.cost else ""
+    rate = f" ({args.batch / medians['checkout'] / 1e6:.2f} M evaluations/s)" if args.kernel_work else ""
     print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}{rate}; outputs bitwise the same: {identical}")
     result = dict(what=what, compile_s={n: b[2] for n, b in batches.items()}, samples=samples, medians=medians,
                   speedup=speedup, identical=identical)
