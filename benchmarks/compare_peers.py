@@ -4,7 +4,7 @@ Christmas map, paper scenario, base weights (1, 5, 10, 1), N = 8 free nodes, pop
 ``--iterations`` iterations (default 50) and ``--runs`` independent runs (default 30) per method:
 
 - spso_jax SPSO: the runs as one jitted, vmapped call (``spso_jax.study.compile_plans``), with
-  the default group-wise global-best update (groups of about 10) and synchronous
+  the default group-wise global-best update (groups of about 50) and synchronous
   (``update_groups=1``, the update evosax's and PySwarms' PSOs use);
 - spso_jax SPSO-DPP: ``--runs`` dynamic flights (8 re-plans each, ``--dpp-iterations``
   iterations a plan) with ``spso_jax.study.compile_flights``;

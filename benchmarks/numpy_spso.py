@@ -186,7 +186,7 @@ def spherical_box_np(scenario: NumpyScenario, n_nodes: int, angle_range: float =
     return np.broadcast_to(lower, (n_nodes, 3)).copy(), np.broadcast_to(upper, (n_nodes, 3)).copy()
 
 
-def default_update_groups(population: int, group_size: int = 10) -> int:
+def default_update_groups(population: int, group_size: int = 50) -> int:
     """Number of groups whose size is the divisor of ``population`` closest to ``group_size``."""
     divisors = [d for d in range(1, population + 1) if population % d == 0]
     return min(divisors, key=lambda groups: (abs(population / groups - group_size), groups))
@@ -232,7 +232,7 @@ def spso_np(
       rng: NumPy generator (the random streams differ from JAX's, the algorithm does not).
       scenario: the problem (static: the plan starts at ``scenario.start``).
       n_nodes, population, iterations, runs: N, P, T, R.
-      update_groups: G, a divisor of P; default groups of about 10 particles.
+      update_groups: G, a divisor of P; default groups of about 50 particles (as spso_jax).
       evaluate: optional (B, N, 3) steps -> (B,) costs; default decode_np + path_cost_np.
     """
     if update_groups is None:

@@ -66,7 +66,7 @@ def spso(
       update_groups: the swarm moves in this many equal groups, one after another, and the global
         best is updated after each; it must divide ``population``. 1 is the synchronous update,
         ``population`` the reference's particle-by-particle update. The default (None) makes
-        groups of about 10 particles (50 groups of a 500-particle swarm): close to the
+        groups of about 50 particles (10 groups of a 500-particle swarm): close to the
         reference's update in plan quality while the evaluations stay batched (measured in the
         README).
       polish_steps: Adam steps on the best particle through a smooth twin of the cost after the

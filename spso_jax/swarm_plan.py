@@ -19,13 +19,15 @@ from .swarm import ENCODINGS, SwarmParams, SwarmSettings, known_particle, swarm_
 from .validation import check_choice, check_int, check_plan_sizes, check_range
 
 
-GROUP_SIZE = 10
+GROUP_SIZE = 50
 
 
 def default_update_groups(population: int) -> int:
-    """The number of groups whose size is the divisor of ``population`` closest to 10.
+    """The number of groups whose size is the divisor of ``population`` closest to 50.
 
-    500 particles give 50 groups of 10, 24 give 2 groups of 12, 23 give 23 groups of 1.
+    500 particles give 10 groups of 50, 120 give 2 groups of 60, 24 one group of 24 (the
+    synchronous update). Groups of 50 plan and fly as well as groups of 10 over 100 seeds, at 1.7
+    to 2 times the rate (the README's "update_groups" table, benchmarks/flight_groups.py).
     """
     divisors = [d for d in range(1, population + 1) if population % d == 0]
     return min(divisors, key=lambda groups: (abs(population / groups - GROUP_SIZE), groups))

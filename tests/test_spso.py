@@ -56,8 +56,8 @@ def test_wholly_infeasible_start_is_redrawn_a_bounded_number_of_times(scenario):
     assert int(result.evaluations) == SMALL["population"] * (SMALL["iterations"] + 3)
 
 
-def test_default_update_groups_make_groups_of_about_ten():
-    assert [default_update_groups(p) for p in (500, 24, 23, 10, 2)] == [50, 2, 23, 1, 1]
+def test_default_update_groups_make_groups_of_about_fifty():
+    assert [default_update_groups(p) for p in (500, 120, 100, 24, 23, 2)] == [10, 2, 2, 1, 1, 1]
 
 
 def test_update_groups_must_divide_the_population(scenario):

@@ -9,7 +9,7 @@ settings:
   angle_range: 0.7853981633974483  # pi / 4
   azimuth_window: bearing          # or reference (the MATLAB program's centre)
   max_init_draws: 20
-  update_groups: null              # null: groups of about 10 particles
+  update_groups: null              # null: groups of about 50 particles
   polish_steps: 0                  # Adam steps on the best particle after the swarm (0: none)
   polish_learning_rate: 0.001      # in units of each variable's search-box width
   step_floor: null                 # smallest step r as a fraction of the even spacing (0: the reference's box);
