@@ -235,6 +235,7 @@ def test_run_in_process_on_the_packaged_map(tmp_path, capsys):
                                        sha256=CHRISTMAS_HEIGHTS_SHA256)
     assert [record["seed"] for record in document["runs"]] == [0, 1]
     assert all(len(record["checkpoint_costs"]) == 1 for record in document["runs"])
+    assert document["algorithms"]["spso"]["update_groups"] == 1  # 8 particles: one group, recorded
     tables = (tmp_path / "tables.md").read_text()
     assert "on the christmas terrain (879, 1045); 8 x 2 per plan" in tables and "| base | - | SPSO | 2 |" in tables
     assert f"wrote {tmp_path / 'tables.md'}" in printed and "plan base" in printed

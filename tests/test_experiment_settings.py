@@ -31,3 +31,11 @@ def test_static_plans_keep_the_reference_box_and_the_user_has_the_last_word():
 def test_a_floor_out_of_range_is_refused_before_any_work():
     with pytest.raises(ValueError, match=r"experiment.step_floor must be in \[0, 2\], got 3"):
         _algorithms("experiment.step_floor=3")
+
+
+def test_the_swarms_grouping_is_resolved_to_the_number_flown():
+    algorithms = _algorithms()  # the paper experiment: SPSO, PSO and GA with 500 each
+    assert algorithms["spso"]["update_groups"] == algorithms["pso"]["update_groups"] == 10  # groups of 50
+    assert "update_groups" not in algorithms["ga"]
+    assert _algorithms("algorithm.settings.update_groups=50")["spso"]["update_groups"] == 50
+    assert _algorithms("population=120")["pso"]["update_groups"] == 2

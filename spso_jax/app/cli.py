@@ -7,6 +7,7 @@ import logging
 import os
 import sys
 import time
+from inspect import signature
 from pathlib import Path
 
 import hydra
@@ -15,6 +16,8 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from .. import configs  # noqa: F401  (registers the typed schema)
+from ..optimizers import get_optimizer
+from ..swarm_plan import default_update_groups
 from .config import check_config
 from .experiment import ExperimentTest, run_experiment
 from ..validation import check_choice
@@ -78,7 +81,9 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
     Every algorithm gets the top-level ``population`` and ``iterations``; the one chosen in the
     ``algorithm`` group also gets its ``algorithm.settings``, the others their defaults. SPSO's
     ``step_floor`` is the experiment's (``experiment.step_floor``) unless
-    ``algorithm.settings.step_floor`` sets it.
+    ``algorithm.settings.step_floor`` sets it. The swarms' ``update_groups`` is resolved to its
+    number (``null``: :func:`~spso_jax.swarm_plan.default_update_groups`), so that
+    ``results.json`` records the grouping the flights used, whatever the default of the day.
     """
     names = [config.algorithm.name] if config.experiment.algorithms is None else list(config.experiment.algorithms)
     algorithms = {}
@@ -88,6 +93,8 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
             settings.update(OmegaConf.to_container(config.algorithm.settings))
         if name == "spso" and settings.get("step_floor") is None:
             settings["step_floor"] = float(config.experiment.step_floor)
+        if settings.get("update_groups") is None and "update_groups" in signature(get_optimizer(name)).parameters:
+            settings["update_groups"] = default_update_groups(settings["population"])
         algorithms[str(name)] = settings
     return algorithms
 
@@ -156,6 +163,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
         terrain=dict(source=str(config.terrain.source), path=terrain_path, shape=list(terrain.heights.shape),
                      sha256=sha256),
         environment=environment(),
+        algorithms=algorithms,  # each optimiser's settings as flown, defaults resolved
         timing=dict(timing.as_dict(), wall_s=round(time.perf_counter() - started, 3)),
         runs=records,
     )
