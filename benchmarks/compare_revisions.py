@@ -6,8 +6,8 @@ dynamic flights (``--flights``, ``study.compile_flights``), one unbatched plan (
 the public kernel as a user calls it, ``path_cost(decode_spherical(omega))`` on ``--batch``
 spherical paths of 8 nodes (``--kernel``), or ``path_cost`` alone on those paths, decoded
 beforehand (``--cost``). Then their calls alternate, so that the machine's drift
-falls on both alike. Prints compile time, the median wall time of each, their ratio, and whether
-every output leaf is bitwise the same.
+falls on both alike. Prints compile time, the median wall time and evaluation rate of each, their
+ratio, and whether every output leaf is bitwise the same.
 
 Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso]
      [--flights | --single | --kernel | --cost] [--runs 30] [--batch 50000] [--population 500]
@@ -119,14 +119,17 @@ def main(argv=None) -> dict:
                 f"{args.population} x {args.iterations}")
     print(f"{what}, jax {jax.__version__}, {jax.local_device_count()} {jax.default_backend()} devices, "
           f"{time.strftime('%Y-%m-%d %H:%M')}\n")
-    print("| version | compile s | wall s (median) |\n|---|---|---|")
+    # cost evaluations a call: the batch, or those the plans and flights count (fallbacks included)
+    evaluations = {name: args.batch if args.kernel_work else int(np.sum(out.evaluations))
+                   for name, out in outputs.items()}
+    rates = {name: evaluations[name] / medians[name] for name in batches}
+    print("| version | compile s | wall s (median) | evaluations / s |\n|---|---|---|---|")
     for name, (_, _, compile_s) in batches.items():
-        print(f"| {name} | {compile_s:.1f} | {medians[name]:.3f} |")
+        print(f"| {name} | {compile_s:.1f} | {medians[name]:.3f} | {rates[name]:,.0f} |")
     speedup = medians[args.revision] / medians["checkout"]
-    rate = f" ({args.batch / medians['checkout'] / 1e6:.2f} M evaluations/s)" if args.kernel_work else ""
-    print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}{rate}; outputs bitwise the same: {identical}")
+    print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}; outputs bitwise the same: {identical}")
     result = dict(what=what, compile_s={n: b[2] for n, b in batches.items()}, samples=samples, medians=medians,
-                  speedup=speedup, identical=identical)
+                  evaluations=evaluations, rates=rates, speedup=speedup, identical=identical)
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
     return result
