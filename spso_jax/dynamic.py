@@ -13,6 +13,7 @@ from typing import Callable, NamedTuple
 import jax
 import jax.numpy as jnp
 
+from .carries import batched_like
 from .cost import cost_terms, weighted_cost
 from .geometry import segment_clearance
 from .motion import drift_threats, initial_headings, move_threats
@@ -251,7 +252,10 @@ def plan_dynamic(
         threats, headings = move(jax.random.fold_in(motion_key, START_STREAM), scenario, scenario.start,
                                  scenario.start, headings)
     steps = (jnp.arange(checkpoints), jax.random.split(key, checkpoints), jax.random.split(motion_key, checkpoints))
-    carry = (waypoints, threats, headings, observed, observations, jnp.int32(0), waypoints)
+    # batched from the start where the flights are (the count of plans made stays unbatched)
+    waypoints, threats, headings, observed, previous = batched_like(
+        (waypoints, threats, headings, observed, waypoints), (key, motion_key, motion_radius, scenario))
+    carry = (waypoints, threats, headings, observed, observations, jnp.int32(0), previous)
     (waypoints, last_layout, *_), outputs = jax.lax.scan(checkpoint, carry, steps)
     costs, terms, plans, layouts, histories, evaluations, fallbacks = outputs
     layouts = jnp.concatenate([layouts, last_layout[None]])
@@ -309,8 +313,8 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
         nothing = jax.tree.map(lambda shape: jnp.full(shape.shape, jnp.inf, shape.dtype)
                                if jnp.issubdtype(shape.dtype, jnp.floating) else jnp.zeros(shape.shape, shape.dtype),
                                shapes)
-        index, result, evaluations = jax.lax.while_loop(unfinished, next_search,
-                                                        (jnp.int32(-1), nothing, jnp.int32(0)))
+        start = batched_like((jnp.int32(-1), nothing, jnp.int32(0)), (key, scenario, remainder))
+        index, result, evaluations = jax.lax.while_loop(unfinished, next_search, start)
         fallback = jnp.where(jnp.isfinite(result.best_cost), index, HOLD).astype(jnp.int32)
         return result._replace(evaluations=evaluations), fallback
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from .carries import batched_like
 from .cost import path_cost
 from .paths import SearchBox, with_endpoints
 
@@ -68,7 +69,8 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
     # The first draw is the loop's first trip (nothing drawn, no cost finite), so that the program
     # holds one copy of the cost kernel here, not two.
     nothing = (jnp.zeros(shape, box.lower.dtype), jnp.full(shape[:1], jnp.inf, box.lower.dtype))
-    draws, _, position, costs = jax.lax.while_loop(needs_redraw, redraw, (jnp.int32(0), key, *nothing))
+    draws, nothing = batched_like((jnp.int32(0), nothing), (key, box))
+    draws, _, position, costs = jax.lax.while_loop(needs_redraw, redraw, (draws, key, *nothing))
     return position, costs, draws
 
 

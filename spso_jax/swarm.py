@@ -12,6 +12,7 @@ from typing import Callable, NamedTuple
 import jax
 import jax.numpy as jnp
 
+from .carries import batched_like
 from .cost import cost_by_axis, cost_of_rows, cost_terms
 from .layout import rows_unless_vmapped
 from .paths import (
@@ -182,7 +183,8 @@ def swarm_init(key: jax.Array, scenario: Scenario, params: SwarmParams, settings
     best = jnp.argmin(costs)
     grouped_shape = (groups, population // groups) + position.shape[1:]  # (G, P / G, N, 3)
     position_by_kind = by_kind(position.reshape(grouped_shape))
-    return SwarmState(position_by_kind, jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind,
+    velocity = batched_like(jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind)  # see carries
+    return SwarmState(position_by_kind, velocity, position_by_kind,
                       costs.reshape(groups, population // groups), tuple(position[best].T), costs[best], box,
                       stream_seed(loop_key), jnp.int32(0), (draws * population).astype(jnp.int32))
 
@@ -298,7 +300,8 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
     inertia = jnp.asarray(inertia_weight(params, iteration) if inertia is None else inertia, dtype)
     # Nothing is pending before the first group: +inf costs change no best.
     first = tuple(x[0] for x in state.position)
-    nothing = (jnp.full((group_size,), jnp.inf, dtype), first, first, state.personal_best_cost[0])
+    nothing = (batched_like(jnp.full((group_size,), jnp.inf, dtype), state.personal_best_cost), first, first,
+               state.personal_best_cost[0])
     best = (state.global_best, state.global_best_cost)
     (best, pending), (position, velocity, personal_best, personal_best_cost) = jax.lax.scan(
         functools.partial(group_step, inertia), (best, nothing), (*state[:4], r1, r2)
