@@ -6,8 +6,8 @@ dynamic flights (``--flights``, ``study.compile_flights``), one unbatched plan (
 the public kernel as a user calls it, ``path_cost(decode_spherical(omega))`` on ``--batch``
 spherical paths of 8 nodes (``--kernel``), or ``path_cost`` alone on those paths, decoded
 beforehand (``--cost``). Then their calls alternate, so that the machine's drift
-falls on both alike. Prints compile time, the median wall time and evaluation rate of each, their
-ratio, and whether every output leaf is bitwise the same.
+falls on both alike. Prints the time of tracing and lowering, of XLA's compiling, the median wall
+time and the evaluation rate of each, their ratio, and whether every output leaf is bitwise the same.
 
 Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso]
      [--flights | --single | --kernel | --cost] [--runs 30] [--batch 50000] [--population 500]
@@ -46,7 +46,7 @@ def import_revision(revision: str, folder: Path):
 
 
 def compiled_batch(package, args):
-    """(run, arguments, compile seconds) of the batch on the paper's map, base weights."""
+    """(run, arguments, (trace + lower seconds, XLA compile seconds)) of the batch on the paper's map, base weights."""
     study = importlib.import_module(package.__name__ + ".study")
     # the paper's map from the current package: older revisions may not ship it
     scenario = package.paper_scenario(package.Terrain(jnp.asarray(christmas_terrain().heights)))
@@ -61,21 +61,24 @@ def compiled_batch(package, args):
             run, arguments = jax.jit(lambda p: package.path_cost(p, scenario)), (points,)
         else:
             run, arguments = jax.jit(lambda o: package.path_cost(package.decode_spherical(o, scenario), scenario)), (omega,)
-        run = run.lower(*arguments).compile()
+        lowered = run.lower(*arguments)
     elif args.single:
         plan = getattr(package, args.optimizer)
         run = jax.jit(lambda key: plan(key, scenario, n_nodes=8, population=args.population,
                                        iterations=args.iterations))
-        run, arguments = run.lower(keys[0]).compile(), (keys[0],)
+        lowered, arguments = run.lower(keys[0]), (keys[0],)
     elif args.flights:
         motion_keys = jax.random.split(jax.random.key(1), args.runs)
-        run, arguments = study.compile_flights(keys, motion_keys, jnp.full((args.runs,), 50.0), weights, scenario,
-                                               optimizer=args.optimizer, population=args.population,
-                                               iterations=args.iterations)
+        batch = study.lower_flights(keys, motion_keys, jnp.full((args.runs,), 50.0), weights, scenario,
+                                    optimizer=args.optimizer, population=args.population, iterations=args.iterations)
+        lowered, arguments = batch, batch.arguments
     else:
-        run, arguments = study.compile_plans(keys, weights, scenario, optimizer=args.optimizer, n_nodes=10,
-                                             population=args.population, iterations=args.iterations)
-    return run, arguments, time.perf_counter() - started
+        batch = study.lower_plans(keys, weights, scenario, optimizer=args.optimizer, n_nodes=10,
+                                  population=args.population, iterations=args.iterations)
+        lowered, arguments = batch, batch.arguments
+    traced = time.perf_counter()
+    run = lowered.compile()
+    return run, arguments, (traced - started, time.perf_counter() - traced)
 
 
 def main(argv=None) -> dict:
@@ -123,12 +126,13 @@ def main(argv=None) -> dict:
     evaluations = {name: args.batch if args.kernel_work else int(np.sum(out.evaluations))
                    for name, out in outputs.items()}
     rates = {name: evaluations[name] / medians[name] for name in batches}
-    print("| version | compile s | wall s (median) | evaluations / s |\n|---|---|---|---|")
-    for name, (_, _, compile_s) in batches.items():
-        print(f"| {name} | {compile_s:.1f} | {medians[name]:.3f} | {rates[name]:,.0f} |")
+    print("| version | trace + lower s | compile s | wall s (median) | evaluations / s |\n|---|---|---|---|---|")
+    for name, (_, _, (trace_s, compile_s)) in batches.items():
+        print(f"| {name} | {trace_s:.1f} | {compile_s:.1f} | {medians[name]:.3f} | {rates[name]:,.0f} |")
     speedup = medians[args.revision] / medians["checkout"]
     print(f"\ncheckout {speedup:.2f}x as fast as {args.revision}; outputs bitwise the same: {identical}")
-    result = dict(what=what, compile_s={n: b[2] for n, b in batches.items()}, samples=samples, medians=medians,
+    result = dict(what=what, trace_s={n: b[2][0] for n, b in batches.items()},
+                  compile_s={n: b[2][1] for n, b in batches.items()}, samples=samples, medians=medians,
                   evaluations=evaluations, rates=rates, speedup=speedup, identical=identical)
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
