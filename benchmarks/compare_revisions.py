@@ -1,8 +1,8 @@
 """A/B of this checkout's spso_jax against the package at another git revision, calls alternating.
 
 Both versions are imported into one process (the other one as ``spso_rev``, from ``git archive``),
-each compiles the same work: a batch of static plans (``study.compile_plans``, the default),
-dynamic flights (``--flights``, ``study.compile_flights``), one unbatched plan (``--single``), or
+each lowers and compiles the same work: a batch of static plans (``study.lower_plans``, the
+default), dynamic flights (``--flights``, ``study.lower_flights``), one unbatched plan (``--single``), or
 the public kernel as a user calls it, ``path_cost(decode_spherical(omega))`` on ``--batch``
 spherical paths of 8 nodes (``--kernel``), or ``path_cost`` alone on those paths, decoded
 beforehand (``--cost``). Then their calls alternate, so that the machine's drift

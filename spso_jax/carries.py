@@ -8,11 +8,16 @@ import jax
 import jax.numpy as jnp
 
 
+def _is_key(leaf) -> bool:
+    """Whether ``leaf`` is a typed PRNG key array."""
+    return jax.dtypes.issubdtype(jnp.result_type(leaf), jax.dtypes.prng_key)
+
+
 def _any_leaf_flag(references) -> jax.Array:
     """A () bool computed from every leaf of ``references``: batched under vmap wherever one of them is."""
     flags = []
     for leaf in jax.tree.leaves(references):
-        if jax.dtypes.issubdtype(jnp.result_type(leaf), jax.dtypes.prng_key):
+        if _is_key(leaf):
             leaf = jax.random.key_data(leaf)
         if jnp.size(leaf):  # an empty leaf (standing threats' velocities) has no element to read
             flags.append(jnp.ravel(jnp.asarray(leaf))[0] != 0)
@@ -36,9 +41,9 @@ def batched_like(carry, references):
     flag = _any_leaf_flag(references)
 
     def follow(x):
-        x = jnp.asarray(x)
-        if jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+        if _is_key(x):
             return x
+        x = jnp.asarray(x)
         return jax.lax.select(jnp.broadcast_to(flag, x.shape), x, x)
 
     return jax.tree.map(follow, carry)
