@@ -211,8 +211,8 @@ def _breed(draws, genomes, costs, box: SearchBox, params: GAParams, settings: GA
     entrants = jnp.minimum(picks, population - 1)  # u * P may round up to P
     winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
     parents = genomes[winners]
-    first, second = sbx(uniform, parents[:pairs], parents[pairs:], params.crossover_rate, params.crossover_eta)
-    children = jnp.concatenate([first, second])[:population]
+    children = sbx(uniform, parents[:pairs], parents[pairs:], params.crossover_rate, params.crossover_eta)
+    children = children.reshape((2 * pairs,) + children.shape[2:])[:population]
     lower, upper = box.lower[None], box.upper[None]
     children = polynomial_mutation(uniform, children, lower, upper, params.mutation_rate, params.mutation_eta)
     return jnp.clip(children, lower, upper)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spso_jax import ga, paper_scenario, synthetic_terrain
-from spso_jax.ga_operators import elites_and_worst, polynomial_mutation, sbx
+from spso_jax.ga_operators import elites_and_worst, polynomial_mutation, power, sbx
 
 
 def _uniform(seed):
@@ -23,6 +23,16 @@ def test_sbx_keeps_each_pair_mean_and_is_identity_without_crossover():
     same_a, same_b = sbx(_uniform(0), first, second, jnp.float32(0.0), jnp.float32(15.0))
     np.testing.assert_allclose(same_a, first, atol=1e-4)
     np.testing.assert_allclose(same_b, second, atol=1e-4)
+
+
+def test_power_is_within_two_ulps_of_float64_and_never_nan():
+    # the operators' bases: 2u and 1 / (2 (1 - u)) for float32 uniforms u, so 0 to 2^23
+    base = np.concatenate([[0.0, 2.0**-24, 0.5, 1.0, 2.0**23], np.geomspace(2.0**-24, 2.0**23, 4001)]).astype(np.float32)
+    for exponent in (0.0, 1 / 21, 1 / 16, 0.5, 1.0):
+        got = np.asarray(power(jnp.asarray(base), jnp.float32(exponent)), np.float64)
+        want = base.astype(np.float64) ** exponent  # 0 ** 0 = 1
+        assert not np.isnan(got).any()
+        np.testing.assert_allclose(got, want, rtol=2.0**-24 * (1.5 + 16 * exponent), atol=0)
 
 
 def test_polynomial_mutation_rate_and_reach():
