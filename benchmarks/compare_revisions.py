@@ -4,13 +4,14 @@ Both versions are imported into one process (the other one as ``spso_rev``, from
 each lowers and compiles the same work: a batch of static plans (``study.lower_plans``, the
 default), dynamic flights (``--flights``, ``study.lower_flights``), one unbatched plan (``--single``), or
 the public kernel as a user calls it, ``path_cost(decode_spherical(omega))`` on ``--batch``
-spherical paths of 8 nodes (``--kernel``), or ``path_cost`` alone on those paths, decoded
-beforehand (``--cost``). Then their calls alternate, so that the machine's drift
+spherical paths of 8 nodes (``--kernel``), the same through ``spherical_path_cost(omega)``
+where a version has it (``--spherical``, the pair where it has not), or ``path_cost`` alone on
+those paths, decoded beforehand (``--cost``). Then their calls alternate, so that the machine's drift
 falls on both alike. Prints the time of tracing and lowering, of XLA's compiling, the median wall
 time and the evaluation rate of each, their ratio, and whether every output leaf is bitwise the same.
 
 Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso]
-     [--flights | --single | --kernel | --cost] [--runs 30] [--batch 50000] [--population 500]
+     [--flights | --single | --kernel | --spherical | --cost] [--runs 30] [--batch 50000] [--population 500]
      [--iterations 50] [--repeats 7] [--json OUT]
 """
 
@@ -59,6 +60,8 @@ def compiled_batch(package, args):
         if args.cost:
             points = decode_spherical(omega, scenario)  # this checkout's decoder: both cost the same points
             run, arguments = jax.jit(lambda p: package.path_cost(p, scenario)), (points,)
+        elif args.spherical and hasattr(package, "spherical_path_cost"):
+            run, arguments = jax.jit(lambda o: package.spherical_path_cost(o, scenario)), (omega,)
         else:
             run, arguments = jax.jit(lambda o: package.path_cost(package.decode_spherical(o, scenario), scenario)), (omega,)
         lowered = run.lower(*arguments)
@@ -89,6 +92,8 @@ def main(argv=None) -> dict:
     work.add_argument("--flights", action="store_true", help="dynamic flights instead of static plans")
     work.add_argument("--single", action="store_true", help="one unbatched plan (8 nodes)")
     work.add_argument("--kernel", action="store_true", help="decode + cost of --batch spherical paths")
+    work.add_argument("--spherical", action="store_true",
+                      help="spherical_path_cost of --batch spherical paths (decode + cost where a version lacks it)")
     work.add_argument("--cost", action="store_true", help="path_cost alone of --batch decoded paths")
     parser.add_argument("--batch", type=int, default=50_000)
     parser.add_argument("--runs", type=int, default=30)
@@ -97,7 +102,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json")
     args = parser.parse_args(argv)
-    args.kernel_work = args.kernel or args.cost  # --batch paths of 8 nodes, not plans or flights
+    args.kernel_work = args.kernel or args.spherical or args.cost  # --batch paths of 8 nodes, not plans or flights
     sys.path.insert(0, str(ROOT))
     with tempfile.TemporaryDirectory() as folder:
         packages = {"checkout": importlib.import_module("spso_jax"),
@@ -114,7 +119,8 @@ def main(argv=None) -> dict:
     identical = len(first) == len(second) and all(np.array_equal(a, b) for a, b in zip(first, second))
     medians = {name: statistics.median(times) for name, times in samples.items()}
     if args.kernel_work:
-        what = f"{'path_cost' if args.cost else 'decode + path_cost'} of {args.batch} paths of 8 nodes"
+        kernel = "path_cost" if args.cost else "spherical_path_cost" if args.spherical else "decode + path_cost"
+        what = f"{kernel} of {args.batch} paths of 8 nodes"
     elif args.single:
         what = f"one unbatched plan, {args.optimizer}, 8 nodes, {args.population} x {args.iterations}"
     else:

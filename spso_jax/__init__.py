@@ -27,6 +27,7 @@ if _sys.argv[:1] == ["-m"]:  # python -m spso_jax[.report]: the package is being
 
 from .cost import cost_terms as cost_terms
 from .cost import path_cost as path_cost
+from .cost import spherical_path_cost as spherical_path_cost
 from .cost import weighted_cost as weighted_cost
 from .dynamic import DynamicResult as DynamicResult
 from .dynamic import plan_dynamic as plan_dynamic

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .geometry import distance_sq_from_parts
-from .paths import horner
+from .paths import horner, spherical_rows
 from .scenario import Scenario
 from .scenario_checks import moving_threats
 from .terrain import ground_height
@@ -371,6 +371,31 @@ def path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     # without stacking the terms on the last axis (a fused stack there costs more than the
     # whole kernel on CPU: its loop would run over (..., 4) with one branch per element).
     return _weighted_rows(list(_terms_of_points(points, scenario)), scenario.weights)
+
+
+@jax.jit
+def spherical_path_cost(omega: jax.Array, scenario: Scenario) -> jax.Array:
+    """``path_cost(decode_spherical(omega, scenario), scenario)`` in one loop over the paths.
+
+    The decoder's rows go straight into the cost kernel, as inside the swarm: 1.6 to 1.9 times as
+    fast as the two calls for 500 to 50 000 paths on CPU (``benchmarks/README.md``), where the
+    decoded (..., N + 2, 3) points are written out and read back. Equal to the two calls within float32
+    rounding (the same operations, fused differently), infinite exactly where they are.
+
+    Args:
+      omega: (..., N, 3) spherical steps (r, psi, phi) of N >= 1 free nodes, see
+        :func:`~spso_jax.decode_spherical`.
+      scenario: the problem; ``scenario.weights`` gives b.
+
+    Returns:
+      (...) total cost; +inf for infeasible paths.
+    """
+    omega = jnp.asarray(omega)
+    if omega.ndim < 2 or omega.shape[-1] != 3 or omega.shape[-2] < 1:
+        raise ValueError(f"omega must have shape (..., N, 3) with N >= 1, got {omega.shape}")
+    if not jnp.issubdtype(omega.dtype, jnp.floating):
+        omega = omega.astype(jnp.result_type(float))
+    return cost_of_rows(*spherical_rows(omega, scenario), scenario)
 
 
 def cost_of_rows(xs, ys, zs, scenario: Scenario) -> jax.Array:

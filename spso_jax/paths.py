@@ -199,18 +199,35 @@ def _steps(r, psi, phi) -> tuple[jax.Array, jax.Array, jax.Array]:
 
 
 def _clamped_nodes(steps, scenario: Scenario) -> list[list[jax.Array]]:
-    """Per axis, the N free nodes' rows (...) from (N, ...) steps, each node clamped to the bounds."""
+    """Per axis, the N free nodes' rows (...) from N steps (an (N, ...) array or N rows (...)),
+    each node clamped to the bounds."""
     # Coordinate by coordinate, node by node (N is small and static: unrolled chains of clamps).
     coordinates = []
     for axis, step in enumerate(steps):
-        lower, upper = scenario.lower[axis].astype(step.dtype), scenario.upper[axis].astype(step.dtype)
-        node = jnp.broadcast_to(scenario.start[axis].astype(step.dtype), step.shape[1:])
+        dtype = step[0].dtype
+        lower, upper = scenario.lower[axis].astype(dtype), scenario.upper[axis].astype(dtype)
+        node = jnp.broadcast_to(scenario.start[axis].astype(dtype), step[0].shape)
         nodes = []
-        for i in range(step.shape[0]):
+        for i in range(len(step)):
             node = jnp.clip(node + step[i], lower, upper)
             nodes.append(node)
         coordinates.append(nodes)
     return coordinates
+
+
+def spherical_rows(omega: jax.Array, scenario: Scenario) -> tuple[list[jax.Array], ...]:
+    """:func:`decode_spherical` as rows: per axis x, y, z, the N + 2 rows (...) from start to goal.
+
+    Each node's steps are read straight from ``omega``'s layout, so that in a jitted program the
+    decoder runs inside the loop of whatever consumes the rows (see
+    :func:`~spso_jax.cost.spherical_path_cost`), with no (..., N + 2, 3) array in between.
+
+    Args:
+      omega: (..., N, 3) steps (r, psi, phi), see :func:`decode_spherical`.
+      scenario: the problem (start, goal and bounds are used).
+    """
+    steps = zip(*(_steps(omega[..., i, 0], omega[..., i, 1], omega[..., i, 2]) for i in range(omega.shape[-2])))
+    return path_rows(_clamped_nodes([list(axis) for axis in steps], scenario), scenario)
 
 
 def _stack_rows(rows):

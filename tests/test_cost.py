@@ -7,8 +7,8 @@ import pytest
 
 import reference_loop
 from spso_jax import cost as cost_module
-from spso_jax import (cost_terms, decode_spherical, make_scenario, path_cost, paper_scenario, spherical_search_box,
-                      weighted_cost)
+from spso_jax import (cost_terms, decode_spherical, make_scenario, path_cost, paper_scenario, spherical_path_cost,
+                      spherical_search_box, weighted_cost)
 from spso_jax.paths import sin_cos
 
 
@@ -182,6 +182,27 @@ def test_many_paths_take_the_rows_layout_with_the_same_costs(christmas):
     np.testing.assert_array_equal(np.isfinite(np.asarray(many)), finite)
     assert finite.all(axis=-1).sum() > 100 and (~finite).any()  # feasible and infeasible paths both
     np.testing.assert_allclose(np.asarray(many)[finite], few[finite], rtol=2e-6, atol=1e-4)
+
+
+def test_spherical_path_cost_is_the_decoded_paths_cost(christmas):
+    """spherical_path_cost fuses decode_spherical into path_cost: the same costs within float32
+    rounding, infinite exactly where the two calls are, over any batch shape; steps reaching
+    past the bounds are clamped the same way."""
+    scenario = paper_scenario(christmas)
+    box = spherical_search_box(scenario, 6)
+    span = box.upper - box.lower
+    omega = jax.random.uniform(jax.random.key(3), (4, 250, 6, 3), minval=box.lower - 0.5 * span,
+                               maxval=box.upper + 0.5 * span)
+    fused = np.asarray(spherical_path_cost(omega, scenario))
+    pair = np.asarray(path_cost(decode_spherical(omega, scenario), scenario))
+    assert fused.shape == (4, 250)
+    finite = np.isfinite(pair)
+    np.testing.assert_array_equal(np.isfinite(fused), finite)
+    assert finite.sum() > 20 and (~finite).sum() > 20  # feasible and infeasible paths both
+    np.testing.assert_allclose(fused[finite], pair[finite], rtol=1e-5)
+    assert not np.isnan(fused).any()
+    with pytest.raises(ValueError, match=r"omega must have shape \(\.\.\., N, 3\)"):
+        spherical_path_cost(jnp.zeros((5, 2)), scenario)
 
 
 def test_weighted_cost_is_inf_not_nan_for_zero_weight():
