@@ -27,4 +27,4 @@ scenario:             # null: the paper's geometry
 plots: true           # figures (PNG, and one GIF) next to results.json
 progress: true        # a line per phase: tracing, compiling, running
 checkpoint_progress: false  # also a line per checkpoint, from inside the flights (keeps their programs out of the compilation cache)
-compilation_cache: true  # keep compiled programs in the user cache folder for later runs
+compilation_cache: true  # keep traced and compiled programs in the user cache folder for later runs

@@ -15,6 +15,7 @@ import jax.numpy as jnp
 from .dynamic import DynamicResult, plan_dynamic
 from .optimizers import OPTIMIZERS, get_optimizer
 from .plan_result import PlanResult
+from .program_cache import lower_cached
 from .scenario import WEIGHT_CASES, Scenario
 from .scenario_checks import validate_scenario
 from .sharding import drop_padding, per_device, replicated, spread_over_devices
@@ -101,11 +102,16 @@ class LoweredBatch(NamedTuple):
 
 
 def lower_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
-                  **optimizer_settings) -> LoweredBatch:
-    """Checks the inputs of :func:`run_flights` and lowers its program, to compile later."""
+                  program_cache=None, **optimizer_settings) -> LoweredBatch:
+    """Checks the inputs of :func:`run_flights` and lowers its program, to compile later.
+
+    ``program_cache``: None, or a folder where the traced program is kept
+    (:func:`~spso_jax.program_cache.lower_cached`): the same batch shapes and settings in a later
+    run are lowered without tracing.
+    """
     arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
                                                  n_waypoints, optimizer_settings)
-    return LoweredBatch(_flights.lower(*arguments, **static), arguments, count)
+    return LoweredBatch(lower_cached(_flights, "_flights", static, arguments, program_cache), arguments, count)
 
 
 def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
@@ -180,10 +186,12 @@ def run_plans(
     return drop_padding(_plans(*arguments, **static), count)
 
 
-def lower_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings) -> LoweredBatch:
-    """Checks the inputs of :func:`run_plans` and lowers its program, to compile later."""
+def lower_plans(keys, weights, scenario, *, optimizer="spso", program_cache=None,
+                **optimizer_settings) -> LoweredBatch:
+    """Checks the inputs of :func:`run_plans` and lowers its program, to compile later
+    (``program_cache``: see :func:`lower_flights`)."""
     arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
-    return LoweredBatch(_plans.lower(*arguments, **static), arguments, count)
+    return LoweredBatch(lower_cached(_plans, "_plans", static, arguments, program_cache), arguments, count)
 
 
 def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings):

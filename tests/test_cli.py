@@ -112,10 +112,12 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
 
 @pytest.mark.slow
 def test_flight_programs_reach_the_compilation_cache_unless_checkpoints_report(tmp_path):
-    """Per-checkpoint lines are host callbacks inside the flights, which JAX's persistent cache
-    cannot hold: off by default, so that a second run loads its programs."""
-    for checkpoint_progress in (True, False):
-        cache, run = tmp_path / f"cache_{checkpoint_progress}", tmp_path / f"run_{checkpoint_progress}"
+    """Per-checkpoint lines are host callbacks inside the flights, which neither JAX's persistent
+    cache nor a traced program can hold: off by default, so that a second run loads its programs,
+    traced and compiled, and flies the same flights."""
+    outputs = {}
+    for label, checkpoint_progress in (("reporting", True), ("first", False), ("second", False)):
+        cache, run = tmp_path / f"cache_{checkpoint_progress}", tmp_path / f"run_{label}"
         run.mkdir()
         environment = {**os.environ, **OFFLINE, "JAX_PLATFORMS": "cpu", "SPSO_JAX_CACHE": str(cache)}
         done = _spso_jax(*TINY, "experiment=dynamic", "runs=1", "n_waypoints=5", "plots=false",
@@ -123,11 +125,14 @@ def test_flight_programs_reach_the_compilation_cache_unless_checkpoints_report(t
         assert done.returncode == 0, done.stderr
         reported = [line.split()[3] for line in done.stdout.splitlines() if line.startswith("spso: planning checkpoint")]
         cached = list((cache / "jax").glob("jit__flights-*"))
+        traced = list((cache / "programs").glob("_flights-*.jaxexport"))
         if checkpoint_progress:
             assert sorted(reported) == [f"{k}/3" for k in range(1, 4)]  # each once; a tiny run may report out of order
-            assert cached == []
+            assert cached == [] and traced == []
         else:
-            assert reported == [] and len(cached) == 1
+            assert reported == [] and len(cached) == 1 and len(traced) == 1
+        outputs[label] = read_results(run / "results.json")["runs"]
+    assert outputs["second"] == outputs["first"]
 
 
 @pytest.mark.slow

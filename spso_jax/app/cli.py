@@ -140,8 +140,10 @@ def run(config: DictConfig, output_dir: Path) -> str:
     # is not news to a user
     logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)
     check_config(config)
+    program_cache = None
     if config.compilation_cache:
         jax.config.update("jax_compilation_cache_dir", str(default_cache_dir() / "jax"))
+        program_cache = default_cache_dir() / "programs"
     terrain, terrain_path = load_terrain(config.terrain)
     scenario = build_scenario(config, terrain)
     tests = experiment_tests(config)
@@ -153,7 +155,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
         n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), motion_model=str(config.motion_model),
         prediction_window=int(config.prediction_window), motion_at_start=bool(config.motion_at_start),
         warm_start=bool(config.warm_start), progress=say, checkpoint_progress=bool(config.checkpoint_progress),
-        compile_threads=usable_cores(),
+        compile_threads=usable_cores(), program_cache=program_cache,
     )
     sha256 = heights_sha256(terrain)
     document = dict(
@@ -171,7 +173,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
     files = [write_results(output_dir / "results.json", document)]
     header = (f"Experiment `{document['experiment']}` on the {config.terrain.source} terrain "
               f"{tuple(terrain.heights.shape)}; {config.population} x {config.iterations} per plan.")
-    from .files import write_atomic
+    from ..files import write_atomic
 
     files.append(write_atomic(output_dir / "tables.md", render_tables(records, terrain_sha256=sha256, header=header)))
     if config.plots:

@@ -159,19 +159,19 @@ def experiment_phases(tests, algorithms, *, seed: int, motion_seed: int, motion_
 
 
 def _lower(phase: Phase, scenario, settings: dict, say, *, progress: bool, n_nodes: int, n_waypoints: int,
-           **protocol) -> Lowered:
-    """Traces and lowers a phase's batch (keys, radii and weights of its jobs)."""
+           program_cache, **protocol) -> Lowered:
+    """Traces and lowers a phase's batch (keys, radii and weights of its jobs), or reads it from ``program_cache``."""
     weights, radii, seeds, motion_seeds = (list(column) for column in zip(*phase.jobs))
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds))
     if phase.variant.kind == "plan":
         batch = lower_plans(keys, np.asarray(weights), scenario, optimizer=phase.algorithm, n_nodes=n_nodes,
-                            **settings)
+                            program_cache=program_cache, **settings)
         return Lowered(phase, batch, None)
     report = CheckpointProgress(say, phase.label, n_waypoints - 2) if progress else None
     batch = lower_flights(keys, jax.vmap(jax.random.key)(jnp.asarray(motion_seeds)), np.asarray(radii),
                           np.asarray(weights), scenario, optimizer=phase.algorithm, n_waypoints=n_waypoints,
                           motion_model=phase.variant.model, planner=phase.variant.planner, on_checkpoint=report,
-                          **protocol, **settings)
+                          program_cache=program_cache, **protocol, **settings)
     return Lowered(phase, batch, report)
 
 
@@ -210,6 +210,7 @@ def run_experiment(
     progress: Callable[[str], None] | None = print,
     checkpoint_progress: bool = False,
     compile_threads: int | None = None,
+    program_cache: str | os.PathLike | None = None,
 ) -> ExperimentOutcome:
     """Runs every test with every algorithm; each algorithm's flights are one compiled call.
 
@@ -237,6 +238,9 @@ def run_experiment(
         JAX's persistent compilation cache: off by default, so that a second run loads them.
       compile_threads: programs compiled at once (XLA releases Python's lock while it
         compiles); default one a CPU.
+      program_cache: None, or a folder that keeps each phase's traced program
+        (:mod:`spso_jax.program_cache`): a later run with the same shapes and settings skips
+        tracing. Programs with checkpoint reports are traced every time.
 
     Returns:
       An :class:`ExperimentOutcome`; each record holds test, algorithm, case, weights,
@@ -261,7 +265,8 @@ def run_experiment(
         for phase in phases:
             say(f"{phase.label}: tracing {phase.what} ...")
             lowered.append(_lower(phase, scenario, algorithms[phase.algorithm], say, progress=report_checkpoints,
-                                  n_nodes=n_nodes, n_waypoints=n_waypoints, **protocol))
+                                  n_nodes=n_nodes, n_waypoints=n_waypoints, program_cache=program_cache,
+                                  **protocol))
             say(f"{phase.label}: compiling ...")
             compiling.append(pool.submit(compile_batch, lowered[-1]))
         programs = [done.result() for done in compiling]  # re-raises a compile error here

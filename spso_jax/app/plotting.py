@@ -22,7 +22,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Annulus, Circle, Patch
 
-from .files import write_atomic_with
+from ..files import write_atomic_with
 from ..scenario import Scenario
 from ..terrain import Terrain, ground_height
 

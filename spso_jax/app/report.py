@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import NamedTuple
 
-from .files import write_atomic
+from ..files import write_atomic
 from .results_file import read_results
 from .tables import render_tables
 

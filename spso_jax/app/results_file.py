@@ -8,7 +8,7 @@ from pathlib import Path
 
 import jax
 
-from .files import write_atomic
+from ..files import write_atomic
 
 SCHEMA = "spso_jax.results/3"
 TOP_LEVEL = ("schema", "experiment", "config", "terrain", "environment", "timing", "runs")

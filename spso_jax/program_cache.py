@@ -1,0 +1,118 @@
+"""Traced programs kept on disk as serialized ``jax.export`` modules, so that a later run skips tracing."""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import logging
+from pathlib import Path
+from typing import Callable
+
+import jax
+import numpy as np
+
+from .dynamic import DynamicResult
+from .files import write_atomic
+from .plan_result import PlanResult
+from .scenario import Scenario
+from .terrain import Terrain
+
+_LOG = logging.getLogger(__name__)
+# the pytrees that cross a cached program's boundary: its arguments and its results
+_PYTREES = (Terrain, Scenario, DynamicResult, PlanResult)
+_PLAIN = (str, int, float, bool, type(None))
+
+
+@functools.cache
+def _serializable() -> bool:
+    """Registers the package's pytrees with ``jax.export`` once; False where serialization is unavailable."""
+    try:
+        import flatbuffers  # noqa: F401  (jax.export's serialization needs it)
+
+        for pytree in _PYTREES:
+            jax.export.register_namedtuple_serialization(pytree, serialized_name=f"spso_jax.{pytree.__name__}")
+    except (ImportError, AttributeError) as missing:
+        _LOG.info("traced programs are not cached: %s", missing)
+        return False
+    return True
+
+
+@functools.cache
+def _package_digest() -> str:
+    """sha256 of the package's Python sources: any change to them is a new program."""
+    digest = hashlib.sha256()
+    for source in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(source.relative_to(Path(__file__).parent).as_posix().encode())
+        digest.update(source.read_bytes())
+    return digest.hexdigest()
+
+
+def _plain(value) -> bool:
+    """Whether ``value`` is made of strings, numbers, booleans and None only (so its repr is its identity)."""
+    if isinstance(value, (tuple, list)):
+        return all(_plain(item) for item in value)
+    return isinstance(value, _PLAIN)
+
+
+def program_key(name: str, static: dict, arguments: tuple) -> str | None:
+    """The cache key of ``name`` traced with ``static`` settings on ``arguments``; None if uncacheable.
+
+    The key holds the package's sources, JAX's version and configuration, the devices, the
+    static settings, and each argument's tree structure, shape, dtype and sharding (not its
+    values: a traced program does not depend on them). A static setting that is not plain data
+    (a callable, an array) makes the program uncacheable.
+    """
+    if not _plain(tuple(static.values())):
+        return None
+    leaves, structure = jax.tree_util.tree_flatten(arguments)
+    parts = [name, _package_digest(), jax.__version__, np.__version__, repr(sorted(static.items())), str(structure),
+             repr(jax.config.jax_enable_x64), repr([(device.platform, device.id) for device in jax.devices()])]
+    for leaf in leaves:
+        parts.append(f"{jax.typeof(leaf)} {getattr(leaf, 'sharding', None)}")
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+def lower_cached(function: Callable, name: str, static: dict, arguments: tuple, directory: Path | None):
+    """``jax.jit(function, static)`` lowered for ``arguments``, through a traced program kept in ``directory``.
+
+    The first call traces ``function`` with ``jax.export``, writes the serialized program to
+    ``directory / NAME-KEY.jaxexport`` (atomically) and lowers it; a later call with the same key
+    reads it back and lowers it without tracing. Either way the same module is lowered, so that
+    JAX's persistent compilation cache holds it for the next run. Without a directory, for an
+    uncacheable key, or where the program cannot be exported or read, ``function`` is lowered as
+    usual: the cache never stops a run.
+
+    Args:
+      function: a ``jax.jit`` function taking ``*arguments`` and ``**static``.
+      name: the program's name (the compiled module's, and the file's prefix).
+      static: its static keyword arguments.
+      arguments: its array arguments (pytrees of the package's types).
+      directory: the cache folder, or None.
+
+    Returns:
+      A ``jax.stages.Lowered``.
+    """
+    key = program_key(name, static, arguments) if directory is not None and _serializable() else None
+    if key is None:
+        return function.lower(*arguments, **static)
+    path = Path(directory) / f"{name}-{key[:32]}.jaxexport"
+    exported = None
+    if path.exists():
+        try:
+            exported = jax.export.deserialize(bytearray(path.read_bytes()))
+        except Exception as error:  # noqa: BLE001  (a truncated or foreign file: trace again)
+            _LOG.warning("traced program %s unreadable (%s): tracing again", path, error)
+    if exported is None:
+        try:
+            exported = jax.export.export(jax.jit(functools.partial(function, **static)))(*arguments)
+            blob = exported.serialize()
+        except Exception as error:  # noqa: BLE001  (host callbacks, for example, cannot be exported)
+            _LOG.info("program %s not cached: %s", name, error)
+            return function.lower(*arguments, **static)
+        write_atomic(path, bytes(blob))
+
+    def program(*batch):
+        return exported.call(*batch)
+
+    program.__name__ = program.__qualname__ = name  # the compiled module is jit_NAME, as uncached
+    return jax.jit(program).lower(*arguments)

@@ -1,0 +1,69 @@
+"""Traced programs kept on disk: a second lowering skips tracing and computes bitwise the same."""
+
+import jax
+import numpy as np
+import pytest
+
+from spso_jax import paper_scenario, synthetic_terrain, study
+from spso_jax.program_cache import program_key
+
+SETTINGS = dict(n_nodes=3, population=12, iterations=3)
+PLANS = dict(optimizer="spso", **SETTINGS)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return paper_scenario(synthetic_terrain(), "base")
+
+
+def _run(batch):
+    return jax.tree.map(np.asarray, batch.compile()(*batch.arguments))
+
+
+def _inputs(scenario, runs=2):
+    return jax.random.split(jax.random.key(4), runs), np.tile(np.asarray(scenario.weights), (runs, 1)), scenario
+
+
+def test_second_lowering_reads_the_program_instead_of_tracing(scenario, tmp_path, monkeypatch):
+    first = study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)
+    (kept,) = tmp_path.glob("_plans-*.jaxexport")
+    exports = []
+    monkeypatch.setattr(jax.export, "export", lambda *a, **k: exports.append(a) or pytest.fail("traced again"))
+
+    def no_tracing(*args, **kwargs):
+        raise AssertionError("the plans were traced again")
+
+    monkeypatch.setitem(study.OPTIMIZERS, "spso", no_tracing)
+    again = study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)
+    monkeypatch.undo()
+    assert exports == [] and list(tmp_path.iterdir()) == [kept]
+    assert again.lowered.as_text() == first.lowered.as_text()  # the module JAX's compilation cache keeps
+    direct = study.lower_plans(*_inputs(scenario), **PLANS)  # traced, no cache
+    kept_result, traced_result = _run(again), _run(direct)
+    assert type(kept_result).__name__ == "PlanResult" and kept_result.best_points.shape == (2, 5, 3)
+    for kept_leaf, traced_leaf in zip(jax.tree.leaves(kept_result), jax.tree.leaves(traced_result)):
+        np.testing.assert_array_equal(kept_leaf, traced_leaf)
+
+
+def test_other_settings_and_shapes_are_other_programs(scenario, tmp_path):
+    keys, weights, _ = _inputs(scenario)
+    arguments, static, _ = study._plan_arguments(keys, weights, scenario, "spso", SETTINGS)
+    key = program_key("_plans", static, arguments)
+    assert key == program_key("_plans", static, arguments)
+    assert key != program_key("_plans", {**static, "settings": (("iterations", 4),)}, arguments)
+    wider, _, _ = study._plan_arguments(*_inputs(scenario, runs=3)[:2], scenario, "spso", SETTINGS)
+    assert program_key("_plans", static, wider) != key
+    # a callable among the settings has no stable identity: such a program is never kept
+    assert program_key("_plans", {**static, "settings": (("inertia_schedule", abs),)}, arguments) is None
+    study.lower_plans(keys, weights, scenario, program_cache=tmp_path, inertia_schedule=lambda t: 0.5, **PLANS)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unreadable_program_is_traced_and_written_again(scenario, tmp_path):
+    first = study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)
+    (kept,) = tmp_path.glob("_plans-*.jaxexport")
+    size = kept.stat().st_size
+    kept.write_bytes(b"not a program")
+    again = study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)
+    assert kept.stat().st_size == size and list(tmp_path.iterdir()) == [kept]
+    assert again.lowered.as_text() == first.lowered.as_text()
