@@ -21,6 +21,9 @@ _LOG = logging.getLogger(__name__)
 # the pytrees that cross a cached program's boundary: its arguments and its results
 _PYTREES = (Terrain, Scenario, DynamicResult, PlanResult)
 _PLAIN = (str, int, float, bool, type(None))
+# JAX's settings that change what a traced program computes
+_TRACING_FLAGS = ("jax_enable_x64", "jax_default_prng_impl", "jax_threefry_partitionable",
+                  "jax_default_matmul_precision")
 
 
 @functools.cache
@@ -66,25 +69,26 @@ def program_key(name: str, static: dict, arguments: tuple) -> str | None:
         return None
     leaves, structure = jax.tree_util.tree_flatten(arguments)
     parts = [name, _package_digest(), jax.__version__, np.__version__, repr(sorted(static.items())), str(structure),
-             repr(jax.config.jax_enable_x64), repr([(device.platform, device.id) for device in jax.devices()])]
+             repr([getattr(jax.config, flag, None) for flag in _TRACING_FLAGS]),
+             repr([(device.platform, device.id) for device in jax.devices()])]
     for leaf in leaves:
         parts.append(f"{jax.typeof(leaf)} {getattr(leaf, 'sharding', None)}")
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
 
-def lower_cached(function: Callable, name: str, static: dict, arguments: tuple, directory: Path | None):
-    """``jax.jit(function, static)`` lowered for ``arguments``, through a traced program kept in ``directory``.
+def lower_cached(function: Callable, static: dict, arguments: tuple, directory: Path | None):
+    """``function.lower(*arguments, **static)``, through a traced program kept in ``directory``.
 
     The first call traces ``function`` with ``jax.export``, writes the serialized program to
-    ``directory / NAME-KEY.jaxexport`` (atomically) and lowers it; a later call with the same key
+    ``directory / NAME-KEY.jaxexport`` (NAME the function's; atomically) and lowers it; a later call with the same key
     reads it back and lowers it without tracing. Either way the same module is lowered, so that
     JAX's persistent compilation cache holds it for the next run. Without a directory, for an
     uncacheable key, or where the program cannot be exported or read, ``function`` is lowered as
     usual: the cache never stops a run.
 
     Args:
-      function: a ``jax.jit`` function taking ``*arguments`` and ``**static``.
-      name: the program's name (the compiled module's, and the file's prefix).
+      function: a ``jax.jit`` function taking ``*arguments`` and ``**static``; its name names
+        the file and the compiled module (``jit_NAME``, as when it is lowered directly).
       static: its static keyword arguments.
       arguments: its array arguments (pytrees of the package's types).
       directory: the cache folder, or None.
@@ -92,6 +96,7 @@ def lower_cached(function: Callable, name: str, static: dict, arguments: tuple, 
     Returns:
       A ``jax.stages.Lowered``.
     """
+    name = function.__name__
     key = program_key(name, static, arguments) if directory is not None and _serializable() else None
     if key is None:
         return function.lower(*arguments, **static)
@@ -114,5 +119,5 @@ def lower_cached(function: Callable, name: str, static: dict, arguments: tuple, 
     def program(*batch):
         return exported.call(*batch)
 
-    program.__name__ = program.__qualname__ = name  # the compiled module is jit_NAME, as uncached
+    program.__name__ = program.__qualname__ = name
     return jax.jit(program).lower(*arguments)

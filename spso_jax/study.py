@@ -111,7 +111,7 @@ def lower_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimiz
     """
     arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
                                                  n_waypoints, optimizer_settings)
-    return LoweredBatch(lower_cached(_flights, "_flights", static, arguments, program_cache), arguments, count)
+    return LoweredBatch(lower_cached(_flights, static, arguments, program_cache), arguments, count)
 
 
 def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
@@ -191,7 +191,7 @@ def lower_plans(keys, weights, scenario, *, optimizer="spso", program_cache=None
     """Checks the inputs of :func:`run_plans` and lowers its program, to compile later
     (``program_cache``: see :func:`lower_flights`)."""
     arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
-    return LoweredBatch(lower_cached(_plans, "_plans", static, arguments, program_cache), arguments, count)
+    return LoweredBatch(lower_cached(_plans, static, arguments, program_cache), arguments, count)
 
 
 def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings):

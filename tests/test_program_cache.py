@@ -53,6 +53,12 @@ def test_other_settings_and_shapes_are_other_programs(scenario, tmp_path):
     assert key != program_key("_plans", {**static, "settings": (("iterations", 4),)}, arguments)
     wider, _, _ = study._plan_arguments(*_inputs(scenario, runs=3)[:2], scenario, "spso", SETTINGS)
     assert program_key("_plans", static, wider) != key
+    partitionable = jax.config.jax_threefry_partitionable  # a setting that changes the random bits drawn
+    try:
+        jax.config.update("jax_threefry_partitionable", not partitionable)
+        assert program_key("_plans", static, arguments) != key
+    finally:
+        jax.config.update("jax_threefry_partitionable", partitionable)
     # a callable among the settings has no stable identity: such a program is never kept
     assert program_key("_plans", {**static, "settings": (("inertia_schedule", abs),)}, arguments) is None
     study.lower_plans(keys, weights, scenario, program_cache=tmp_path, inertia_schedule=lambda t: 0.5, **PLANS)
