@@ -38,6 +38,12 @@ def test_second_lowering_reads_the_program_instead_of_tracing(scenario, tmp_path
     monkeypatch.undo()
     assert exports == [] and list(tmp_path.iterdir()) == [kept]
     assert again.lowered.as_text() == first.lowered.as_text()  # the module JAX's compilation cache keeps
+
+
+@pytest.mark.slow  # two plan programs compiled
+def test_a_kept_program_computes_what_the_traced_one_does(scenario, tmp_path):
+    study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)
+    again = study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)  # read back
     direct = study.lower_plans(*_inputs(scenario), **PLANS)  # traced, no cache
     kept_result, traced_result = _run(again), _run(direct)
     assert type(kept_result).__name__ == "PlanResult" and kept_result.best_points.shape == (2, 5, 3)
