@@ -13,6 +13,7 @@ Run: PYTHONPATH=. python benchmarks/bench_figures.py [--against REV] [--repeats 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import statistics
 import sys
@@ -64,8 +65,8 @@ def main(argv=None) -> dict:
         versions = {"checkout": (plotting, cost_plots)}
         if args.against:
             revision = import_revision(args.against, Path(folder))
-            versions[args.against] = (__import__(revision.__name__ + ".app.plotting", fromlist=["x"]),
-                                      __import__(revision.__name__ + ".app.cost_plots", fromlist=["x"]))
+            versions[args.against] = tuple(importlib.import_module(f"{revision.__name__}.app.{module}")
+                                           for module in ("plotting", "cost_plots"))
         samples = {version: {name: [] for name in FIGURES} for version in versions}
         for repeat in range(args.repeats + 1):
             for version, modules in versions.items():

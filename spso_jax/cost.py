@@ -285,14 +285,14 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
     return j1, j2, j3, j4
 
 
-def _checked_points(points: jax.Array) -> jax.Array:
-    """(..., M, 3) points as a float array, or a clear error for any other shape."""
-    points = jnp.asarray(points)
-    if points.shape[-1] != 3 or points.ndim < 2 or points.shape[-2] < 2:
-        raise ValueError(f"points must have shape (..., M, 3) with M >= 2, got {points.shape}")
-    if not jnp.issubdtype(points.dtype, jnp.floating):
-        points = points.astype(jnp.result_type(float))
-    return points
+def _checked_triples(values, name: str = "points", count: str = "M", minimum: int = 2) -> jax.Array:
+    """(..., count, 3) ``values`` (``count >= minimum``) as a float array, or a clear error for any other shape."""
+    values = jnp.asarray(values)
+    if values.ndim < 2 or values.shape[-1] != 3 or values.shape[-2] < minimum:
+        raise ValueError(f"{name} must have shape (..., {count}, 3) with {count} >= {minimum}, got {values.shape}")
+    if not jnp.issubdtype(values.dtype, jnp.floating):
+        values = values.astype(jnp.result_type(float))
+    return values
 
 
 # From this many paths a call on, the points' rows go straight into the kernel's loop.
@@ -308,7 +308,7 @@ def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, 
     points transposed first. Fewer paths take the arrays, which compile faster (a smaller call's
     time is mostly its compilation and launch).
     """
-    points = _checked_points(points)
+    points = _checked_triples(points)
     if math.prod(points.shape[:-2]) >= ROWS_FROM_PATHS:
         return terms_of_rows(*([points[..., i, axis] for i in range(points.shape[-2])] for axis in range(3)), scenario)
     by_axis = jnp.moveaxis(points, (-2, -1), (1, 0))  # (3, M, ...)
@@ -390,11 +390,7 @@ def spherical_path_cost(omega: jax.Array, scenario: Scenario) -> jax.Array:
     Returns:
       (...) total cost; +inf for infeasible paths.
     """
-    omega = jnp.asarray(omega)
-    if omega.ndim < 2 or omega.shape[-1] != 3 or omega.shape[-2] < 1:
-        raise ValueError(f"omega must have shape (..., N, 3) with N >= 1, got {omega.shape}")
-    if not jnp.issubdtype(omega.dtype, jnp.floating):
-        omega = omega.astype(jnp.result_type(float))
+    omega = _checked_triples(omega, "omega", "N", 1)
     return cost_of_rows(*spherical_rows(omega, scenario), scenario)
 
 

@@ -25,7 +25,7 @@ def test_sbx_keeps_each_pair_mean_and_is_identity_without_crossover():
     np.testing.assert_allclose(same_b, second, atol=1e-4)
 
 
-def test_power_is_within_two_ulps_of_float64_and_never_nan():
+def test_power_is_within_its_stated_ulps_of_float64_and_never_nan():
     # the operators' bases: 2u and 1 / (2 (1 - u)) for float32 uniforms u, so 0 to 2^23
     base = np.concatenate([[0.0, 2.0**-24, 0.5, 1.0, 2.0**23], np.geomspace(2.0**-24, 2.0**23, 4001)]).astype(np.float32)
     for exponent in (0.0, 1 / 21, 1 / 16, 0.5, 1.0):
