@@ -12,6 +12,7 @@ import jax  # noqa: E402
 import matplotlib.image as mpimg  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Annulus, Circle  # noqa: E402
 from PIL import Image  # noqa: E402
@@ -124,6 +125,24 @@ def test_checkpoint_panels_for_any_count(scenario, checkpoints, geometry):
     assert last.get_title().startswith(f"Checkpoint {checkpoints}:")
     centres = [p.center for p in last.patches if isinstance(p, Circle)]
     np.testing.assert_allclose(np.asarray(centres)[:, 0], np.asarray(THREATS)[:, 0] + checkpoints - 1)
+
+
+@pytest.mark.parametrize("checkpoints", [1, 3, 5, 8])
+def test_checkpoint_panels_labels_titles_and_legend_fit_without_overlapping(scenario, checkpoints):
+    fig = plotting.plot_checkpoints(fake_flight(scenario, checkpoints), scenario)
+    fig.suptitle("a test: spso, first run")
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw_without_rendering()
+    page = fig.bbox
+    boxes = [ax.get_tightbbox(renderer) for ax in fig.axes]  # each panel with its ticks and title
+    boxes += [fig.legends[0].get_window_extent(renderer)] + [text.get_window_extent(renderer) for text in fig.texts]
+    assert len(boxes) == checkpoints + 2  # the suptitle is the figure's one text
+    for box in boxes:  # inside the page, to the pixel
+        assert box.x0 >= page.x0 - 1 and box.y0 >= page.y0 - 1 and box.x1 <= page.x1 + 1 and box.y1 <= page.y1 + 1
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            overlap = min(a.x1, b.x1) - max(a.x0, b.x0), min(a.y1, b.y1) - max(a.y0, b.y0)
+            assert min(overlap) <= 0, (a, b)
 
 
 def test_infeasible_checkpoint_is_titled_so(scenario):

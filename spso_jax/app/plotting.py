@@ -83,15 +83,18 @@ def plot_checkpoints(result, scenario: Scenario) -> Figure:
     count = plans.shape[0]
     rows = min(2, count)
     cols = math.ceil(count / rows)
-    fig = Figure(figsize=(3.1 * cols, 3.1 * rows * _map_ratio(scenario) + 0.7), layout="constrained")
+    legend_columns = {1: 1, 2: 3}.get(cols, 7)  # as many as the figure's width holds
+    bottom = 0.42 + 0.2 * math.ceil(len(_legend_handles()) / legend_columns)  # the x ticks, then the legend
+    fig = Figure(figsize=(3.1 * cols, 3.1 * rows * _map_ratio(scenario) + bottom + 0.1))
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    _fixed_margins(fig, left=0.36, right=0.06, bottom=bottom, top=0.48, between=(0.40, 0.50))
     for ax in axes[count:]:
         fig.delaxes(ax)
     relief = _relief(scenario)
     for k, ax in enumerate(axes[:count]):
         _draw_map(ax, relief, scenario)
         _draw_checkpoint(ax, k, plans[k], layouts[k], costs[k], scenario)
-    fig.legend(handles=_legend_handles(), loc="outside lower center", ncol=7, fontsize="small")
+    fig.legend(handles=_legend_handles(), loc="lower center", ncol=legend_columns, fontsize="small", borderaxespad=0.2)
     return fig
 
 
@@ -111,10 +114,11 @@ def animate_flight(result, scenario: Scenario, path: str | os.PathLike, *, fps: 
       The path written; the GIF has C frames.
     """
     plans, layouts, costs = _one_flight(result)
-    fig = Figure(figsize=(5.0, 5.0 * _map_ratio(scenario) + 0.6), layout="constrained")
+    fig = Figure(figsize=(5.0, 5.0 * _map_ratio(scenario) + 0.6))
     ax = fig.add_subplot()
+    _fixed_margins(fig, left=0.42, right=0.08, bottom=0.64, top=0.28)
     _draw_map(ax, _relief(scenario), scenario)
-    fig.legend(handles=_legend_handles(), loc="outside lower center", ncol=4, fontsize="x-small")
+    fig.legend(handles=_legend_handles(), loc="lower center", ncol=4, fontsize="x-small", borderaxespad=0.2)
     drawn: list = []
 
     def frame(k):
@@ -220,6 +224,22 @@ def _flight_points(flight):
             f"the path must be (M, 3) points with M >= 2 (one flight), got shape {points.shape}"
         )
     return points, threats
+
+
+def _fixed_margins(fig: Figure, *, left: float, right: float, bottom: float, top: float,
+                   between: tuple[float, float] = (0.0, 0.0)) -> None:
+    """Places the figure's subplot grid with margins and gaps (width, height) given in inches.
+
+    The map figures are laid out once, by hand: a layout engine measures every tick label again
+    at each draw (each GIF frame, and twice when a figure is saved), which made the checkpoint
+    panels take 1.4 times as long and the GIF 1.9 times (benchmarks/README.md).
+    """
+    width, height = fig.get_size_inches()
+    rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    cell_width = (width - left - right - (cols - 1) * between[0]) / cols
+    cell_height = (height - bottom - top - (rows - 1) * between[1]) / rows
+    fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height, top=1 - top / height,
+                        wspace=between[0] / cell_width, hspace=between[1] / cell_height)
 
 
 def _map_ratio(scenario: Scenario) -> float:
