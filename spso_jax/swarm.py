@@ -270,7 +270,10 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
         v = jnp.clip(v, -limit, limit)
         x = x + v
         outside = (x < low) | (x > high)
-        return jnp.clip(x, low, high), jnp.where(outside, -v, v)
+        # x / 1 is x exactly, but a division is an operation XLA computes once and stores, where it
+        # would copy the cheap update into each loop that reads the positions: the decoder's
+        # three steps and the stored positions (1.17 to 1.21 times as fast, benchmarks/README.md)
+        return jnp.clip(x, low, high) / one, jnp.where(outside, -v, v)
 
     def group_step(inertia, carry, group):
         """Absorbs the pending (previous) group, then moves and evaluates this one."""
@@ -298,6 +301,7 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
     r1, r2 = ((tuple(uniform_at(state.seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
               for draw in range(2))
     inertia = jnp.asarray(inertia_weight(params, iteration) if inertia is None else inertia, dtype)
+    one = jnp.where(iteration >= 0, 1.0, 2.0).astype(dtype)  # 1, from a test XLA cannot decide
     # Nothing is pending before the first group: +inf costs change no best.
     first = tuple(x[0] for x in state.position)
     nothing = (batched_like(jnp.full((group_size,), jnp.inf, dtype), state.personal_best_cost), first, first,
