@@ -272,7 +272,7 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
         outside = (x < low) | (x > high)
         # x / 1 is x exactly, but a division is an operation XLA computes once and stores, where it
         # would copy the cheap update into each loop that reads the positions: the decoder's
-        # three steps and the stored positions (1.17 to 1.21 times as fast, benchmarks/README.md)
+        # three steps and the stored positions (the flights 1.1 to 1.4 times as fast, benchmarks/README.md)
         return jnp.clip(x, low, high) / one, jnp.where(outside, -v, v)
 
     def group_step(inertia, carry, group):

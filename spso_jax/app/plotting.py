@@ -83,8 +83,9 @@ def plot_checkpoints(result, scenario: Scenario) -> Figure:
     count = plans.shape[0]
     rows = min(2, count)
     cols = math.ceil(count / rows)
+    legend = _legend_handles()
     legend_columns = {1: 1, 2: 3}.get(cols, 7)  # as many as the figure's width holds
-    bottom = 0.42 + 0.2 * math.ceil(len(_legend_handles()) / legend_columns)  # the x ticks, then the legend
+    bottom = 0.42 + 0.2 * math.ceil(len(legend) / legend_columns)  # the x ticks, then the legend
     fig = Figure(figsize=(3.1 * cols, 3.1 * rows * _map_ratio(scenario) + bottom + 0.1))
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     _fixed_margins(fig, left=0.36, right=0.06, bottom=bottom, top=0.48, between=(0.40, 0.50))
@@ -94,7 +95,7 @@ def plot_checkpoints(result, scenario: Scenario) -> Figure:
     for k, ax in enumerate(axes[:count]):
         _draw_map(ax, relief, scenario)
         _draw_checkpoint(ax, k, plans[k], layouts[k], costs[k], scenario)
-    fig.legend(handles=_legend_handles(), loc="lower center", ncol=legend_columns, fontsize="small", borderaxespad=0.2)
+    fig.legend(handles=legend, loc="lower center", ncol=legend_columns, fontsize="small", borderaxespad=0.2)
     return fig
 
 
@@ -232,7 +233,7 @@ def _fixed_margins(fig: Figure, *, left: float, right: float, bottom: float, top
 
     The map figures are laid out once, by hand: a layout engine measures every tick label again
     at each draw (each GIF frame, and twice when a figure is saved), which made the checkpoint
-    panels take 1.4 times as long and the GIF 1.9 times (benchmarks/README.md).
+    panels take 1.3 times as long and the GIF 1.6 times (benchmarks/README.md).
     """
     width, height = fig.get_size_inches()
     rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
