@@ -14,7 +14,8 @@ import jax
 import jax.numpy as jnp
 
 from .carries import batched_like
-from .cost import cost_terms, weighted_cost
+from .compact_cost import compact_cost_terms
+from .cost import weighted_cost
 from .geometry import segment_clearance
 from .motion import drift_threats, initial_headings, move_threats
 from .optimizers import get_optimizer
@@ -96,9 +97,9 @@ def flown_path_terms(waypoints: jax.Array, layouts: jax.Array, scenario: Scenari
       J2 of each segment, +inf where it crossed a collision zone: the test every plan passes.
     """
     still = scenario._replace(threats=layouts[0], pinned_nodes=0, threat_velocities=None)  # standing
-    terms = cost_terms(waypoints, still)
+    terms = compact_cost_terms(waypoints, still)
     segments = jnp.stack([waypoints[:-1], waypoints[1:]], axis=1)  # (W - 1, 2, 3)
-    per_segment = jax.vmap(lambda segment, layout: cost_terms(segment, still._replace(threats=layout))[1])
+    per_segment = jax.vmap(lambda segment, layout: compact_cost_terms(segment, still._replace(threats=layout))[1])
     segment_threat_costs = per_segment(segments, layouts)
     return terms.at[1].set(jnp.sum(segment_threat_costs)), segment_threat_costs
 

@@ -8,7 +8,8 @@ import math
 import jax
 import jax.numpy as jnp
 
-from .cost import cost_terms, path_cost
+from .compact_cost import compact_cost_terms, compact_path_cost
+from .cost import path_cost
 from .paths import decode_spherical, spherical_search_box, steps_in_box
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .polish import smooth_cost
@@ -130,7 +131,7 @@ def _traced_plan(key, scenario, initial_path, angle_range, azimuth_range, step_f
     known = None
     if initial_path is not None:
         known_unit = (steps_in_box(initial_path, box).reshape(-1) - lower) / jnp.where(width > 0, width, 1.0)
-        known_cost = path_cost(initial_path, scenario)
+        known_cost = compact_path_cost(initial_path, scenario)
         known = (jnp.clip(known_unit, 0.0, 1.0), jnp.isfinite(known_cost))
     init_key, loop_key = jax.random.split(key)
     best = (jnp.full((dims,), 0.5, lower.dtype), jnp.asarray(jnp.inf, lower.dtype))
@@ -164,8 +165,8 @@ def _traced_plan(key, scenario, initial_path, angle_range, azimuth_range, step_f
     omega = steps(best_unit)
     points = decode_spherical(omega, scenario)
     result = PlanResult(best_omega=omega, best_points=points, best_cost=best_cost,
-                        best_terms=cost_terms(points, scenario), history=history,
+                        best_terms=compact_cost_terms(points, scenario), history=history,
                         evaluations=jnp.int32(population * (iterations + 1)))
     if initial_path is None:
         return result
-    return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))
+    return prefer_known_path(result, initial_path, known_cost, compact_cost_terms(initial_path, scenario))

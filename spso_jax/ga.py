@@ -13,7 +13,8 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .cost import cost_terms, path_cost
+from .compact_cost import compact_cost_terms
+from .cost import path_cost
 from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
 from .paths import SearchBox, cartesian_search_box, encode_spherical, nodes_in_box, with_endpoints
 from .plan_result import PlanResult, known_path, prefer_known_path
@@ -284,7 +285,7 @@ def ga_result(state: GAState, scenario: Scenario, settings: GASettings, history:
     _, _, best_genome, best_cost = _survive(state, settings.elites)
     points = with_endpoints(best_genome, scenario)
     return PlanResult(best_omega=encode_spherical(points), best_points=points, best_cost=best_cost,
-                      best_terms=cost_terms(points, scenario), history=jnp.concatenate([history, best_cost[None]]),
+                      best_terms=compact_cost_terms(points, scenario), history=jnp.concatenate([history, best_cost[None]]),
                       evaluations=state.evaluations)
 
 
@@ -316,4 +317,4 @@ def ga_run(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASet
     result = ga_result(state, scenario, settings, history)
     if initial_path is None:
         return result
-    return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))
+    return prefer_known_path(result, initial_path, known_cost, compact_cost_terms(initial_path, scenario))

@@ -6,7 +6,7 @@ import jax
 import jax.numpy as jnp
 
 from .carries import batched_like
-from .cost import path_cost
+from .compact_cost import compact_path_cost
 from .paths import SearchBox, with_endpoints
 
 
@@ -29,7 +29,7 @@ def warm_start(initial_path: jax.Array, scenario, box: SearchBox, into_box):
       ``known`` argument of :func:`initial_population` (used only where the cost is finite).
     """
     path = with_endpoints(initial_path[1:-1].astype(box.lower.dtype), scenario)
-    cost = path_cost(path, scenario)
+    cost = compact_path_cost(path, scenario)
     return path, cost, (into_box(path, box), jnp.isfinite(cost))
 
 

@@ -13,7 +13,8 @@ import jax
 import jax.numpy as jnp
 
 from .carries import batched_like
-from .cost import cost_by_axis, cost_of_rows, cost_terms
+from .compact_cost import compact_cost_terms
+from .cost import cost_by_axis, cost_of_rows
 from .layout import rows_unless_vmapped
 from .paths import (
     SearchBox,
@@ -331,7 +332,7 @@ def swarm_result(state: SwarmState, scenario: Scenario, params: SwarmParams, set
         best_omega=position if settings.encoding == "spherical" else encode_spherical(points),
         best_points=points,
         best_cost=state.global_best_cost,
-        best_terms=cost_terms(points, scenario),
+        best_terms=compact_cost_terms(points, scenario),
         history=history,
         evaluations=state.evaluations,
     )

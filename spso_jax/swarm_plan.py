@@ -9,7 +9,7 @@ from typing import Callable
 import jax
 import jax.numpy as jnp
 
-from .cost import cost_terms
+from .compact_cost import compact_cost_terms
 from .paths import AZIMUTH_WINDOWS
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .polish import polish
@@ -173,4 +173,4 @@ def swarm_run(key: jax.Array, scenario: Scenario, params: SwarmParams, settings:
     result = swarm_result(state, scenario, params, settings, history)
     if initial_path is None:
         return result
-    return prefer_known_path(result, initial_path, known_cost, cost_terms(initial_path, scenario))
+    return prefer_known_path(result, initial_path, known_cost, compact_cost_terms(initial_path, scenario))

@@ -1,0 +1,60 @@
+"""The single-path cost terms in array form are the fused kernel's, within float32 rounding.
+
+The kernel itself rounds a few values one or two float32 steps apart from one layout to another
+(a batch of 20 paths against each path alone), so the same tolerance holds here: infinite
+exactly where the kernel is, and within 1e-6 relative plus 1e-4 absolute (a threat band's
+``outer - distance`` cancels digits) elsewhere.
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from spso_jax import cost_terms, make_scenario, path_cost
+from spso_jax.compact_cost import compact_cost_terms, compact_path_cost
+
+from test_cost import _assert_terms_match, _full_path, _random_case, _scenario
+
+
+def _assert_same(compact, kernel):
+    compact, kernel = np.asarray(compact), np.asarray(kernel)
+    np.testing.assert_array_equal(np.isinf(compact), np.isinf(kernel))
+    finite = np.isfinite(kernel)
+    np.testing.assert_allclose(compact[finite], kernel[finite], rtol=1e-6, atol=1e-4)
+
+
+def test_reference_rows_term_by_term(christmas, reference_rows):
+    """The reference program's own terms, with the kernel's tolerance (tests/test_cost.py)."""
+    terms = jax.jit(compact_cost_terms)
+    for row in reference_rows:
+        _assert_terms_match(terms(jnp.asarray(_full_path(row), jnp.float32), _scenario(christmas, row)), row["terms"],
+                            1e-4)
+
+
+def test_random_paths_pinned_nodes_and_moving_threats_cost_as_the_kernel_does(christmas):
+    """Zero steps, repeated nodes, rounded grid nodes, no threats, pinned nodes, predicted centres."""
+    rng = np.random.default_rng(7)
+    heights = np.asarray(christmas.heights)
+    batched = jax.jit(jax.vmap(compact_cost_terms, in_axes=(0, None)))
+    checked = infinite = moving = 0
+    for case in range(8):
+        n, threats, start, goal, paths = _random_case(rng, heights)
+        scenario = make_scenario(christmas, start, goal, threats, validate=False)
+        scenario = scenario._replace(pinned_nodes=jnp.int32(rng.integers(0, n)))
+        if case % 2 and threats.shape[0]:  # predicted centres, a velocity per threat
+            velocities = jnp.asarray(rng.normal(0, 20, (threats.shape[0], 2)), jnp.float32)
+            scenario = scenario._replace(threat_velocities=velocities)
+            moving += 1
+        paths = jnp.asarray(paths, jnp.float32)
+        kernel = cost_terms(paths, scenario)
+        _assert_same(batched(paths, scenario), kernel)
+        checked += paths.shape[0]
+        infinite += int(np.sum(~np.isfinite(np.asarray(kernel))))
+    assert checked == 160 and infinite > 0 and moving > 0  # infeasible paths and moving threats were among them
+
+
+def test_two_point_paths_and_no_threats(christmas):
+    path = jnp.asarray([[10.0, 10.0, 150.0], [150.0, 180.0, 120.0]])
+    for threats in ([[60.0, 60.0, 100.0, 20.0]], np.zeros((0, 4))):
+        scenario = make_scenario(christmas, path[0], path[-1], threats, validate=False)
+        _assert_same(compact_cost_terms(path, scenario), cost_terms(path, scenario))
+        _assert_same(compact_path_cost(path, scenario), path_cost(path, scenario))
