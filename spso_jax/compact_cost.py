@@ -86,7 +86,7 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
             ex, ey, start_sq, end_sq = to_x[:, :-1], to_y[:, :-1], to_point_sq[:, :-1], to_point_sq[:, 1:]
         along = dx[None] * ex + dy[None] * ey
         cross = dx[None] * ey - dy[None] * ex
-        distance_sq = distance_sq_from_parts(along, cross, jnp.broadcast_to(length_sq, ex.shape), start_sq, end_sq)
+        distance_sq = distance_sq_from_parts(along, cross, length_sq[None], start_sq, end_sq)
         distance = jnp.sqrt(jnp.maximum(distance_sq, jnp.finfo(dtype).tiny))
         band = jnp.where(distance < inner[:, None], jnp.inf, jnp.maximum(outer[:, None] - distance, 0.0))
         j2 = _pairwise_sum(_pairwise_sum(jnp.where((segment >= pinned)[None], band, 0.0)))

@@ -9,6 +9,7 @@ exactly where the kernel is, and within 1e-6 relative plus 1e-4 absolute (a thre
 import jax
 import jax.numpy as jnp
 import numpy as np
+
 from spso_jax import cost_terms, make_scenario, path_cost
 from spso_jax.compact_cost import compact_cost_terms, compact_path_cost
 
