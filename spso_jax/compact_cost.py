@@ -15,7 +15,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from .cost import _point_smoothness, _safe_sqrt, _weighted_rows
+from .cost import _point_smoothness, _safe_sqrt, weighted_cost
 from .geometry import distance_sq_from_parts
 from .scenario import Scenario
 from .scenario_checks import moving_threats
@@ -94,17 +94,15 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
         j2 = jnp.zeros_like(j1)
 
     if m > 2:
+        counted = jnp.arange(1, m - 1) > pinned  # the interior points that are not pinned
         mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
         inside = above_ground[1:-1]
-        free = jnp.where(jnp.arange(1, m - 1) > pinned,
-                         jnp.where(inside < 0, jnp.inf, jnp.abs(inside - mid)), 0.0)
-        j3 = _pairwise_sum(free)
+        j3 = _pairwise_sum(jnp.where(counted, jnp.where(inside < 0, jnp.inf, jnp.abs(inside - mid)), 0.0))
         nonzero = (dx != 0) | (dy != 0)
         horizontal = (dx, dy, _safe_sqrt(length_sq))
-        before = tuple(row[_filled_from(nonzero, True)][:-1] for row in horizontal)
-        after = tuple(row[_filled_from(nonzero, False)][1:] for row in horizontal)
+        earlier, later = _filled_from(nonzero, True)[:-1], _filled_from(nonzero, False)[1:]
+        before, after = (tuple(row[fill] for row in horizontal) for fill in (earlier, later))
         neutral = (1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0)
-        counted = jnp.arange(1, m - 1) > pinned  # interior point i + 1 of pair i
         point = tuple(jnp.where(counted, value, fill)
                       for value, fill in zip((*before, dz[:-1], *after, dz[1:]), neutral))
         j4 = _pairwise_sum(_point_smoothness(point, ()))
@@ -114,6 +112,5 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
 
 
 def compact_path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
-    """() F of one (M, 3) path from :func:`compact_cost_terms`, added as :func:`~spso_jax.path_cost` adds."""
-    terms = compact_cost_terms(points, scenario)
-    return _weighted_rows([terms[k] for k in range(4)], scenario.weights)
+    """() F of one (M, 3) path: :func:`~spso_jax.weighted_cost` of :func:`compact_cost_terms`."""
+    return weighted_cost(compact_cost_terms(points, scenario), scenario.weights)
