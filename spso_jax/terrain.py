@@ -161,11 +161,13 @@ def synthetic_terrain(seed: int = 0, shape: tuple[int, int] = CHRISTMAS_SHAPE) -
 def default_cache_dir() -> Path:
     """The user's cache folder of spso_jax (JAX's compilation cache goes under it).
 
-    ``$SPSO_JAX_CACHE`` when set, else ``$XDG_CACHE_HOME/spso_jax``, else ``~/.cache/spso_jax``.
+    ``$SPSO_JAX_CACHE`` when set, else ``$XDG_CACHE_HOME/spso_jax``, else ``~/.cache/spso_jax``;
+    always absolute: JAX's compile options hold the compilation cache's folder as spelled, so a
+    relative spelling of the same folder would key every program anew.
     """
     if os.environ.get("SPSO_JAX_CACHE"):
-        return Path(os.environ["SPSO_JAX_CACHE"])
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "spso_jax"
+        return Path(os.environ["SPSO_JAX_CACHE"]).expanduser().absolute()
+    return (Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "spso_jax").expanduser().absolute()
 
 
 _HEIGHTS_MAGIC = b"SPSOHGT1"  # format tag of encode_heights, followed by H and W as little-endian uint32

@@ -11,7 +11,7 @@ import tifffile
 
 import spso_jax.terrain
 from spso_jax import Terrain, christmas_terrain, load_geotiff, synthetic_terrain, terrain_from_array
-from spso_jax.terrain import (CHRISTMAS_HEIGHTS_SHA256, CHRISTMAS_SHAPE, christmas_path, decode_heights,
+from spso_jax.terrain import (CHRISTMAS_HEIGHTS_SHA256, CHRISTMAS_SHAPE, christmas_path, decode_heights, default_cache_dir,
                               encode_heights, ground_height, heights_sha256)
 
 
@@ -120,3 +120,15 @@ def test_ground_lookup_uses_matlab_rounding_on_the_one_based_grid():
     y = jnp.array([1.0, 1.0, 2.5, 3.0, 1.5])
     expected = [heights[0, 0], heights[0, 1], heights[2, 2], heights[2, 3], heights[1, 0]]
     np.testing.assert_array_equal(ground_height(terrain, x, y), np.asarray(expected))
+
+
+def test_cache_folder_is_absolute_however_it_is_spelled(tmp_path, monkeypatch):
+    # JAX keys compiled programs by the compilation cache's folder as spelled: one folder, one spelling
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("SPSO_JAX_CACHE", "cache")
+    relative = default_cache_dir()
+    monkeypatch.setenv("SPSO_JAX_CACHE", str(tmp_path / "cache"))
+    assert relative.is_absolute() and relative == default_cache_dir()
+    monkeypatch.delenv("SPSO_JAX_CACHE")
+    monkeypatch.setenv("XDG_CACHE_HOME", "xdg")
+    assert default_cache_dir() == tmp_path / "xdg" / "spso_jax"
