@@ -11,8 +11,8 @@ import tifffile
 
 import spso_jax.terrain
 from spso_jax import Terrain, christmas_terrain, load_geotiff, synthetic_terrain, terrain_from_array
-from spso_jax.terrain import (CHRISTMAS_HEIGHTS_SHA256, CHRISTMAS_SHAPE, christmas_path, decode_heights, default_cache_dir,
-                              encode_heights, ground_height, heights_sha256)
+from spso_jax.terrain import (CHRISTMAS_HEIGHTS_SHA256, CHRISTMAS_SHAPE, christmas_path, decode_heights,
+                              default_cache_dir, encode_heights, ground_height, heights_sha256)
 
 
 def test_packaged_christmas_heights_are_the_reference_map_bit_for_bit(christmas):
