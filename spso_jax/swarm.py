@@ -241,10 +241,26 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
     groups, nodes, group_size = state.position[0].shape
     # element (g, i, b) of a kind's (G, N, P / G) rows is variable kind of node i of particle
     # g x P / G + b: its index in the particle-major numbering of a (G, P / G, N, 3) array
-    group, node, member = (jax.lax.broadcasted_iota(jnp.uint32, state.position[0].shape, axis) for axis in range(3))
-    numbered = ((group * group_size + member) * nodes + node) * kinds
+    node, member = (jax.lax.broadcasted_iota(jnp.uint32, (nodes, group_size), axis) for axis in range(2))
     size = groups * group_size * nodes * kinds
     cognitive, social = jnp.asarray(params.cognitive, dtype), jnp.asarray(params.social, dtype)
+    iteration = state.iteration
+
+    def draws(g):
+        """Group g's uniforms of hashed_uniform(seed, iteration, (2, G, P / G, N, 3)): 2 x 3 x (N, P / G)."""
+        numbered = ((g.astype(jnp.uint32) * group_size + member) * nodes + node) * kinds
+        return ((tuple(uniform_at(state.seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
+                for draw in range(2))
+
+    # Each group step reads its group from the state's arrays and writes the moved group into new
+    # arrays, whatever axes a vmap puts in front of them: scanned over as the loop's inputs and
+    # outputs, they were transposed into and out of the loop's group-major layout at every
+    # iteration under vmap; written back into the arrays it reads, XLA copied them at every step.
+    def take(rows, g):
+        return tuple(jax.lax.dynamic_index_in_dim(x, g, keepdims=False) for x in rows)
+
+    def put(rows, g, values):
+        return tuple(jax.lax.dynamic_update_index_in_dim(x, value, g, 0) for x, value in zip(rows, values))
 
     # Each group step moves and evaluates one group and takes the previous group's costs into the
     # bests, so that the costs cross the loop boundary before they are used. Used in the step that
@@ -252,18 +268,23 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
     # XLA fuse copies of the cheap tail of the cost kernel into each consumer, splitting the kernel
     # into about a hundred loops that run several times slower.
 
-    def absorb(best, group):
-        """Takes a group's (P / G,) new costs into its personal bests and the global best."""
+    def absorb(best, outputs, pending):
+        """Takes group g's (P / G,) new costs into its personal bests (written out) and the global best."""
         global_best, global_best_cost = best
-        costs, position, personal_best, personal_best_cost = group
-        improved = costs < personal_best_cost
-        personal_best = tuple(jnp.where(improved, x, kept) for x, kept in zip(position, personal_best))
-        personal_best_cost = jnp.where(improved, costs, personal_best_cost)
-        best = jnp.argmin(personal_best_cost)
-        better = personal_best_cost[best] < global_best_cost
-        global_best = tuple(jnp.where(better, kept[:, best], g) for kept, g in zip(personal_best, global_best))
-        global_best_cost = jnp.where(better, personal_best_cost[best], global_best_cost)
-        return (global_best, global_best_cost), (personal_best, personal_best_cost)
+        costs, position, g = pending
+        kept = take(state.personal_best, g)
+        kept_cost = jax.lax.dynamic_index_in_dim(state.personal_best_cost, g, keepdims=False)
+        improved = costs < kept_cost
+        kept = tuple(jnp.where(improved, x, old) for x, old in zip(position, kept))
+        kept_cost = jnp.where(improved, costs, kept_cost)
+        best = jnp.argmin(kept_cost)
+        better = kept_cost[best] < global_best_cost
+        global_best = tuple(jnp.where(better, x[:, best], old) for x, old in zip(kept, global_best))
+        global_best_cost = jnp.where(better, kept_cost[best], global_best_cost)
+        moved_position, moved_velocity, personal_best, personal_best_cost = outputs
+        outputs = (moved_position, moved_velocity, put(personal_best, g, kept),
+                   jax.lax.dynamic_update_index_in_dim(personal_best_cost, kept_cost, g, 0))
+        return (global_best, global_best_cost), outputs
 
     def move(inertia, x, v, personal, best, r1, r2, low, high, limit):
         """One kind's (N, P / G) velocities and positions after the update."""
@@ -276,45 +297,40 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
         # three steps and the stored positions (the flights 1.1 to 1.4 times as fast, benchmarks/README.md)
         return jnp.clip(x, low, high) / one, jnp.where(outside, -v, v)
 
-    def group_step(inertia, carry, group):
-        """Absorbs the pending (previous) group, then moves and evaluates this one."""
-        best, pending = carry
-        position, velocity, personal_best, personal_best_cost, r1, r2 = group
-        best, absorbed = absorb(best, pending)
-        moved = [move(inertia, *kind) for kind in zip(position, velocity, personal_best, best[0], r1, r2, lower, upper,
+    def group_step(inertia, g, carry):
+        """Absorbs the pending (previous) group, then moves and evaluates group g."""
+        best, pending, outputs = carry
+        best, outputs = absorb(best, outputs, pending)
+        r1, r2 = draws(g)
+        moved = [move(inertia, *kind) for kind in zip(take(state.position, g), take(state.velocity, g),
+                                                       take(state.personal_best, g), best[0], r1, r2, lower, upper,
                                                        velocity_limit)]
         position, velocity = tuple(x for x, _ in moved), tuple(v for _, v in moved)
-        pending = (evaluate_apart(position), position, personal_best, personal_best_cost)
-        return (best, pending), (position, velocity) + absorbed
-
-    iteration = state.iteration
+        moved_position, moved_velocity, personal_best, personal_best_cost = outputs
+        outputs = (put(moved_position, g, position), put(moved_velocity, g, velocity), personal_best,
+                   personal_best_cost)
+        return best, (evaluate_apart(position), position, g), outputs
 
     def evaluate_apart(position):
         """(P / G,) finite-or-inf costs; with one group, inside a conditional, so that they stay apart."""
         if groups > 1:
             return finite_or_inf(evaluate(position))
-        # One group's scan is inlined by XLA, and the costs would meet their consumers in one
+        # One group's loop is inlined by XLA, and the costs would meet their consumers in one
         # computation: a conditional XLA cannot decide keeps them in a loop of their own.
         return jax.lax.cond(iteration >= 0, lambda p: finite_or_inf(evaluate(p)),
                             lambda p: jnp.full(p[0].shape[-1:], jnp.inf, dtype), position)
 
-    # the uniforms of hashed_uniform(seed, iteration, (2, G, P / G, N, 3)), drawn by kind
-    r1, r2 = ((tuple(uniform_at(state.seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
-              for draw in range(2))
     inertia = jnp.asarray(inertia_weight(params, iteration) if inertia is None else inertia, dtype)
     one = jnp.where(iteration >= 0, 1.0, 2.0).astype(dtype)  # 1, from a test XLA cannot decide
-    # Nothing is pending before the first group: +inf costs change no best.
-    first = tuple(x[0] for x in state.position)
-    nothing = (batched_like(jnp.full((group_size,), jnp.inf, dtype), state.personal_best_cost), first, first,
-               state.personal_best_cost[0])
+    # Nothing is pending before the first group: +inf costs change no best (group 0's personal
+    # bests are written out unchanged, then again after group 0 moved).
+    nothing = (batched_like(jnp.full((group_size,), jnp.inf, dtype), state.personal_best_cost),
+               take(state.position, 0), jnp.int32(0))
+    outputs = batched_like(jax.tree.map(jnp.zeros_like, tuple(state[:4])), state.personal_best_cost)
     best = (state.global_best, state.global_best_cost)
-    (best, pending), (position, velocity, personal_best, personal_best_cost) = jax.lax.scan(
-        functools.partial(group_step, inertia), (best, nothing), (*state[:4], r1, r2)
-    )
-    best, last = absorb(best, pending)
-    # the absorbed groups come out one step late: group g - 1 at step g
-    personal_best, personal_best_cost = jax.tree.map(lambda done, tail: jnp.concatenate([done[1:], tail[None]]),
-                                                     (personal_best, personal_best_cost), last)
+    best, pending, outputs = jax.lax.fori_loop(0, groups, functools.partial(group_step, inertia),
+                                               (best, nothing, outputs))
+    best, (position, velocity, personal_best, personal_best_cost) = absorb(best, outputs, pending)
     return SwarmState(position, velocity, personal_best, personal_best_cost, *best, state.box, state.seed,
                       iteration + 1, state.evaluations + groups * group_size)
 
