@@ -133,16 +133,36 @@ def test_checkpoint_panels_labels_titles_and_legend_fit_without_overlapping(scen
     fig.suptitle("a test: spso, first run")
     renderer = FigureCanvasAgg(fig).get_renderer()
     fig.draw_without_rendering()
-    page = fig.bbox
     boxes = [ax.get_tightbbox(renderer) for ax in fig.axes]  # each panel with its ticks and title
     boxes += [fig.legends[0].get_window_extent(renderer)] + [text.get_window_extent(renderer) for text in fig.texts]
     assert len(boxes) == checkpoints + 2  # the suptitle is the figure's one text
-    for box in boxes:  # inside the page, to the pixel
+    _boxes_fit_apart(fig, boxes, renderer)
+
+
+def _boxes_fit_apart(fig, boxes, renderer):
+    """Every box inside the page (to the pixel), no two overlapping."""
+    page = fig.bbox
+    for box in boxes:
         assert box.x0 >= page.x0 - 1 and box.y0 >= page.y0 - 1 and box.x1 <= page.x1 + 1 and box.y1 <= page.y1 + 1
     for i, a in enumerate(boxes):
         for b in boxes[i + 1:]:
             overlap = min(a.x1, b.x1) - max(a.x0, b.x0), min(a.y1, b.y1) - max(a.y0, b.y0)
             assert min(overlap) <= 0, (a, b)
+
+
+@pytest.mark.parametrize("panels", [1, 3])
+def test_cost_panels_labels_titles_fit_without_overlapping(panels):
+    costs = np.random.default_rng(2).uniform(100.0, 40000.0, size=(panels, 3, 8))  # 5-digit ticks
+    figures = [cost_plots.plot_mean_costs({"spso": costs, "pso": costs / 2}, list(range(panels)), title_prefix="radius"),
+               cost_plots.plot_convergence({f"m{i}": costs[0] for i in range(panels)})]
+    for fig in figures:
+        fig.suptitle("a test: mean cost per checkpoint")
+        renderer = FigureCanvasAgg(fig).get_renderer()
+        fig.draw_without_rendering()
+        boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [text.get_window_extent(renderer)
+                                                                  for text in fig.texts]
+        assert len(boxes) == panels + 1
+        _boxes_fit_apart(fig, boxes, renderer)
 
 
 def test_infeasible_checkpoint_is_titled_so(scenario):

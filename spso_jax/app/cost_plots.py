@@ -7,8 +7,12 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from .plotting import checked_array, checkpoint_colors, method_colors
+from .plotting import TITLE_Y, checked_array, checkpoint_colors, fixed_margins, method_colors
 from .tables import summarize_costs
+
+# inches around a row of cost panels: tick labels and axis label on the left (costs up to 5
+# digits), panel titles and a suptitle on top
+PANEL_MARGINS = dict(left=0.80, right=0.12, bottom=0.52, top=0.66, between=(0.86, 0.0))
 
 
 def plot_convergence(histories: Mapping[str, object]) -> Figure:
@@ -28,8 +32,9 @@ def plot_convergence(histories: Mapping[str, object]) -> Figure:
         raise ValueError("histories must name at least one method")
     arrays = {name: checked_array(np.atleast_2d(np.asarray(h, np.float64)), f"histories[{name!r}]", (None, None))
               for name, h in histories.items()}
-    fig = Figure(figsize=(4.2 * len(arrays), 3.6), layout="constrained")
+    fig = Figure(figsize=(4.2 * len(arrays), 3.6))
     axes = fig.subplots(1, len(arrays), squeeze=False)[0]
+    fixed_margins(fig, **PANEL_MARGINS)
     for ax, (name, curves) in zip(axes, arrays.items()):
         colors = checkpoint_colors(curves.shape[0])
         iterations = np.arange(1, curves.shape[1] + 1)
@@ -37,7 +42,8 @@ def plot_convergence(histories: Mapping[str, object]) -> Figure:
             finite = np.isfinite(curve)
             label = f"checkpoint {k + 1}" + ("" if finite.any() else " (never feasible)")
             ax.plot(iterations[finite], curve[finite], color=color, lw=1.3, label=label)
-        ax.set(title=str(name), xlabel="iteration", ylabel="best cost")
+        ax.set_title(str(name), y=TITLE_Y)
+        ax.set(xlabel="iteration", ylabel="best cost")
         ax.legend(fontsize="x-small", ncol=2)
     return fig
 
@@ -72,8 +78,9 @@ def plot_mean_costs(
     colors = method_colors(list(arrays))
     stats = {name: _finite_stats(c) for name, c in arrays.items()}
     groups = len(group_labels)
-    fig = Figure(figsize=(4.2 * groups, 3.6), layout="constrained")
+    fig = Figure(figsize=(4.2 * groups, 3.6))
     axes = fig.subplots(1, groups, squeeze=False)[0]
+    fixed_margins(fig, **PANEL_MARGINS)
     for g, ax in enumerate(axes):
         excluded = []
         for name, (mean, std, count) in stats.items():
@@ -93,7 +100,8 @@ def plot_mean_costs(
             ax.text(0.02, 0.02, "infeasible excluded: " + ", ".join(excluded), transform=ax.transAxes,
                     fontsize="x-small", va="bottom", gid="excluded-note")
         title = f"{title_prefix} {group_labels[g]}".strip()
-        ax.set(title=title, xlabel="checkpoint", ylabel="mean cost")
+        ax.set_title(title, y=TITLE_Y)
+        ax.set(xlabel="checkpoint", ylabel="mean cost")
         ax.xaxis.get_major_locator().set_params(integer=True)
         ax.legend(fontsize="small")
     return fig
