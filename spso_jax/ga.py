@@ -18,7 +18,8 @@ from .cost import path_cost
 from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
 from .paths import SearchBox, cartesian_search_box, encode_spherical, nodes_in_box, with_endpoints
 from .plan_result import PlanResult, known_path, prefer_known_path
-from .population import finite_or_inf, hashed_uniform, initial_population, stream_seed, warm_start
+from .population import (Rows, by_kind, finite_or_inf, hashed_uniform, initial_population, stream_seed,
+                         uniforms_by_kind, warm_start)
 from .scenario import Scenario
 from .scenario_checks import validate_scenario
 from .validation import check_int, check_plan_sizes, check_range
@@ -64,24 +65,27 @@ class GAState(NamedTuple):
     by one generation (used in the step that computes them, their costs would have XLA copy the
     cost kernel's tail into every operator's loop).
 
+    Genomes are stored by variable kind (x, y, z), each an (N, P) array with the genomes last,
+    so that the operators run along the population in XLA's SIMD loops.
+
     Attributes:
-      genomes: (P, N, 3) the surviving population; costs: (P,) its costs.
-      children: (P, N, 3) the evaluated children; child_costs: (P,) their costs.
+      genomes: 3 x (N, P) the surviving population; costs: (P,) its costs.
+      children: 3 x (N, P) the evaluated children; child_costs: (P,) their costs.
       best_genome: (N, 3) the best genome that has survived; best_cost: () its cost.
-      draws: the next generation's uniforms, one array a stream (drawn one generation ahead).
+      draws: the next generation's uniforms by stream (drawn one generation ahead, see ``_draws``).
       box: the (N, 3) search box.
       seed: (2,) uint32 counter-hash seed of the draws.
       generation: () int32, the generation whose children are pending (1 after :func:`ga_init`).
       evaluations: () int32, cost evaluations so far, initial draws included.
     """
 
-    genomes: jax.Array
+    genomes: Rows
     costs: jax.Array
-    children: jax.Array
+    children: Rows
     child_costs: jax.Array
     best_genome: jax.Array
     best_cost: jax.Array
-    draws: tuple[jax.Array, ...]
+    draws: tuple
     box: SearchBox
     seed: jax.Array
     generation: jax.Array
@@ -189,34 +193,47 @@ def _evaluate(nodes: jax.Array, scenario: Scenario) -> jax.Array:
     return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
 
 
-def _draws(seed: jax.Array, generation: jax.Array, settings: GASettings, dtype) -> tuple[jax.Array, ...]:
-    """A generation's uniforms, one array a stream (streams 0-5), from the counter hash (threefry's
-    draws cost about three times the generation's evaluations on a CPU)."""
-    pairs, shape = (settings.population + 1) // 2, (settings.n_nodes, 3)
-    # (stream, shape) of every draw of a generation, in the order the operators take them
-    draw_shapes = ((0, (pairs, *shape)), (1, (pairs,)), (2, (pairs, *shape)), (3, (settings.population, *shape)),
-                   (4, (settings.population, *shape)), (5, (2 * pairs, settings.tournament_size)))
-    return tuple(hashed_uniform(seed, generation * GA_STREAMS + stream, draw_shape, dtype)
-                 for stream, draw_shape in draw_shapes)
+def _members(genomes: Rows) -> jax.Array:
+    """3 x (N, P) genomes by kind as (P, N, 3)."""
+    return jnp.stack(genomes, axis=-1).swapaxes(0, 1)
 
 
-def _breed(draws, genomes, costs, box: SearchBox, params: GAParams, settings: GASettings) -> jax.Array:
-    """Tournament selection, SBX and polynomial mutation: (P, N, 3) children, clamped."""
+def _draws(seed: jax.Array, generation: jax.Array, settings: GASettings, dtype) -> tuple:
+    """A generation's uniforms, one entry a stream (streams 0-5), from the counter hash (threefry's
+    draws cost about three times the generation's evaluations on a CPU). The per-variable streams
+    are drawn by kind, 3 x (N, pairs) or 3 x (N, P): the values of ``hashed_uniform`` of shape
+    (pairs, N, 3) or (P, N, 3), laid out as the genomes are."""
+    pairs, nodes = (settings.population + 1) // 2, settings.n_nodes
+
+    def counter(stream):
+        return generation * GA_STREAMS + stream
+
+    by_pair, by_member = (pairs, nodes, 3), (settings.population, nodes, 3)
+    return (uniforms_by_kind(seed, counter(0), by_pair, dtype), hashed_uniform(seed, counter(1), (pairs,), dtype),
+            uniforms_by_kind(seed, counter(2), by_pair, dtype), uniforms_by_kind(seed, counter(3), by_member, dtype),
+            uniforms_by_kind(seed, counter(4), by_member, dtype),
+            hashed_uniform(seed, counter(5), (2 * pairs, settings.tournament_size), dtype))
+
+
+def _breed(draws, genomes: Rows, costs, box: SearchBox, params: GAParams, settings: GASettings) -> Rows:
+    """Tournament selection, SBX and polynomial mutation: 3 x (N, P) children by kind, clamped."""
     population, pairs = settings.population, (settings.population + 1) // 2
-
-    def uniform(stream, shape):
-        assert draws[stream].shape == shape
-        return draws[stream]
-
-    picks = jnp.floor(uniform(5, (2 * pairs, settings.tournament_size)) * population).astype(jnp.int32)
+    u_beta, u_pair, u_variable, u_spread, u_mutate, u_tournament = draws
+    picks = jnp.floor(u_tournament * population).astype(jnp.int32)
     entrants = jnp.minimum(picks, population - 1)  # u * P may round up to P
     winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
-    parents = genomes[winners]
-    children = sbx(uniform, parents[:pairs], parents[pairs:], params.crossover_rate, params.crossover_eta)
-    children = children.reshape((2 * pairs,) + children.shape[2:])[:population]
-    lower, upper = box.lower[None], box.upper[None]
-    children = polynomial_mutation(uniform, children, lower, upper, params.mutation_rate, params.mutation_eta)
-    return jnp.clip(children, lower, upper)
+    pair_crossed = (u_pair < params.crossover_rate)[None]
+    children = []
+    for k, x in enumerate(genomes):
+        parents = x[:, winners]  # (N, 2 pairs): first parents, then second parents
+        low, high = sbx(u_beta[k], pair_crossed, u_variable[k], parents[:, :pairs], parents[:, pairs:],
+                        params.crossover_eta)
+        child = jnp.concatenate([low, high], axis=-1)[:, :population]  # pair j's children at j and pairs + j
+        lower, upper = box.lower[:, k, None], box.upper[:, k, None]
+        child = polynomial_mutation(u_spread[k], u_mutate[k], child, lower, upper, params.mutation_rate,
+                                    params.mutation_eta)
+        children.append(jnp.clip(child, lower, upper))
+    return tuple(children)
 
 
 def _survive(state: GAState, elites: int):
@@ -224,11 +241,11 @@ def _survive(state: GAState, elites: int):
     children, child_costs = state.children, state.child_costs
     if elites:
         elite, worst = elites_and_worst(state.costs, child_costs, elites)
-        children = children.at[worst].set(state.genomes[elite])
+        children = tuple(x.at[:, worst].set(kept[:, elite]) for x, kept in zip(children, state.genomes))
         child_costs = child_costs.at[worst].set(state.costs[elite])
     champion = jnp.argmin(child_costs)
     better = child_costs[champion] < state.best_cost  # the best ever, kept even without elites
-    best_genome = jnp.where(better, children[champion], state.best_genome)
+    best_genome = jnp.where(better, jnp.stack([x[:, champion] for x in children], axis=-1), state.best_genome)
     best_cost = jnp.where(better, child_costs[champion], state.best_cost)
     return children, child_costs, best_genome, best_cost
 
@@ -252,9 +269,10 @@ def ga_init(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASe
                                                     known)
     seed, dtype = stream_seed(loop_key), box.lower.dtype
     first = jnp.argmin(costs)
+    best_genome, genomes = genomes[first], by_kind(genomes)
     # generation 0 starts from the initial population as if it had just survived
     children = _breed(_draws(seed, 0, settings, dtype), genomes, costs, box, params, settings)
-    return GAState(genomes, costs, children, _evaluate(children, scenario), genomes[first], costs[first],
+    return GAState(genomes, costs, children, _evaluate(_members(children), scenario), best_genome, costs[first],
                    _draws(seed, 1, settings, dtype), box, seed, jnp.int32(1),
                    ((init_draws + 1) * settings.population).astype(jnp.int32))
 
@@ -272,9 +290,9 @@ def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASe
     """
     genomes, costs, best_genome, best_cost = _survive(state, settings.elites)
     children = _breed(state.draws, genomes, costs, state.box, params, settings)
-    return GAState(genomes, costs, children, _evaluate(children, scenario), best_genome, best_cost,
-                   _draws(state.seed, state.generation + 1, settings, state.box.lower.dtype), state.box, state.seed,
-                   state.generation + 1, state.evaluations + settings.population)
+    return GAState(genomes, costs, children, _evaluate(_members(children), scenario), best_genome, best_cost,
+                   _draws(state.seed, state.generation + 1, settings, state.box.lower.dtype), state.box,
+                   state.seed, state.generation + 1, state.evaluations + settings.population)
 
 
 def ga_result(state: GAState, scenario: Scenario, settings: GASettings, history: jax.Array) -> PlanResult:

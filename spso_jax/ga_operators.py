@@ -21,22 +21,19 @@ def power(base, exponent):
     return jnp.where(base > 0, jnp.exp(exponent * jnp.log(base)), jnp.where(exponent == 0, 1.0, 0.0))
 
 
-def sbx(uniform, first, second, rate, eta):
-    """Simulated binary crossover of paired parents (pairs, N, 3): (2, pairs, N, 3) children,
-    unclamped, each pair's two children at [0, k] and [1, k].
+def sbx(u_beta, pair_crossed, u_variable, first, second, eta):
+    """Simulated binary crossover of paired parents: the two children, unclamped.
 
-    ``uniform(stream, shape)`` draws uniforms in [0, 1); streams 0-2 are used.
+    Elementwise over any layout: ``first`` and ``second`` are the parents' variables, ``u_beta``
+    and ``u_variable`` a uniform in [0, 1) per variable, ``pair_crossed`` a bool per pair
+    broadcastable to them (the pair is crossed); a crossed pair crosses a variable with
+    probability 0.5.
     """
-    u = uniform(0, first.shape)
     exponent = 1.0 / (eta + 1.0)
-    beta = power(jnp.where(u <= 0.5, 2.0 * u, 0.5 / (1.0 - u)), exponent)  # one power a variable
-    crossed = (uniform(1, first.shape[:1]) < rate)[:, None, None] & (uniform(2, first.shape) < 0.5)
-    beta = jnp.where(crossed, beta, 1.0)  # beta = 1 leaves both parents as they are
+    beta = power(jnp.where(u_beta <= 0.5, 2.0 * u_beta, 0.5 / (1.0 - u_beta)), exponent)  # one power a variable
+    beta = jnp.where(pair_crossed & (u_variable < 0.5), beta, 1.0)  # beta = 1 leaves both parents as they are
     mean, half_gap = 0.5 * (first + second), 0.5 * (second - first)
-    # mean -/+ beta half_gap as one broadcast, not a concatenation: XLA on CPU evaluates a
-    # concatenation's operands element by element, outside its SIMD loops
-    side = jnp.asarray([-1.0, 1.0], mean.dtype).reshape((2,) + (1,) * mean.ndim)
-    return mean[None] + side * (beta * half_gap)[None]
+    return mean - beta * half_gap, mean + beta * half_gap
 
 
 def elites_and_worst(costs, child_costs, elites: int):
@@ -48,15 +45,14 @@ def elites_and_worst(costs, child_costs, elites: int):
     return elite, worst
 
 
-def polynomial_mutation(uniform, genomes, lower, upper, rate, eta):
+def polynomial_mutation(u_spread, u_mutate, genomes, lower, upper, rate, eta):
     """Polynomial mutation of each variable with probability ``rate``, children unclamped.
 
-    ``uniform(stream, shape)`` draws uniforms in [0, 1); streams 3-4 are used.
+    Elementwise over any layout: ``u_spread`` and ``u_mutate`` are uniforms in [0, 1) per
+    variable, ``lower`` and ``upper`` the bounds broadcastable to ``genomes``.
     """
-    u = uniform(3, genomes.shape)
     exponent = 1.0 / (eta + 1.0)
-    below = u < 0.5
-    spread = power(jnp.where(below, 2.0 * u, 2.0 * (1.0 - u)), exponent)  # one power a variable
+    below = u_spread < 0.5
+    spread = power(jnp.where(below, 2.0 * u_spread, 2.0 * (1.0 - u_spread)), exponent)  # one power a variable
     delta = jnp.where(below, spread - 1.0, 1.0 - spread)
-    mutate = uniform(4, genomes.shape) < rate
-    return jnp.where(mutate, genomes + delta * (upper - lower), genomes)
+    return jnp.where(u_mutate < rate, genomes + delta * (upper - lower), genomes)

@@ -88,6 +88,26 @@ def _mix(x: jax.Array) -> jax.Array:
     return x ^ (x >> 16)
 
 
+Rows = tuple[jax.Array, ...]  # one (..., N, B) array per variable kind, the batch (particles, genomes) last
+
+
+def by_kind(members: jax.Array) -> Rows:
+    """(..., B, N, K) members to their K variable kinds, each (..., N, B).
+
+    Elementwise work on the kinds' rows runs in XLA's SIMD loops along the B members; on
+    (B, N, 3) arrays the innermost loop is 3 long, several times slower on a CPU.
+    """
+    return tuple(jnp.swapaxes(members[..., k], -1, -2) for k in range(members.shape[-1]))
+
+
+def uniforms_by_kind(seed: jax.Array, counter: jax.Array, shape: tuple[int, int, int], dtype=jnp.float32) -> Rows:
+    """``by_kind(hashed_uniform(seed, counter, shape))`` for a (B, N, K) ``shape``, drawn in place (no transpose)."""
+    members, nodes, kinds = shape
+    node, member = (jax.lax.broadcasted_iota(jnp.uint32, (nodes, members), axis) for axis in range(2))
+    numbered = (member * nodes + node) * kinds
+    return tuple(uniform_at(seed, counter, numbered + k, dtype) for k in range(kinds))
+
+
 def hashed_uniform(seed: jax.Array, counter: jax.Array, shape: tuple[int, ...], dtype=jnp.float32) -> jax.Array:
     """Uniforms in [0, 1) from a counter-based hash of (seed, counter, element index).
 

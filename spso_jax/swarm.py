@@ -29,14 +29,11 @@ from .paths import (
     steps_in_box,
     with_endpoints,
 )
-from .population import finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
+from .population import Rows, by_kind, finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
 from .plan_result import PlanResult
 from .scenario import Scenario
 
 ENCODINGS = ("spherical", "cartesian")
-
-
-Rows = tuple[jax.Array, ...]  # one (..., N, B) array per variable kind, particles last
 
 
 class SwarmParams(NamedTuple):
@@ -101,11 +98,6 @@ class SwarmState(NamedTuple):
     seed: jax.Array  # (2,) uint32, the counter-hash seed of the iterations' uniforms
     iteration: jax.Array  # () int32, iterations done
     evaluations: jax.Array  # () int32, cost evaluations done, initial draws included
-
-
-def by_kind(particles: jax.Array) -> Rows:
-    """(..., B, N, 3) particles to their 3 variable kinds, each (..., N, B)."""
-    return tuple(jnp.swapaxes(particles[..., k], -1, -2) for k in range(particles.shape[-1]))
 
 
 class _Problem(NamedTuple):

@@ -9,18 +9,21 @@ from spso_jax import ga, paper_scenario, synthetic_terrain
 from spso_jax.ga_operators import elites_and_worst, polynomial_mutation, power, sbx
 
 
-def _uniform(seed):
-    """``uniform(stream, shape)`` for the operators, from threefry."""
-    return lambda stream, shape: jax.random.uniform(jax.random.fold_in(jax.random.key(seed), stream), shape)
+def _uniforms(seed, count, shape):
+    """``count`` arrays of uniforms in [0, 1) for the operators, from threefry."""
+    return jax.random.uniform(jax.random.key(seed), (count, *shape))
 
 
 def test_sbx_keeps_each_pair_mean_and_is_identity_without_crossover():
     first = jax.random.uniform(jax.random.key(0), (64, 4, 3)) * 100
     second = jax.random.uniform(jax.random.key(1), (64, 4, 3)) * 100
-    child_a, child_b = sbx(_uniform(0), first, second, jnp.float32(1.0), jnp.float32(15.0))
+    u_beta, u_variable = _uniforms(0, 2, first.shape)
+    crossed = jnp.ones((64, 1, 1), bool)
+    child_a, child_b = sbx(u_beta, crossed, u_variable, first, second, jnp.float32(15.0))
     np.testing.assert_allclose(child_a + child_b, first + second, rtol=1e-5)
     assert not np.allclose(child_a, first)
-    same_a, same_b = sbx(_uniform(0), first, second, jnp.float32(0.0), jnp.float32(15.0))
+    assert 0.4 < np.mean(~np.isclose(child_a, first, atol=1e-4)) < 0.6  # a crossed pair crosses half its variables
+    same_a, same_b = sbx(u_beta, ~crossed, u_variable, first, second, jnp.float32(15.0))
     np.testing.assert_allclose(same_a, first, atol=1e-4)
     np.testing.assert_allclose(same_b, second, atol=1e-4)
 
@@ -38,7 +41,8 @@ def test_power_is_within_its_stated_ulps_of_float64_and_never_nan():
 def test_polynomial_mutation_rate_and_reach():
     genomes = jnp.full((2000, 5, 3), 50.0)
     lower, upper = jnp.zeros((1, 5, 3)), jnp.full((1, 5, 3), 100.0)
-    mutated = polynomial_mutation(_uniform(3), genomes, lower, upper, jnp.float32(0.1), jnp.float32(20.0))
+    u_spread, u_mutate = _uniforms(3, 2, genomes.shape)
+    mutated = polynomial_mutation(u_spread, u_mutate, genomes, lower, upper, jnp.float32(0.1), jnp.float32(20.0))
     changed = np.asarray(mutated != genomes)
     assert abs(changed.mean() - 0.1) < 0.01
     delta = np.abs(np.asarray(mutated - genomes))[changed]
