@@ -162,12 +162,14 @@ def test_ga_params_vmap_in_one_trace_and_a_known_genome_is_never_beaten_down(sce
 
         return jax.vmap(one)(rates)
 
-    children = sweep(jnp.asarray([0.0, 0.5, 1.0]))
+    by_kind = sweep(jnp.asarray([0.0, 0.5, 1.0]))  # 3 x (rates, N, P): x, y, z, genomes last
     sweep(jnp.asarray([0.1, 0.6, 0.9]))
     assert len(traces) == 1
+    assert len(by_kind) == 3 and by_kind[0].shape == (3, TINY["n_nodes"], TINY["population"])
+    children = np.stack(by_kind, axis=-1).swapaxes(1, 2)  # (rates, P, N, 3)
     # rates 0: neither crossed nor mutated, every child is one of the initial genomes (SBX's
     # mean - half gap returns a parent up to rounding)
-    parents = np.asarray(ga_init(jax.random.key(1), scenario, params, settings).genomes)
+    parents = np.stack(ga_init(jax.random.key(1), scenario, params, settings).genomes, axis=-1).swapaxes(0, 1)
     gaps = np.abs(np.asarray(children[0])[:, None] - parents[None]).max(axis=(2, 3)).min(axis=1)
     assert gaps.max() <= 1e-3 * np.abs(parents).max()
     assert not np.array_equal(children[0], children[2])
