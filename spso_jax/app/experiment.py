@@ -217,8 +217,11 @@ def run_experiment(
     Runs that several tests share (same kind, planner, motion model, seeds, radius and weights)
     are computed once. For each algorithm there is one program for the static plans and one for
     the dynamic flights of each planner and motion model (:func:`experiment_phases`). Each program
-    starts compiling in a thread as soon as it is traced, while the next one is traced; when all
-    are compiled they run one after another. Compiling and running are timed apart.
+    starts compiling in a thread as soon as it is traced, while the next one is traced; once all
+    are traced, they run one after another, each as soon as it is compiled, while the later ones
+    compile (the last compile alone leaves a core idle). The timing's ``compile_s`` runs until the
+    last program is compiled, ``run_s`` sums the programs' runs: with an empty compilation
+    cache the two overlap.
 
     Args:
       scenario: the problem; each case replaces its weights.
@@ -256,11 +259,13 @@ def run_experiment(
 
     def compile_batch(lowered: Lowered) -> Callable:
         run = lowered.batch.compile()
-        say(f"{lowered.phase.label}: compiled ({time.perf_counter() - started:.1f} s)")
+        timing.compile_s = max(timing.compile_s, time.perf_counter() - started)
+        say(f"{lowered.phase.label}: compiled ({timing.compile_s:.1f} s)")
         return run
 
     report_checkpoints = checkpoint_progress and progress is not None
     lowered, compiling = [], []
+    records, examples = [], {}
     with ThreadPoolExecutor(max_workers=compile_threads or os.cpu_count() or 1) as pool:
         for phase in phases:
             say(f"{phase.label}: tracing {phase.what} ...")
@@ -269,23 +274,21 @@ def run_experiment(
                                   **protocol))
             say(f"{phase.label}: compiling ...")
             compiling.append(pool.submit(compile_batch, lowered[-1]))
-        programs = [done.result() for done in compiling]  # re-raises a compile error here
-    timing.compile_s = time.perf_counter() - started
-
-    records, examples = [], {}
-    for (phase, batch, report), program in zip(lowered, programs):
-        say(f"{phase.label}: running {phase.what} ...")
-        run_started = time.perf_counter()
-        if report is not None:
-            report.started = run_started  # checkpoint times count from the start of the run
-        outcome = jax.block_until_ready(program(*batch.arguments))
-        seconds = time.perf_counter() - run_started
-        evaluations = int(np.sum(np.asarray(outcome.evaluations, np.int64)))
-        timing.run_s += seconds
-        timing.evaluations += evaluations
-        say(f"{phase.label}: {phase.what} in {seconds:.1f} s ({evaluations / max(seconds, 1e-9) / 1e6:.2f}M evaluations/s)")
-        phase_records, phase_examples = _records(phase, jax.tree_util.tree_map(np.asarray, outcome), scenario)
-        records += phase_records
-        for test_algorithm, example in phase_examples.items():  # the first phase's stays: figures follow its order
-            examples.setdefault(test_algorithm, example)
+        for (phase, batch, report), compiled in zip(lowered, compiling):
+            program = compiled.result()  # re-raises a compile error here
+            say(f"{phase.label}: running {phase.what} ...")
+            run_started = time.perf_counter()
+            if report is not None:
+                report.started = run_started  # checkpoint times count from the start of the run
+            outcome = jax.block_until_ready(program(*batch.arguments))
+            seconds = time.perf_counter() - run_started
+            evaluations = int(np.sum(np.asarray(outcome.evaluations, np.int64)))
+            timing.run_s += seconds
+            timing.evaluations += evaluations
+            say(f"{phase.label}: {phase.what} in {seconds:.1f} s "
+                f"({evaluations / max(seconds, 1e-9) / 1e6:.2f}M evaluations/s)")
+            phase_records, phase_examples = _records(phase, jax.tree_util.tree_map(np.asarray, outcome), scenario)
+            records += phase_records
+            for test_algorithm, example in phase_examples.items():  # the first phase's stays: figures follow its order
+                examples.setdefault(test_algorithm, example)
     return ExperimentOutcome(records, timing, examples)

@@ -1,0 +1,44 @@
+"""The experiment's programs: each runs as soon as it is compiled, while the later ones compile."""
+
+import threading
+from types import SimpleNamespace
+
+import numpy as np
+from hydra import compose, initialize_config_module
+
+from spso_jax.app import experiment
+from spso_jax.app.cli import experiment_algorithms, experiment_tests
+
+
+def test_each_program_runs_as_soon_as_it_is_compiled_while_the_next_compiles(monkeypatch):
+    with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
+        config = compose(config_name="config")
+    events, first_ran = [], threading.Event()
+
+    class Batch:  # stands for a traced phase: compiling phase 2 and later waits for phase 1's run
+        def __init__(self, index):
+            self.index, self.arguments = index, ()
+
+        def compile(self):
+            if self.index > 0:
+                first_ran.wait(timeout=60)  # never set if the runs waited for every compile
+                events.append(("compiled", self.index, first_ran.is_set()))
+
+            def program():
+                events.append(("ran", self.index))
+                first_ran.set()
+                return SimpleNamespace(evaluations=np.int64(7))
+
+            return program
+
+    lowered = []
+    monkeypatch.setattr(experiment, "_lower", lambda phase, *a, **k: lowered.append(phase) or
+                        experiment.Lowered(phase, Batch(len(lowered) - 1), None))
+    monkeypatch.setattr(experiment, "_records", lambda phase, outcome, scenario: ([], {}))
+    outcome = experiment.run_experiment(None, experiment_tests(config), experiment_algorithms(config), progress=None,
+                                        compile_threads=2)
+    assert len(lowered) == 3  # SPSO, PSO and the GA flights
+    assert events[0] == ("ran", 0)
+    assert ("compiled", 1, True) in events and ("compiled", 2, True) in events
+    assert [e for e in events if e[0] == "ran"] == [("ran", 0), ("ran", 1), ("ran", 2)]
+    assert outcome.timing.evaluations == 21 and outcome.timing.compile_s > 0
