@@ -100,11 +100,21 @@ def by_kind(members: jax.Array) -> Rows:
     return tuple(jnp.swapaxes(members[..., k], -1, -2) for k in range(members.shape[-1]))
 
 
-def uniforms_by_kind(seed: jax.Array, counter: jax.Array, shape: tuple[int, int, int], dtype=jnp.float32) -> Rows:
-    """``by_kind(hashed_uniform(seed, counter, shape))`` for a (B, N, K) ``shape``, drawn in place (no transpose)."""
+def uniforms_by_kind(seed: jax.Array, counter: jax.Array, shape: tuple[int, int, int], dtype=jnp.float32, *,
+                     first=0, start: int = 0) -> Rows:
+    """``by_kind(hashed_uniform(seed, counter, shape))`` for a (B, N, K) ``shape``, drawn in place (no transpose).
+
+    Args:
+      first: the index of member 0 among more members (a traced int, e.g. a group's first particle).
+      start: an offset in the element numbering (e.g. the size of the draws before these).
+
+    Returns:
+      K arrays of (N, B): element (i, b) of kind k is element ((first + b) N + i) K + k + start of
+      the counter's stream.
+    """
     members, nodes, kinds = shape
     node, member = (jax.lax.broadcasted_iota(jnp.uint32, (nodes, members), axis) for axis in range(2))
-    numbered = (member * nodes + node) * kinds
+    numbered = ((jnp.asarray(first).astype(jnp.uint32) + member) * nodes + node) * kinds + start
     return tuple(uniform_at(seed, counter, numbered + k, dtype) for k in range(kinds))
 
 

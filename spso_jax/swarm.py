@@ -29,7 +29,7 @@ from .paths import (
     steps_in_box,
     with_endpoints,
 )
-from .population import Rows, by_kind, finite_or_inf, initial_population, stream_seed, uniform_at, warm_start
+from .population import Rows, by_kind, finite_or_inf, initial_population, stream_seed, uniforms_by_kind, warm_start
 from .plan_result import PlanResult
 from .scenario import Scenario
 
@@ -231,18 +231,17 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
     fraction = jnp.asarray(params.velocity_fraction, dtype)
     velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper))
     groups, nodes, group_size = state.position[0].shape
-    # element (g, i, b) of a kind's (G, N, P / G) rows is variable kind of node i of particle
-    # g x P / G + b: its index in the particle-major numbering of a (G, P / G, N, 3) array
-    node, member = (jax.lax.broadcasted_iota(jnp.uint32, (nodes, group_size), axis) for axis in range(2))
     size = groups * group_size * nodes * kinds
     cognitive, social = jnp.asarray(params.cognitive, dtype), jnp.asarray(params.social, dtype)
     iteration = state.iteration
 
     def draws(g):
-        """Group g's uniforms of hashed_uniform(seed, iteration, (2, G, P / G, N, 3)): 2 x 3 x (N, P / G)."""
-        numbered = ((g.astype(jnp.uint32) * group_size + member) * nodes + node) * kinds
-        return ((tuple(uniform_at(state.seed, iteration, numbered + (draw * size + k), dtype) for k in range(kinds)))
-                for draw in range(2))
+        """Group g's uniforms of hashed_uniform(seed, iteration, (2, P, N, 3)): 2 x 3 x (N, P / G).
+
+        Element (i, b) of a kind's rows is that kind of node i of particle g x P / G + b.
+        """
+        return tuple(uniforms_by_kind(state.seed, iteration, (group_size, nodes, kinds), dtype, first=g * group_size,
+                                      start=draw * size) for draw in range(2))
 
     # Each group step reads its group from the state's arrays and writes the moved group into new
     # arrays, whatever axes a vmap puts in front of them: scanned over as the loop's inputs and

@@ -257,10 +257,12 @@ def run_experiment(
     timing = Timing()
     started = time.perf_counter()
 
+    compiled_at = []  # seconds from the start at which each program was compiled
+
     def compile_batch(lowered: Lowered) -> Callable:
         run = lowered.batch.compile()
-        timing.compile_s = max(timing.compile_s, time.perf_counter() - started)
-        say(f"{lowered.phase.label}: compiled ({timing.compile_s:.1f} s)")
+        compiled_at.append(time.perf_counter() - started)
+        say(f"{lowered.phase.label}: compiled ({compiled_at[-1]:.1f} s)")
         return run
 
     report_checkpoints = checkpoint_progress and progress is not None
@@ -291,4 +293,5 @@ def run_experiment(
             records += phase_records
             for test_algorithm, example in phase_examples.items():  # the first phase's stays: figures follow its order
                 examples.setdefault(test_algorithm, example)
+    timing.compile_s = max(compiled_at, default=0.0)
     return ExperimentOutcome(records, timing, examples)
