@@ -319,8 +319,8 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
                take(state.position, 0), jnp.int32(0))
     outputs = batched_like(jax.tree.map(jnp.zeros_like, tuple(state[:4])), state.personal_best_cost)
     best = (state.global_best, state.global_best_cost)
-    best, pending, outputs = jax.lax.fori_loop(0, groups, functools.partial(group_step, inertia),
-                                               (best, nothing, outputs))
+    best, pending, outputs = jax.lax.fori_loop(jnp.int32(0), jnp.int32(groups), functools.partial(group_step, inertia),
+                                               (best, nothing, outputs))  # int32 indices under x64 too
     best, (position, velocity, personal_best, personal_best_cost) = absorb(best, outputs, pending)
     return SwarmState(position, velocity, personal_best, personal_best_cost, *best, state.box, state.seed,
                       iteration + 1, state.evaluations + groups * group_size)
