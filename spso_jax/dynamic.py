@@ -291,15 +291,18 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
     holds the optimiser once; the result's evaluations are those of every search.
     """
     widens = "azimuth_range" in inspect.signature(optimizer).parameters
-    first_window = settings.get("azimuth_range") or settings.get("angle_range", math.pi / 4)
-    windows = (first_window,) + tuple(max(first_window, window) for window in WIDER_AZIMUTHS)
+    first_window = settings.get("azimuth_range")  # a number, or a traced () array
+    first_window = settings.get("angle_range", math.pi / 4) if first_window is None else first_window
 
     def plan(key, scenario, remainder):
+        first = jnp.asarray(first_window, scenario.start.dtype)
+        windows = jnp.stack([first] + [jnp.maximum(first, window) for window in WIDER_AZIMUTHS])
+
         def search(index):
             extra = {} if remainder is None else dict(initial_path=remainder)
             if widens:
-                extra["azimuth_range"] = jnp.asarray(windows, scenario.start.dtype)[index]
-            return optimizer(jax.random.fold_in(key, index), scenario, n_nodes=n_nodes, **settings, **extra)
+                extra["azimuth_range"] = windows[index]
+            return optimizer(jax.random.fold_in(key, index), scenario, **{**settings, "n_nodes": n_nodes, **extra})
 
         def unfinished(carry):
             index, result, _ = carry

@@ -19,6 +19,7 @@ from .program_cache import lower_cached
 from .scenario import WEIGHT_CASES, Scenario
 from .scenario_checks import validate_scenario
 from .sharding import drop_padding, per_device, replicated, spread_over_devices
+from .shared_swarm import program_optimizer, shared_program
 from .validation import check_choice, check_int, check_range
 
 
@@ -83,22 +84,37 @@ class LoweredBatch(NamedTuple):
     """A batched study traced and lowered, not yet compiled.
 
     XLA releases Python's lock while it compiles, so several batches compile in parallel in
-    threads (one a core): :func:`~spso_jax.run_experiment` does that.
+    threads (one a core): :func:`~spso_jax.run_experiment` does that. Batches with the same
+    ``program`` (SPSO's and PSO's of the same sizes, :mod:`~spso_jax.shared_swarm`) need one compile.
 
     Attributes:
       lowered: the lowered program.
       arguments: its (sharded) arguments.
       count: the batch's real members (the rest is padding).
+      program: what identifies the compiled program (hashable): the function, its static
+        settings and the arguments' types and shardings.
     """
 
     lowered: Any
     arguments: tuple
     count: int
+    program: tuple = ()
 
     def compile(self) -> Callable:
         """Compiles the program; returns ``run`` with ``run(*arguments)`` the batch's result."""
-        compiled = self.lowered.compile()
+        return self.runner(self.lowered.compile())
+
+    def runner(self, compiled) -> Callable:
+        """``run`` of :meth:`compile` from ``compiled``, the program compiled for this batch or for
+        another with the same ``program``."""
         return lambda *batch: drop_padding(compiled(*batch), self.count)
+
+
+def _lowered_batch(function, static: dict, arguments: tuple, count: int, program_cache) -> LoweredBatch:
+    leaves, structure = jax.tree_util.tree_flatten(arguments)
+    program = (function.__name__, tuple(sorted(static.items())), structure,
+               tuple((jax.typeof(leaf), getattr(leaf, "sharding", None)) for leaf in leaves))
+    return LoweredBatch(lower_cached(function, static, arguments, program_cache), arguments, count, program)
 
 
 def lower_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
@@ -111,7 +127,7 @@ def lower_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimiz
     """
     arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
                                                  n_waypoints, optimizer_settings)
-    return LoweredBatch(lower_cached(_flights, static, arguments, program_cache), arguments, count)
+    return _lowered_batch(_flights, static, arguments, count, program_cache)
 
 
 def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
@@ -135,21 +151,26 @@ def _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimi
     _check_weights(scenario, weights)
     dtype = scenario.start.dtype
     batch, count = spread_over_devices((keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype)))
-    static = dict(optimizer=optimizer, n_waypoints=int(n_waypoints), settings=tuple(sorted(settings.items())))
-    return (*batch, replicated(scenario)), static, count
+    program, settings, coefficients = shared_program(optimizer, settings)
+    static = dict(optimizer=program, n_waypoints=int(n_waypoints), settings=tuple(sorted(settings.items())))
+    return (*batch, replicated(scenario), replicated(coefficients)), static, count
 
 
-def _vmapped_flights(optimizer, n_waypoints: int, settings: tuple) -> Callable:
-    """``(keys, motion_keys, radii, weights, scenario) -> DynamicResult``: the batch's flights, vmapped.
+def _vmapped_flights(program: str, n_waypoints: int, settings: tuple) -> Callable:
+    """``(keys, motion_keys, radii, weights, scenario, coefficients) -> DynamicResult``: the batch's
+    flights, vmapped.
 
-    ``settings`` holds the optimiser's settings as ``(name, value)`` pairs.
+    ``program`` and ``coefficients`` are :func:`~spso_jax.shared_swarm.shared_program`'s;
+    ``settings`` holds the static settings as ``(name, value)`` pairs.
     """
 
-    def flights(keys, motion_keys, radii, weights, scenario):
+    def flights(keys, motion_keys, radii, weights, scenario, coefficients):
+        optimizer, traced = program_optimizer(program, coefficients)
+
         def flight(key, motion_key, radius, flight_weights):
             return plan_dynamic(key, scenario._replace(weights=flight_weights), optimizer=optimizer,
                                 motion_radius=radius, motion_key=motion_key, n_waypoints=n_waypoints,
-                                **dict(settings))
+                                **dict(settings), **traced)
 
         return jax.vmap(flight)(keys, motion_keys, radii, weights)
 
@@ -157,9 +178,9 @@ def _vmapped_flights(optimizer, n_waypoints: int, settings: tuple) -> Callable:
 
 
 @functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
-def _flights(keys, motion_keys, radii, weights, scenario, *, optimizer, n_waypoints, settings):
+def _flights(keys, motion_keys, radii, weights, scenario, coefficients, *, optimizer, n_waypoints, settings):
     flights = _vmapped_flights(optimizer, n_waypoints, settings)
-    return per_device(flights, 4)(keys, motion_keys, radii, weights, scenario)
+    return per_device(flights, 4)(keys, motion_keys, radii, weights, scenario, coefficients)
 
 
 def run_plans(
@@ -191,7 +212,7 @@ def lower_plans(keys, weights, scenario, *, optimizer="spso", program_cache=None
     """Checks the inputs of :func:`run_plans` and lowers its program, to compile later
     (``program_cache``: see :func:`lower_flights`)."""
     arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
-    return LoweredBatch(lower_cached(_plans, static, arguments, program_cache), arguments, count)
+    return _lowered_batch(_plans, static, arguments, count, program_cache)
 
 
 def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings):
@@ -208,18 +229,23 @@ def _plan_arguments(keys, weights, scenario, optimizer, settings):
     _check_optimizer(optimizer)
     _check_weights(scenario, weights)
     batch, count = spread_over_devices((keys, jnp.asarray(weights, scenario.start.dtype)))
-    return (*batch, replicated(scenario)), dict(optimizer=optimizer, settings=tuple(sorted(settings.items()))), count
+    program, settings, coefficients = shared_program(optimizer, settings)
+    static = dict(optimizer=program, settings=tuple(sorted(settings.items())))
+    return (*batch, replicated(scenario), replicated(coefficients)), static, count
 
 
 @functools.partial(jax.jit, static_argnames=("optimizer", "settings"))
-def _plans(keys, weights, scenario, *, optimizer, settings):
-    def plans(keys, weights, scenario):
+def _plans(keys, weights, scenario, coefficients, *, optimizer, settings):
+    def plans(keys, weights, scenario, coefficients):
+        planner, traced = program_optimizer(optimizer, coefficients)
+        planner = OPTIMIZERS[planner] if isinstance(planner, str) else planner
+
         def plan(key, plan_weights):
-            return OPTIMIZERS[optimizer](key, scenario._replace(weights=plan_weights), **dict(settings))
+            return planner(key, scenario._replace(weights=plan_weights), **dict(settings), **traced)
 
         return jax.vmap(plan)(keys, weights)
 
-    return per_device(plans, 2)(keys, weights, scenario)
+    return per_device(plans, 2)(keys, weights, scenario, coefficients)
 
 
 def run_study(

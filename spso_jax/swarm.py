@@ -34,6 +34,8 @@ from .plan_result import PlanResult
 from .scenario import Scenario
 
 ENCODINGS = ("spherical", "cartesian")
+# The encoding chosen at run time by SwarmParams.spherical: one program serves SPSO and PSO.
+SWITCHED = "switched"
 
 
 class SwarmParams(NamedTuple):
@@ -47,6 +49,8 @@ class SwarmParams(NamedTuple):
       angle_range: () half-width of the elevation (and default azimuth) window, radians (SPSO).
       azimuth_range: () half-width of the azimuth window, radians, in (0, pi] (SPSO).
       step_floor: () smallest step r as a fraction of the even spacing, in [0, 2] (SPSO).
+      spherical: None, or () bool: the encoding where the settings' is :data:`SWITCHED`
+        (true: SPSO's spherical steps, false: PSO's Cartesian nodes).
     """
 
     inertia: jax.Array
@@ -57,13 +61,16 @@ class SwarmParams(NamedTuple):
     angle_range: jax.Array
     azimuth_range: jax.Array
     step_floor: jax.Array
+    spherical: jax.Array | None = None
 
 
 class SwarmSettings(NamedTuple):
     """The swarm's static settings: what a particle is and the shapes (hashable; jit's static argument).
 
     Attributes:
-      encoding: ``"spherical"`` (SPSO's steps) or ``"cartesian"`` (PSO's nodes).
+      encoding: ``"spherical"`` (SPSO's steps), ``"cartesian"`` (PSO's nodes) or
+        :data:`SWITCHED` (either, by the traced ``SwarmParams.spherical``: the program holds
+        both decoders and one cost kernel, and runs the one the flag picks).
       n_nodes: N free nodes.
       population: P particles.
       update_groups: G, a divisor of P: the global best is updated after each group.
@@ -135,6 +142,8 @@ _EVALUATE = {"spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays
 
 def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
     """The search box and the cost of positions for the settings' encoding."""
+    if settings.encoding == SWITCHED:
+        return _switched_problem(scenario, params, settings)
     kernel = _EVALUATE[settings.encoding]
 
     def evaluate(position: Rows) -> jax.Array:
@@ -147,6 +156,29 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
         return _Problem(box, evaluate, lambda omega: decode_spherical(omega, scenario), steps_in_box)
     return _Problem(cartesian_search_box(scenario, settings.n_nodes), evaluate,
                     lambda nodes: with_endpoints(nodes, scenario), nodes_in_box)
+
+
+def _switched_problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
+    """:func:`_problem` of the encoding ``params.spherical`` picks at run time.
+
+    The positions are decoded under a conditional (Cartesian nodes pass through) and costed by
+    one kernel; the boxes and the small per-plan conversions are both computed and selected.
+    """
+    spherical = jnp.asarray(params.spherical, bool)
+    steps, nodes = (_problem(scenario, params, settings._replace(encoding=encoding)) for encoding in ENCODINGS)
+    kernel = _EVALUATE["cartesian"]
+
+    def evaluate(position: Rows) -> jax.Array:
+        decoded = jax.lax.cond(spherical, lambda rows: tuple(map(jnp.stack, decode_by_axis(rows, scenario))),
+                               tuple, position)  # 3 x (N, B) nodes
+        return kernel(decoded, scenario)
+
+    def pick(from_steps, from_nodes):
+        return jax.tree.map(lambda a, b: jnp.where(spherical, a, b), from_steps, from_nodes)
+
+    return _Problem(pick(steps.box, nodes.box), evaluate,
+                    lambda position: pick(steps.decode(position), nodes.decode(position)),
+                    lambda path, box: pick(steps.into_box(path, box), nodes.into_box(path, box)))
 
 
 def swarm_init(key: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings, *,
@@ -326,6 +358,15 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
                       iteration + 1, state.evaluations + groups * group_size)
 
 
+def _steps_of(position: jax.Array, points: jax.Array, params: SwarmParams, settings: SwarmSettings) -> jax.Array:
+    """(N, 3) the spherical steps of a best position (N, 3) whose decoded path is ``points``."""
+    if settings.encoding == "spherical":
+        return position
+    if settings.encoding == SWITCHED:
+        return jnp.where(jnp.asarray(params.spherical, bool), position, encode_spherical(points))
+    return encode_spherical(points)
+
+
 def swarm_result(state: SwarmState, scenario: Scenario, params: SwarmParams, settings: SwarmSettings,
                  history: jax.Array) -> PlanResult:
     """The swarm's global best as a :class:`~spso_jax.PlanResult`.
@@ -336,7 +377,7 @@ def swarm_result(state: SwarmState, scenario: Scenario, params: SwarmParams, set
     position = jnp.stack(state.global_best, axis=-1)
     points = _problem(scenario, params, settings).decode(position)
     return PlanResult(
-        best_omega=position if settings.encoding == "spherical" else encode_spherical(points),
+        best_omega=_steps_of(position, points, params, settings),
         best_points=points,
         best_cost=state.global_best_cost,
         best_terms=compact_cost_terms(points, scenario),

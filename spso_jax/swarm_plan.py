@@ -15,7 +15,7 @@ from .plan_result import PlanResult, known_path, prefer_known_path
 from .polish import polish
 from .scenario import Scenario
 from .scenario_checks import validate_scenario
-from .swarm import ENCODINGS, SwarmParams, SwarmSettings, known_particle, swarm_init, swarm_result, swarm_step
+from .swarm import ENCODINGS, SWITCHED, SwarmParams, SwarmSettings, known_particle, swarm_init, swarm_result, swarm_step
 from .validation import check_choice, check_int, check_plan_sizes, check_range
 
 
@@ -35,8 +35,10 @@ def default_update_groups(population: int) -> int:
 
 def swarm_params(*, inertia: float = 1.0, inertia_damping: float = 0.98, cognitive: float = 1.5, social: float = 1.5,
                  velocity_fraction: float = 0.5, angle_range: float = math.pi / 4, azimuth_range: float | None = None,
-                 step_floor: float = 0.0) -> SwarmParams:
+                 step_floor: float = 0.0, spherical: bool | jax.Array | None = None) -> SwarmParams:
     """Checked :class:`SwarmParams` (the reference program's defaults), float leaves of the default dtype.
+
+    ``spherical``: None, or the () bool encoding of a :data:`~spso_jax.swarm.SWITCHED` swarm.
 
     Raises:
       ValueError: a coefficient out of range, naming it and the allowed range.
@@ -51,9 +53,10 @@ def swarm_params(*, inertia: float = 1.0, inertia_damping: float = 0.98, cogniti
     check_range("azimuth_range", azimuth_range, 0.0, math.pi, low_open=True)
     check_range("step_floor", step_floor, 0.0, 2.0)
     dtype = jnp.result_type(float)
-    return SwarmParams(*(jnp.asarray(value, dtype) for value in (inertia, inertia_damping, cognitive, social,
-                                                                  velocity_fraction, angle_range, azimuth_range,
-                                                                  step_floor)))
+    coefficients = (inertia, inertia_damping, cognitive, social, velocity_fraction, angle_range, azimuth_range,
+                    step_floor)
+    return SwarmParams(*(jnp.asarray(value, dtype) for value in coefficients),
+                       spherical=None if spherical is None else jnp.asarray(spherical, bool))
 
 
 def swarm_settings(*, encoding: str, n_nodes: int, population: int, update_groups: int | None = None,
@@ -63,7 +66,7 @@ def swarm_settings(*, encoding: str, n_nodes: int, population: int, update_group
     Raises:
       ValueError: a setting out of range, naming it and the allowed range.
     """
-    check_choice("encoding", encoding, ENCODINGS)
+    check_choice("encoding", encoding, ENCODINGS + (SWITCHED,))
     check_plan_sizes(n_nodes, population, 1, max_init_draws)
     if update_groups is None:
         update_groups = default_update_groups(population)
@@ -72,14 +75,14 @@ def swarm_settings(*, encoding: str, n_nodes: int, population: int, update_group
         raise ValueError(f"update_groups must divide population ({population}), got {update_groups}")
     check_choice("azimuth_window", azimuth_window, AZIMUTH_WINDOWS)
     return SwarmSettings(encoding, int(n_nodes), int(population), int(update_groups), int(max_init_draws),
-                         azimuth_window if encoding == "spherical" else "bearing")
+                         "bearing" if encoding == "cartesian" else azimuth_window)
 
 
 def plan_with_swarm(
     key: jax.Array,
     scenario: Scenario,
     *,
-    encoding: str,
+    encoding: str | jax.Array,
     n_nodes: int,
     population: int,
     iterations: int,
@@ -103,17 +106,24 @@ def plan_with_swarm(
     ``iterations`` x :func:`swarm_step` in a scan).
 
     ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
-    nodes (PSO). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
+    nodes (PSO), or a () bool array (true: spherical) read at run time, so that one compiled
+    program plans with either (:data:`~spso_jax.swarm.SWITCHED`; no polish). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
     ``angle_range``, ``azimuth_range``, ``azimuth_window``, ``step_floor`` and the polish
     (spherical steps only). An ``inertia_schedule`` is evaluated here, eagerly, at iterations
     0..T-1: its values are traced, so a new schedule object does not recompile.
     """
+    spherical = None
+    if not isinstance(encoding, str):
+        spherical, encoding = encoding, SWITCHED
+        if polish_steps:
+            raise ValueError("polish_steps must be 0 when the encoding is chosen at run time, got "
+                             f"{polish_steps}")
     settings = swarm_settings(encoding=encoding, n_nodes=n_nodes, population=population, update_groups=update_groups,
                               max_init_draws=max_init_draws, azimuth_window=azimuth_window)
     check_int("iterations", iterations, 1)  # (swarm_settings checked the other sizes)
     params = swarm_params(inertia=inertia, inertia_damping=inertia_damping, cognitive=cognitive, social=social,
                           velocity_fraction=velocity_fraction, angle_range=angle_range, azimuth_range=azimuth_range,
-                          step_floor=step_floor)
+                          step_floor=step_floor, spherical=spherical)
     check_int("polish_steps", polish_steps, 0)
     check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)
     validate_scenario(scenario)

@@ -17,7 +17,10 @@ def test_each_program_runs_as_soon_as_it_is_compiled_while_the_next_compiles(mon
 
     class Batch:  # stands for a traced phase: compiling phase 2 and later waits for phase 1's run
         def __init__(self, index):
-            self.index, self.arguments = index, ()
+            self.index, self.arguments, self.program, self.lowered = index, (), index, self
+
+        def runner(self, compiled):
+            return compiled
 
         def compile(self):
             if self.index > 0:
@@ -42,3 +45,31 @@ def test_each_program_runs_as_soon_as_it_is_compiled_while_the_next_compiles(mon
     assert ("compiled", 1, True) in events and ("compiled", 2, True) in events
     assert [e for e in events if e[0] == "ran"] == [("ran", 0), ("ran", 1), ("ran", 2)]
     assert outcome.timing.evaluations == 21 and outcome.timing.compile_s > 0
+
+
+def test_batches_of_one_program_compile_it_once_and_each_runs_its_own_arguments(monkeypatch):
+    with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
+        config = compose(config_name="config")
+    compiles, runs = [], []
+
+    class Batch:  # SPSO's and PSO's flights stand for one program, the GA's for another
+        def __init__(self, phase):
+            self.arguments = (phase.algorithm,)
+            self.program = "swarm" if phase.algorithm in ("spso", "pso") else phase.algorithm
+            self.lowered = self
+
+        def compile(self):
+            compiles.append(self.program)
+            return lambda name: runs.append((self.program, name)) or SimpleNamespace(evaluations=np.int64(1))
+
+        def runner(self, compiled):
+            return compiled
+
+    monkeypatch.setattr(experiment, "_lower", lambda phase, *a, **k: experiment.Lowered(phase, Batch(phase), None))
+    monkeypatch.setattr(experiment, "_records", lambda phase, outcome, scenario: ([], {}))
+    lines = []
+    experiment.run_experiment(None, experiment_tests(config), experiment_algorithms(config), progress=lines.append,
+                              compile_threads=2)
+    assert sorted(compiles) == ["ga", "swarm"]
+    assert runs == [("swarm", "spso"), ("swarm", "pso"), ("ga", "ga")]
+    assert "pso: the program of spso" in lines

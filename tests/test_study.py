@@ -1,4 +1,5 @@
-"""Batched studies: shapes, a member equal to its flight run alone, one compile, fixed motion."""
+"""Batched studies: shapes, a member equal to its flight run alone, one compile (SPSO's and PSO's
+alike), fixed motion."""
 
 import jax
 import numpy as np
@@ -28,6 +29,21 @@ def test_member_equals_its_flight_and_compiles_once(scenario):
     compiled = _flights._cache_size()
     run_study(jax.random.key(5), scenario, cases=("shorter", "safer"), motion_radii=(100.0, 10.0), runs=2, **TINY)
     assert _flights._cache_size() == compiled
+
+
+@pytest.mark.slow  # a study program of its own and a PSO flight program
+def test_spso_and_pso_studies_are_one_program_and_each_member_is_its_flight_alone(scenario):
+    key, motion = jax.random.key(2), jax.random.key(3)
+    spso_study = run_study(key, scenario, runs=2, motion_key=motion, **TINY)
+    compiled = _flights._cache_size()
+    pso_study = run_study(key, scenario, optimizer="pso", runs=2, motion_key=motion, **TINY)
+    assert _flights._cache_size() == compiled  # PSO's flights ran SPSO's program
+    keys, motion_keys = jax.random.split(key, 2), jax.random.split(motion, 2)
+    for flight, study in ((fly(), spso_study), (fly(optimizer="pso"), pso_study)):
+        alone = flight(keys[1], motion_keys[1], 50.0, scenario)
+        np.testing.assert_allclose(study.checkpoint_costs[0, 0, 1], alone.checkpoint_costs, rtol=1e-5)
+        np.testing.assert_allclose(study.waypoints[0, 0, 1], alone.waypoints, rtol=1e-5, atol=1e-3)
+    assert not np.allclose(spso_study.waypoints, pso_study.waypoints)
 
 
 @pytest.mark.slow  # two study programs of their own

@@ -102,7 +102,8 @@ def test_params_and_settings_are_checked_where_they_are_made():
         ga_settings(n_nodes=3, population=10, elites=10)
     assert all(leaf.shape == () for leaf in ga_params(mutation_rate=0.1))
     params = swarm_params()
-    assert isinstance(params, SwarmParams) and all(leaf.shape == () for leaf in params)
+    assert isinstance(params, SwarmParams) and all(leaf.shape == () for leaf in jax.tree.leaves(params))
+    assert params.spherical is None and swarm_params(spherical=True).spherical.dtype == bool  # a switched swarm's
     assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(swarm_params(social=2.0))
 
 

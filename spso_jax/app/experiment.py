@@ -216,10 +216,11 @@ def run_experiment(
 
     Runs that several tests share (same kind, planner, motion model, seeds, radius and weights)
     are computed once. For each algorithm there is one program for the static plans and one for
-    the dynamic flights of each planner and motion model (:func:`experiment_phases`). Each program
-    starts compiling in a thread as soon as it is traced, while the next one is traced; once all
-    are traced, they run one after another, each as soon as it is compiled, while the later ones
-    compile (the last compile alone leaves a core idle). The timing's ``compile_s`` runs until the
+    the dynamic flights of each planner and motion model (:func:`experiment_phases`); SPSO's and
+    PSO's batches of the same sizes are one program (:mod:`~spso_jax.shared_swarm`), compiled
+    once. Each program starts compiling in a thread as soon as it is traced, while the next one
+    is traced; once all are traced, they run one after another, each as soon as it is compiled,
+    while the later ones compile (the last compile alone leaves a core idle). The timing's ``compile_s`` runs until the
     last program is compiled, ``run_s`` sums the programs' runs: with an empty compilation
     cache the two overlap.
 
@@ -259,14 +260,14 @@ def run_experiment(
 
     compiled_at = []  # seconds from the start at which each program was compiled
 
-    def compile_batch(lowered: Lowered) -> Callable:
-        run = lowered.batch.compile()
+    def compile_program(lowered: Lowered):
+        compiled = lowered.batch.lowered.compile()
         compiled_at.append(time.perf_counter() - started)
         say(f"{lowered.phase.label}: compiled ({compiled_at[-1]:.1f} s)")
-        return run
+        return compiled
 
     report_checkpoints = checkpoint_progress and progress is not None
-    lowered, compiling = [], []
+    lowered, compiling, programs = [], [], {}  # programs: a batch's program -> (its first phase, its compile)
     records, examples = [], {}
     with ThreadPoolExecutor(max_workers=compile_threads or os.cpu_count() or 1) as pool:
         for phase in phases:
@@ -274,10 +275,15 @@ def run_experiment(
             lowered.append(_lower(phase, scenario, algorithms[phase.algorithm], say, progress=report_checkpoints,
                                   n_nodes=n_nodes, n_waypoints=n_waypoints, program_cache=program_cache,
                                   **protocol))
-            say(f"{phase.label}: compiling ...")
-            compiling.append(pool.submit(compile_batch, lowered[-1]))
+            program = lowered[-1].batch.program
+            if program in programs:  # SPSO's and PSO's flights, for example (spso_jax.shared_swarm)
+                say(f"{phase.label}: the program of {programs[program][0].label}")
+            else:
+                say(f"{phase.label}: compiling ...")
+                programs[program] = (phase, pool.submit(compile_program, lowered[-1]))
+            compiling.append(programs[program][1])
         for (phase, batch, report), compiled in zip(lowered, compiling):
-            program = compiled.result()  # re-raises a compile error here
+            program = batch.runner(compiled.result())  # re-raises a compile error here
             say(f"{phase.label}: running {phase.what} ...")
             run_started = time.perf_counter()
             if report is not None:

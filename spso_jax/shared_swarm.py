@@ -1,0 +1,96 @@
+"""SPSO and PSO as one program: the encoding and the swarm's coefficients as arguments, not constants."""
+
+from __future__ import annotations
+
+import functools
+import inspect
+from typing import Callable
+
+import jax
+import jax.numpy as jnp
+
+from .plan_result import PlanResult
+from .pso import pso
+from .scenario import Scenario
+from .spso import spso
+from .swarm_plan import plan_with_swarm, swarm_params
+
+# The program name that stands for SPSO's and PSO's batches, and each one's encoding (spherical?)
+SHARED = "spso_or_pso"
+ENCODING_OF = {"spso": True, "pso": False}
+_OPTIMIZERS = {"spso": spso, "pso": pso}
+# The numeric settings a shared program takes as arguments (SwarmParams' coefficients)
+COEFFICIENTS = ("inertia", "inertia_damping", "cognitive", "social", "velocity_fraction", "angle_range",
+                "azimuth_range", "step_floor")
+
+
+def spso_or_pso(spherical: jax.Array) -> Callable[..., PlanResult]:
+    """An optimiser with :func:`~spso_jax.spso`'s settings that plans as SPSO or as the Cartesian PSO.
+
+    ``spherical`` is a () bool, traced: a program that calls the optimiser holds both decoders
+    and one cost kernel, and one compile serves both optimisers' plans (the swarm's
+    ``"switched"`` encoding). Where it is false the spherical-only settings are ignored, as
+    :func:`~spso_jax.pso` has none. ``polish_steps`` must be 0.
+    """
+
+    @functools.wraps(spso)
+    def plan(key: jax.Array, scenario: Scenario, **settings) -> PlanResult:
+        arguments = inspect.signature(spso).bind(key, scenario, **settings)
+        arguments.apply_defaults()
+        return plan_with_swarm(**arguments.arguments, encoding=spherical)
+
+    return plan
+
+
+def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
+    """How a batch of ``optimizer`` with ``settings`` is compiled: its program's optimiser, static
+    settings and traced coefficients.
+
+    SPSO and PSO (without a polish or an inertia schedule, and PSO without SPSO's own settings,
+    which then fail as they would) become :data:`SHARED`: their
+    coefficients (:data:`COEFFICIENTS`, defaults filled in, checked here) and encoding are ()
+    arrays of the default float dtype and bool, under ``"spherical"`` for the encoding. Other
+    optimisers keep every setting static and have no coefficients.
+
+    Args:
+      optimizer: a name of :data:`~spso_jax.OPTIMIZERS`.
+      settings: its settings, and any other keywords of the program (the dynamic protocol's).
+
+    Returns:
+      ``(name, static, coefficients)``.
+
+    Raises:
+      ValueError: a coefficient out of range, naming it and the allowed range.
+    """
+    if optimizer not in ENCODING_OF or settings.get("polish_steps") or settings.get("inertia_schedule") is not None:
+        return optimizer, settings, {}
+    foreign = set(inspect.signature(spso).parameters) - set(inspect.signature(_OPTIMIZERS[optimizer]).parameters)
+    if foreign & set(settings):
+        return optimizer, settings, {}
+    parameters = inspect.signature(spso).parameters
+    defaults = {name: parameters[name].default for name in COEFFICIENTS}
+    coefficients = {name: settings.get(name, default) for name, default in defaults.items()}
+    if coefficients["azimuth_range"] is None:
+        coefficients["azimuth_range"] = coefficients["angle_range"]
+    params = swarm_params(**coefficients)  # checks each coefficient, eagerly
+    traced = dict(zip(COEFFICIENTS, (getattr(params, name) for name in COEFFICIENTS)))
+    traced["spherical"] = jnp.asarray(ENCODING_OF[optimizer])
+    # the static rest, a setting at SPSO's default dropped: the same program whether it is given or not
+    static = {name: value for name, value in settings.items()
+              if name not in COEFFICIENTS + ("polish_steps", "polish_learning_rate", "inertia_schedule")
+              and not (name in parameters and isinstance(value, (int, float, str)) and value == parameters[name].default)}
+    return SHARED, static, traced
+
+
+def program_optimizer(name: str, coefficients: dict) -> tuple[str | Callable, dict]:
+    """The optimiser a program calls and its traced settings: the inverse of :func:`shared_program`.
+
+    Returns:
+      ``(optimizer, settings)``: a name of :data:`~spso_jax.OPTIMIZERS` and no settings, or for
+      :data:`SHARED` the :func:`spso_or_pso` optimiser and its coefficients.
+    """
+    if name != SHARED:
+        return name, {}
+    coefficients = dict(coefficients)
+    return spso_or_pso(coefficients.pop("spherical")), coefficients
+
