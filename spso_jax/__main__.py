@@ -2,4 +2,5 @@
 
 from .app.cli import main
 
-main()
+if __name__ == "__main__":  # a spawned figure worker imports this module too
+    main()

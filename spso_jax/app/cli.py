@@ -20,6 +20,7 @@ from ..optimizers import get_optimizer
 from ..swarm_plan import default_update_groups
 from .config import check_config
 from .experiment import ExperimentTest, run_experiment
+from .figure_worker import FigureWorker
 from ..validation import check_choice
 
 
@@ -129,17 +130,24 @@ def summary(document: dict, files: list[Path]) -> str:
 
 def run(config: DictConfig, output_dir: Path) -> str:
     """Runs the configured experiment, writes its outputs into ``output_dir``; returns the summary."""
+    started = time.perf_counter()
+    # Hydra's logging shows INFO lines; JAX's backend probe ("Unable to initialize backend 'tpu'")
+    # is not news to a user
+    logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)
+    check_config(config)
+    # a second process for the figures, its imports overlapping the experiment's tracing and flights
+    with FigureWorker() if config.plots else contextlib.nullcontext() as worker:
+        return _run(config, output_dir, started, worker)
+
+
+def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWorker | None) -> str:
+    """:func:`run` after the checks, with the figures' worker (None without figures)."""
     import jax
 
     from .results_file import SCHEMA, environment, write_results
     from .tables import render_tables
     from ..terrain import default_cache_dir, heights_sha256
 
-    started = time.perf_counter()
-    # Hydra's logging shows INFO lines; JAX's backend probe ("Unable to initialize backend 'tpu'")
-    # is not news to a user
-    logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)
-    check_config(config)
     program_cache = None
     if config.compilation_cache:
         jax.config.update("jax_compilation_cache_dir", str(default_cache_dir() / "jax"))
@@ -181,7 +189,7 @@ def run(config: DictConfig, output_dir: Path) -> str:
 
         logging.getLogger("matplotlib").setLevel(logging.WARNING)  # Hydra's logging would show its INFO lines
         say and say("drawing figures ...")
-        files += experiment_figures(records, examples, scenario, output_dir)
+        files += experiment_figures(records, examples, scenario, output_dir, worker=worker)
     return summary(document, files)
 
 

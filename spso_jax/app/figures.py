@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 from collections import defaultdict
 from pathlib import Path
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -50,7 +52,22 @@ def mean_cost_figures(records: list[dict], directory: Path, *, on_paper_map: boo
     return written
 
 
-def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, directory: Path) -> list[Path]:
+class FigureJob(NamedTuple):
+    """Figures drawn by one call, ``draw(*arguments, directory)`` (picklable: another process may draw them).
+
+    Attributes:
+      draw: a module-level function of this module; returns the files it wrote.
+      arguments: its arguments before the folder (NumPy data).
+      cost: its drawing time relative to the others (about seconds on the 2-core machine).
+    """
+
+    draw: Callable[..., list[Path]]
+    arguments: tuple
+    cost: float
+
+
+def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, directory: Path, *,
+                       worker=None) -> list[Path]:
     """Every figure of an experiment, written as PNG (and one GIF) into ``directory``.
 
     Per test: mean costs (:func:`mean_cost_figures`) and the convergence of its first run by
@@ -64,35 +81,64 @@ def experiment_figures(records: list[dict], examples: dict, scenario: Scenario, 
         returns them.
       scenario: the experiment's scenario (its weights are replaced by each example's).
       directory: the output folder.
+      worker: None, or a :class:`~spso_jax.app.figure_worker.FigureWorker` that draws about half
+        of the figures in its own process while this one draws the rest.
 
     Returns:
-      The files written.
+      The files written, in the order above.
     """
+    jobs = figure_jobs(records, examples, scenario)
+    if worker is None:
+        return [path for job in jobs for path in job.draw(*job.arguments, directory)]
+    return worker.draw(jobs, directory)
+
+
+def figure_jobs(records: list[dict], examples: dict, scenario: Scenario) -> list[FigureJob]:
+    """The figures of :func:`experiment_figures` as jobs, in its order."""
+    import jax
+
     from .tables import CHRISTMAS_HEIGHTS_SHA256
     from ..terrain import heights_sha256
 
     on_paper_map = heights_sha256(scenario.terrain) == CHRISTMAS_HEIGHTS_SHA256
-    written = mean_cost_figures(records, directory, on_paper_map=on_paper_map)
+    scenario = jax.tree.map(np.asarray, scenario)  # plain data for another process
+    jobs = [FigureJob(functools.partial(mean_cost_figures, on_paper_map=on_paper_map), (records,), 0.8)]
     tests = list(dict.fromkeys(test for test, _ in examples))
     for test in tests:
         histories = {algorithm: outcome.histories if hasattr(outcome, "histories") else outcome.history
                      for (name, algorithm), (_, outcome) in examples.items() if name == test}
-        figure = cost_plots.plot_convergence(histories)
-        figure.suptitle(f"{test}: best cost per iteration, first run")
-        written.append(plotting.save_figure(figure, directory / f"convergence_{test}.png"))
+        jobs.append(FigureJob(_convergence, (histories, test), 0.3))
     if not tests:
-        return written
+        return jobs
     first = [(algorithm, weights, outcome) for (name, algorithm), (weights, outcome) in examples.items()
              if name == tests[0]]
     for index, (algorithm, weights, outcome) in enumerate(first):
         here = scenario._replace(weights=weights)
         if hasattr(outcome, "plans"):
-            figure = plotting.plot_checkpoints(outcome, here)
-            figure.suptitle(f"{tests[0]}: {algorithm}, first run")
-            written.append(plotting.save_figure(figure, directory / f"checkpoints_{tests[0]}_{algorithm}.png"))
+            jobs.append(FigureJob(_checkpoints, (outcome, here, tests[0], algorithm), 1.0))
         if index == 0:
-            figure = plotting.plot_flight_3d(outcome, here)
-            written.append(plotting.save_figure(figure, directory / f"flight_3d_{tests[0]}_{algorithm}.png"))
+            jobs.append(FigureJob(_flight_3d, (outcome, here, tests[0], algorithm), 0.4))
             if hasattr(outcome, "plans"):
-                written.append(plotting.animate_flight(outcome, here, directory / f"flight_{tests[0]}_{algorithm}.gif"))
-    return written
+                jobs.append(FigureJob(_animation, (outcome, here, tests[0], algorithm), 1.2))
+    return jobs
+
+
+def _convergence(histories: dict, test: str, directory: Path) -> list[Path]:
+    figure = cost_plots.plot_convergence(histories)
+    figure.suptitle(f"{test}: best cost per iteration, first run")
+    return [plotting.save_figure(figure, directory / f"convergence_{test}.png")]
+
+
+def _checkpoints(outcome, scenario: Scenario, test: str, algorithm: str, directory: Path) -> list[Path]:
+    figure = plotting.plot_checkpoints(outcome, scenario)
+    figure.suptitle(f"{test}: {algorithm}, first run")
+    return [plotting.save_figure(figure, directory / f"checkpoints_{test}_{algorithm}.png")]
+
+
+def _flight_3d(outcome, scenario: Scenario, test: str, algorithm: str, directory: Path) -> list[Path]:
+    figure = plotting.plot_flight_3d(outcome, scenario)
+    return [plotting.save_figure(figure, directory / f"flight_3d_{test}_{algorithm}.png")]
+
+
+def _animation(outcome, scenario: Scenario, test: str, algorithm: str, directory: Path) -> list[Path]:
+    return [plotting.animate_flight(outcome, scenario, directory / f"flight_{test}_{algorithm}.gif")]
