@@ -14,8 +14,8 @@ import jax
 import jax.numpy as jnp
 
 from .compact_cost import compact_cost_terms
-from .cost import path_cost
 from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
+from .layout import cartesian_costs
 from .paths import SearchBox, cartesian_search_box, encode_spherical, nodes_in_box, with_endpoints
 from .plan_result import PlanResult, known_path, prefer_known_path
 from .population import (Rows, by_kind, finite_or_inf, hashed_uniform, initial_population, stream_seed,
@@ -188,14 +188,9 @@ def ga(
                   initial_path=known_path(initial_path, n_nodes))
 
 
-def _evaluate(nodes: jax.Array, scenario: Scenario) -> jax.Array:
-    """(P,) costs of (P, N, 3) free nodes."""
-    return finite_or_inf(path_cost(with_endpoints(nodes, scenario), scenario))
-
-
-def _members(genomes: Rows) -> jax.Array:
-    """3 x (N, P) genomes by kind as (P, N, 3)."""
-    return jnp.stack(genomes, axis=-1).swapaxes(0, 1)
+def _evaluate(genomes: Rows, scenario: Scenario) -> jax.Array:
+    """(P,) costs of 3 x (N, P) genomes by kind, the Cartesian swarm's kernel."""
+    return finite_or_inf(cartesian_costs(genomes, scenario))
 
 
 def _draws(seed: jax.Array, generation: jax.Array, settings: GASettings, dtype) -> tuple:
@@ -265,14 +260,14 @@ def ga_init(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASe
     box = cartesian_search_box(scenario, settings.n_nodes)
     init_key, loop_key = jax.random.split(key)
     genomes, costs, init_draws = initial_population(init_key, box, settings.population,
-                                                    lambda nodes: _evaluate(nodes, scenario), settings.max_init_draws,
+                                                    lambda nodes: _evaluate(by_kind(nodes), scenario), settings.max_init_draws,
                                                     known)
     seed, dtype = stream_seed(loop_key), box.lower.dtype
     first = jnp.argmin(costs)
     best_genome, genomes = genomes[first], by_kind(genomes)
     # generation 0 starts from the initial population as if it had just survived
     children = _breed(_draws(seed, 0, settings, dtype), genomes, costs, box, params, settings)
-    return GAState(genomes, costs, children, _evaluate(_members(children), scenario), best_genome, costs[first],
+    return GAState(genomes, costs, children, _evaluate(children, scenario), best_genome, costs[first],
                    _draws(seed, 1, settings, dtype), box, seed, jnp.int32(1),
                    ((init_draws + 1) * settings.population).astype(jnp.int32))
 
@@ -290,7 +285,7 @@ def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASe
     """
     genomes, costs, best_genome, best_cost = _survive(state, settings.elites)
     children = _breed(state.draws, genomes, costs, state.box, params, settings)
-    return GAState(genomes, costs, children, _evaluate(_members(children), scenario), best_genome, best_cost,
+    return GAState(genomes, costs, children, _evaluate(children, scenario), best_genome, best_cost,
                    _draws(state.seed, state.generation + 1, settings, state.box.lower.dtype), state.box,
                    state.seed, state.generation + 1, state.evaluations + settings.population)
 

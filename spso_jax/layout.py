@@ -6,6 +6,9 @@ from typing import Callable
 
 import jax
 
+from .cost import cost_by_axis, cost_of_rows
+from .paths import path_arrays, path_rows
+
 
 def rows_unless_vmapped(rows_kernel: Callable, arrays_kernel: Callable) -> Callable:
     """``f(rows, scenario)``: ``rows_kernel`` when called as it is, ``arrays_kernel`` under any ``vmap``.
@@ -37,3 +40,17 @@ def rows_unless_vmapped(rows_kernel: Callable, arrays_kernel: Callable) -> Calla
         return costs, True
 
     return evaluate
+
+
+def _cartesian_rows(nodes, scenario) -> jax.Array:
+    """Costs of B paths' free nodes (3 x (N, B)), each node's row straight into the kernel."""
+    return cost_of_rows(*path_rows(nodes, scenario), scenario)
+
+
+def _cartesian_arrays(nodes, scenario) -> jax.Array:
+    """:func:`_cartesian_rows` through (N + 2, B) arrays."""
+    return cost_by_axis(*path_arrays(nodes, scenario), scenario)
+
+
+# (B,) costs of B paths' free nodes by kind (x, y, z: 3 x (N, B)): the Cartesian swarm's and the GA's kernel
+cartesian_costs = rows_unless_vmapped(_cartesian_rows, _cartesian_arrays)

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 from .carries import batched_like
 from .compact_cost import compact_cost_terms
 from .cost import cost_by_axis, cost_of_rows
-from .layout import rows_unless_vmapped
+from .layout import cartesian_costs, rows_unless_vmapped
 from .paths import (
     SearchBox,
     cartesian_search_box,
@@ -124,20 +124,7 @@ def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
     return cost_by_axis(*path_arrays(decode_by_axis(steps, scenario), scenario), scenario)
 
 
-def _cartesian_rows(nodes: Rows, scenario: Scenario) -> jax.Array:
-    """Costs of B particles' nodes (3 x (N, B)), each node's row straight into the kernel."""
-    return cost_of_rows(*path_rows(nodes, scenario), scenario)
-
-
-def _cartesian_arrays(nodes: Rows, scenario: Scenario) -> jax.Array:
-    """:func:`_cartesian_rows` through (N + 2, B) arrays."""
-    # restacked node by node: under vmap the nodes then lead the batch, and the cost kernel
-    # reads each node's row contiguously (the state's rows keep the batch in front)
-    return cost_by_axis(*path_arrays(nodes, scenario), scenario)
-
-
-_EVALUATE = {"spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays),
-             "cartesian": rows_unless_vmapped(_cartesian_rows, _cartesian_arrays)}
+_EVALUATE = {"spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays), "cartesian": cartesian_costs}
 
 
 def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
