@@ -127,6 +127,26 @@ def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
 _EVALUATE = {"spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays), "cartesian": cartesian_costs}
 
 
+def _switched_paths(paths: Callable, position: Rows, spherical: jax.Array, scenario: Scenario):
+    """``paths`` (:func:`path_rows` or :func:`path_arrays`) of B positions' nodes, the positions
+    decoded under a conditional where ``spherical``: each branch is one encoding's own program."""
+    return jax.lax.cond(spherical, lambda rows: paths(decode_by_axis(rows, scenario), scenario),
+                        lambda rows: paths(rows, scenario), position)
+
+
+def _switched_rows(position_and_encoding, scenario: Scenario) -> jax.Array:
+    """Costs of B positions (3 x (N, B)) and the () bool encoding (spherical?), by rows."""
+    return cost_of_rows(*_switched_paths(path_rows, *position_and_encoding, scenario), scenario)
+
+
+def _switched_arrays(position_and_encoding, scenario: Scenario) -> jax.Array:
+    """:func:`_switched_rows` through (N + 2, B) arrays."""
+    return cost_by_axis(*_switched_paths(path_arrays, *position_and_encoding, scenario), scenario)
+
+
+_SWITCHED_EVALUATE = rows_unless_vmapped(_switched_rows, _switched_arrays)
+
+
 def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
     """The search box and the cost of positions for the settings' encoding."""
     if settings.encoding == SWITCHED:
@@ -148,17 +168,15 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
 def _switched_problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
     """:func:`_problem` of the encoding ``params.spherical`` picks at run time.
 
-    The positions are decoded under a conditional (Cartesian nodes pass through) and costed by
-    one kernel; the boxes and the small per-plan conversions are both computed and selected.
+    The paths are assembled under a conditional (the spherical steps decoded, the Cartesian nodes
+    as they are) and costed by one kernel; the boxes and the small per-plan conversions are both
+    computed and selected.
     """
     spherical = jnp.asarray(params.spherical, bool)
     steps, nodes = (_problem(scenario, params, settings._replace(encoding=encoding)) for encoding in ENCODINGS)
-    kernel = _EVALUATE["cartesian"]
 
     def evaluate(position: Rows) -> jax.Array:
-        decoded = jax.lax.cond(spherical, lambda rows: tuple(map(jnp.stack, decode_by_axis(rows, scenario))),
-                               tuple, position)  # 3 x (N, B) nodes
-        return kernel(decoded, scenario)
+        return _SWITCHED_EVALUATE((position, spherical), scenario)
 
     def pick(from_steps, from_nodes):
         return jax.tree.map(lambda a, b: jnp.where(spherical, a, b), from_steps, from_nodes)
