@@ -59,7 +59,9 @@ def run_flights(
 
     Flight f uses optimiser key ``keys[f]``, motion key ``motion_keys[f]``, motion radius
     ``motion_radii[f]`` and weights ``weights[f]``. The computation is compiled once per
-    optimiser, settings and F; new keys, radii, weights or threat layouts reuse it. With several
+    optimiser, settings and F; new keys, radii, weights or threat layouts reuse it, and SPSO and
+    PSO with the same sizes share it (:mod:`~spso_jax.shared_swarm`: their encoding and numeric
+    coefficients are its arguments). With several
     local devices the flights are split across them (:func:`~spso_jax.sharding.spread_over_devices`) and each
     device flies its own share, with no communication (``jax.shard_map``).
 
@@ -265,7 +267,7 @@ def run_study(
     Run i uses the i-th optimiser key and the i-th motion key in every case and radius (common
     random numbers), and the same ``motion_key`` gives every optimiser the same motion keys (the
     paper's fixed-motion test). The flights go to :func:`run_flights` as one flat batch, compiled
-    once per optimiser, settings and batch size.
+    once per optimiser (SPSO and PSO share a program), settings and batch size.
 
     Args:
       key: PRNG key of the optimisers.
