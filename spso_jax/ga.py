@@ -260,8 +260,8 @@ def ga_init(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASe
     box = cartesian_search_box(scenario, settings.n_nodes)
     init_key, loop_key = jax.random.split(key)
     genomes, costs, init_draws = initial_population(init_key, box, settings.population,
-                                                    lambda nodes: _evaluate(by_kind(nodes), scenario), settings.max_init_draws,
-                                                    known)
+                                                    lambda nodes: _evaluate(by_kind(nodes), scenario),
+                                                    settings.max_init_draws, known)
     seed, dtype = stream_seed(loop_key), box.lower.dtype
     first = jnp.argmin(costs)
     best_genome, genomes = genomes[first], by_kind(genomes)

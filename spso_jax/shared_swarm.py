@@ -13,15 +13,15 @@ from .plan_result import PlanResult
 from .pso import pso
 from .scenario import Scenario
 from .spso import spso
+from .swarm import SwarmParams
 from .swarm_plan import plan_with_swarm, swarm_params
 
 # The program name that stands for SPSO's and PSO's batches, and each one's encoding (spherical?)
 SHARED = "spso_or_pso"
 ENCODING_OF = {"spso": True, "pso": False}
 _OPTIMIZERS = {"spso": spso, "pso": pso}
-# The numeric settings a shared program takes as arguments (SwarmParams' coefficients)
-COEFFICIENTS = ("inertia", "inertia_damping", "cognitive", "social", "velocity_fraction", "angle_range",
-                "azimuth_range", "step_floor")
+# The numeric settings a shared program takes as arguments: SwarmParams' coefficients
+COEFFICIENTS = tuple(name for name in SwarmParams._fields if name != "spherical")
 
 
 def spso_or_pso(spherical: jax.Array) -> Callable[..., PlanResult]:
@@ -46,11 +46,12 @@ def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
     """How a batch of ``optimizer`` with ``settings`` is compiled: its program's optimiser, static
     settings and traced coefficients.
 
-    SPSO and PSO (without a polish or an inertia schedule, and PSO without SPSO's own settings,
-    which then fail as they would) become :data:`SHARED`: their
-    coefficients (:data:`COEFFICIENTS`, defaults filled in, checked here) and encoding are ()
-    arrays of the default float dtype and bool, under ``"spherical"`` for the encoding. Other
-    optimisers keep every setting static and have no coefficients.
+    SPSO and PSO become :data:`SHARED`: their coefficients (:data:`COEFFICIENTS`, defaults
+    filled in, checked here) and encoding are () arrays of the default float dtype and bool,
+    under ``"spherical"`` for the encoding, and the static settings drop those at SPSO's
+    defaults. Other optimisers keep every setting static and have no coefficients, and so do
+    SPSO with a polish or an inertia schedule and PSO given SPSO's own settings (which then fail
+    as they would).
 
     Args:
       optimizer: a name of :data:`~spso_jax.OPTIMIZERS`.
@@ -64,21 +65,20 @@ def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
     """
     if optimizer not in ENCODING_OF or settings.get("polish_steps") or settings.get("inertia_schedule") is not None:
         return optimizer, settings, {}
-    foreign = set(inspect.signature(spso).parameters) - set(inspect.signature(_OPTIMIZERS[optimizer]).parameters)
-    if foreign & set(settings):
-        return optimizer, settings, {}
     parameters = inspect.signature(spso).parameters
-    defaults = {name: parameters[name].default for name in COEFFICIENTS}
-    coefficients = {name: settings.get(name, default) for name, default in defaults.items()}
+    if (set(parameters) - set(inspect.signature(_OPTIMIZERS[optimizer]).parameters)) & set(settings):
+        return optimizer, settings, {}
+    coefficients = {name: settings.get(name, parameters[name].default) for name in COEFFICIENTS}
     if coefficients["azimuth_range"] is None:
         coefficients["azimuth_range"] = coefficients["angle_range"]
     params = swarm_params(**coefficients)  # checks each coefficient, eagerly
-    traced = dict(zip(COEFFICIENTS, (getattr(params, name) for name in COEFFICIENTS)))
+    traced = {name: getattr(params, name) for name in COEFFICIENTS}
     traced["spherical"] = jnp.asarray(ENCODING_OF[optimizer])
     # the static rest, a setting at SPSO's default dropped: the same program whether it is given or not
-    static = {name: value for name, value in settings.items()
-              if name not in COEFFICIENTS + ("polish_steps", "polish_learning_rate", "inertia_schedule")
-              and not (name in parameters and isinstance(value, (int, float, str)) and value == parameters[name].default)}
+    at_default = {name for name, value in settings.items() if name in parameters
+                  and isinstance(value, (int, float, str)) and value == parameters[name].default}
+    dropped = set(COEFFICIENTS) | {"polish_steps", "polish_learning_rate", "inertia_schedule"} | at_default
+    static = {name: value for name, value in settings.items() if name not in dropped}
     return SHARED, static, traced
 
 

@@ -113,6 +113,7 @@ class LoweredBatch(NamedTuple):
 
 
 def _lowered_batch(function, static: dict, arguments: tuple, count: int, program_cache) -> LoweredBatch:
+    """``function`` lowered on ``arguments`` (through ``program_cache``), with its program's identity."""
     leaves, structure = jax.tree_util.tree_flatten(arguments)
     program = (function.__name__, tuple(sorted(static.items())), structure,
                tuple((jax.typeof(leaf), getattr(leaf, "sharding", None)) for leaf in leaves))

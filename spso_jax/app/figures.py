@@ -56,7 +56,7 @@ class FigureJob(NamedTuple):
     """Figures drawn by one call, ``draw(*arguments, directory)`` (picklable: another process may draw them).
 
     Attributes:
-      draw: a module-level function of this module; returns the files it wrote.
+      draw: a function of this module (or a partial of one); returns the files it wrote.
       arguments: its arguments before the folder (NumPy data).
       cost: its drawing time relative to the others (about seconds on the 2-core machine).
     """
