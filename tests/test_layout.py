@@ -1,4 +1,4 @@
-"""The swarm's kernel in its two layouts: the same costs, rows unbatched and arrays under vmap."""
+"""The Cartesian and spherical kernels in their two layouts: the same costs, rows unbatched and arrays under vmap."""
 
 import jax
 import jax.numpy as jnp
@@ -25,7 +25,7 @@ def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_array
         rows_kernel, arrays_kernel = swarm._spherical_rows, swarm._spherical_arrays
     else:
         box, decode = cartesian_search_box(scenario, n_nodes), with_endpoints
-        rows_kernel, arrays_kernel = swarm._cartesian_rows, swarm._cartesian_arrays
+        rows_kernel, arrays_kernel = layout._cartesian_rows, layout._cartesian_arrays
     drawn, rows = _particles(box, jax.random.key(3), batch)
     expected = np.asarray(path_cost(decode(drawn, scenario), scenario))
     assert np.isfinite(expected).sum() >= 2  # the check covers feasible paths, not only +inf
