@@ -67,13 +67,19 @@ def program_key(name: str, static: dict, arguments: tuple) -> str | None:
     """
     if not _plain(tuple(static.values())):
         return None
-    leaves, structure = jax.tree_util.tree_flatten(arguments)
+    structure, leaves = argument_signature(arguments)
     parts = [name, _package_digest(), jax.__version__, np.__version__, repr(sorted(static.items())), str(structure),
              repr([getattr(jax.config, flag, None) for flag in _TRACING_FLAGS]),
              repr([(device.platform, device.id) for device in jax.devices()])]
-    for leaf in leaves:
-        parts.append(f"{jax.typeof(leaf)} {getattr(leaf, 'sharding', None)}")
+    parts += [f"{kind} {sharding}" for kind, sharding in leaves]
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+def argument_signature(arguments: tuple) -> tuple:
+    """What a traced program depends on in its arguments (hashable): their tree structure, and
+    each leaf's type (shape and dtype) and sharding, not its values."""
+    leaves, structure = jax.tree_util.tree_flatten(arguments)
+    return structure, tuple((jax.typeof(leaf), getattr(leaf, "sharding", None)) for leaf in leaves)
 
 
 def lower_cached(function: Callable, static: dict, arguments: tuple, directory: Path | None):

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 from .dynamic import DynamicResult, plan_dynamic
 from .optimizers import OPTIMIZERS, get_optimizer
 from .plan_result import PlanResult
-from .program_cache import lower_cached
+from .program_cache import argument_signature, lower_cached
 from .scenario import WEIGHT_CASES, Scenario
 from .scenario_checks import validate_scenario
 from .sharding import drop_padding, per_device, replicated, spread_over_devices
@@ -114,9 +114,7 @@ class LoweredBatch(NamedTuple):
 
 def _lowered_batch(function, static: dict, arguments: tuple, count: int, program_cache) -> LoweredBatch:
     """``function`` lowered on ``arguments`` (through ``program_cache``), with its program's identity."""
-    leaves, structure = jax.tree_util.tree_flatten(arguments)
-    program = (function.__name__, tuple(sorted(static.items())), structure,
-               tuple((jax.typeof(leaf), getattr(leaf, "sharding", None)) for leaf in leaves))
+    program = (function.__name__, tuple(sorted(static.items())), argument_signature(arguments))
     return LoweredBatch(lower_cached(function, static, arguments, program_cache), arguments, count, program)
 
 

@@ -220,9 +220,9 @@ def run_experiment(
     PSO's batches of the same sizes are one program (:mod:`~spso_jax.shared_swarm`), compiled
     once. Each program starts compiling in a thread as soon as it is traced, while the next one
     is traced; once all are traced, they run one after another, each as soon as it is compiled,
-    while the later ones compile (the last compile alone leaves a core idle). The timing's ``compile_s`` runs until the
-    last program is compiled, ``run_s`` sums the programs' runs: with an empty compilation
-    cache the two overlap.
+    while the later ones compile (the last compile alone leaves a core idle). The timing's
+    ``compile_s`` runs until the last program is compiled, ``run_s`` sums the programs' runs:
+    with an empty compilation cache the two overlap.
 
     Args:
       scenario: the problem; each case replaces its weights.
