@@ -14,8 +14,14 @@ from pathlib import Path
 
 import jax
 
-from spso_jax import decode_spherical, open_terrain, paper_scenario, path_cost, spherical_search_box, spso
-
+from spso_jax import (
+    decode_spherical,
+    open_terrain,
+    paper_scenario,
+    path_cost,
+    spherical_search_box,
+    spso,
+)
 
 
 def timed(function, *args, repeats: int):
@@ -34,8 +40,11 @@ def timed(function, *args, repeats: int):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default="christmas",
-                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
+    parser.add_argument(
+        "--terrain",
+        default="christmas",
+        help="christmas (the packaged paper map), synthetic or a GeoTIFF path",
+    )
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json", default=None, help="write the results here as JSON")
     args = parser.parse_args()
@@ -45,34 +54,68 @@ def main() -> None:
     box = spherical_search_box(scenario, n_nodes)
     rows = []
     for batch in (500, 5_000, 50_000, 500_000):
-        omega = jax.random.uniform(jax.random.key(0), (batch, n_nodes, 3), minval=box.lower, maxval=box.upper)
+        omega = jax.random.uniform(
+            jax.random.key(0), (batch, n_nodes, 3), minval=box.lower, maxval=box.upper
+        )
         points = decode_spherical(omega, scenario)
         compile_s, call_s = timed(lambda p: path_cost(p, scenario), points, repeats=args.repeats)
-        rows.append(dict(what=f"path_cost, batch {batch}", compile_s=compile_s, median_s=call_s,
-                         evaluations_per_s=batch / call_s))
-        compile_s, call_s = timed(lambda o: path_cost(decode_spherical(o, scenario), scenario), omega, repeats=args.repeats)
-        rows.append(dict(what=f"decode + path_cost, batch {batch}", compile_s=compile_s, median_s=call_s,
-                         evaluations_per_s=batch / call_s))
+        rows.append(
+            dict(
+                what=f"path_cost, batch {batch}",
+                compile_s=compile_s,
+                median_s=call_s,
+                evaluations_per_s=batch / call_s,
+            )
+        )
+        compile_s, call_s = timed(
+            lambda o: path_cost(decode_spherical(o, scenario), scenario),
+            omega,
+            repeats=args.repeats,
+        )
+        rows.append(
+            dict(
+                what=f"decode + path_cost, batch {batch}",
+                compile_s=compile_s,
+                median_s=call_s,
+                evaluations_per_s=batch / call_s,
+            )
+        )
     settings = dict(n_nodes=n_nodes, population=500, iterations=200)
     key = jax.random.key(0)
     one = jax.jit(lambda k: spso(k, scenario, **settings))
     compile_s, call_s = timed(one, key, repeats=max(3, args.repeats // 2))
     evaluations = int(one(key).evaluations)
-    rows.append(dict(what="one SPSO plan 500 x 200", compile_s=compile_s, median_s=call_s,
-                     evaluations_per_s=evaluations / call_s))
+    rows.append(
+        dict(
+            what="one SPSO plan 500 x 200",
+            compile_s=compile_s,
+            median_s=call_s,
+            evaluations_per_s=evaluations / call_s,
+        )
+    )
     keys = jax.random.split(key, 10)
     ten = jax.jit(jax.vmap(lambda k: spso(k, scenario, **settings)))
     compile_s, call_s = timed(ten, keys, repeats=max(3, args.repeats // 2))
     evaluations = int(ten(keys).evaluations.sum())
-    rows.append(dict(what="10 vmapped SPSO plans 500 x 200", compile_s=compile_s, median_s=call_s,
-                     evaluations_per_s=evaluations / call_s))
+    rows.append(
+        dict(
+            what="10 vmapped SPSO plans 500 x 200",
+            compile_s=compile_s,
+            median_s=call_s,
+            evaluations_per_s=evaluations / call_s,
+        )
+    )
     device = jax.devices()[0]
-    header = (f"jax {jax.__version__}, {device.platform} ({device.device_kind}), {platform.processor() or platform.machine()}, "
-              f"terrain {tuple(terrain.heights.shape)}, {time.strftime('%Y-%m-%d')}")
+    header = (
+        f"jax {jax.__version__}, {device.platform} ({device.device_kind}), {platform.processor() or platform.machine()}, "
+        f"terrain {tuple(terrain.heights.shape)}, {time.strftime('%Y-%m-%d')}"
+    )
     print(header)
     print("| what | compile s | median s | evaluations / s |\n|---|---|---|---|")
     for row in rows:
-        print(f"| {row['what']} | {row['compile_s']:.2f} | {row['median_s']:.4f} | {row['evaluations_per_s']:,.0f} |")
+        print(
+            f"| {row['what']} | {row['compile_s']:.2f} | {row['median_s']:.4f} | {row['evaluations_per_s']:,.0f} |"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps(dict(environment=header, rows=rows), indent=2))
 

@@ -36,12 +36,16 @@ def draw_all(package_app, flight, scenario, folder: Path) -> dict[str, float]:
     """Seconds each figure took to draw and write with one version's plotting modules."""
     plotting, cost_plots = package_app
     draws = {
-        "checkpoint panels": lambda: plotting.save_figure(plotting.plot_checkpoints(flight, scenario),
-                                                          folder / "checkpoints.png"),
+        "checkpoint panels": lambda: plotting.save_figure(
+            plotting.plot_checkpoints(flight, scenario), folder / "checkpoints.png"
+        ),
         "animation (GIF)": lambda: plotting.animate_flight(flight, scenario, folder / "flight.gif"),
-        "3-D view": lambda: plotting.save_figure(plotting.plot_flight_3d(flight, scenario), folder / "flight_3d.png"),
-        "convergence": lambda: plotting.save_figure(cost_plots.plot_convergence({"spso": flight.histories}),
-                                                    folder / "convergence.png"),
+        "3-D view": lambda: plotting.save_figure(
+            plotting.plot_flight_3d(flight, scenario), folder / "flight_3d.png"
+        ),
+        "convergence": lambda: plotting.save_figure(
+            cost_plots.plot_convergence({"spso": flight.histories}), folder / "convergence.png"
+        ),
     }
     seconds = {}
     for name in FIGURES:
@@ -53,20 +57,26 @@ def draw_all(package_app, flight, scenario, folder: Path) -> dict[str, float]:
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--against", help="a git revision to draw the same figures beside this checkout")
+    parser.add_argument(
+        "--against", help="a git revision to draw the same figures beside this checkout"
+    )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json")
     args = parser.parse_args(argv)
     scenario = paper_scenario(christmas_terrain())
-    flight = jax.tree.map(np.asarray, plan_dynamic(jax.random.key(0), scenario, population=30, iterations=5))
+    flight = jax.tree.map(
+        np.asarray, plan_dynamic(jax.random.key(0), scenario, population=30, iterations=5)
+    )
     from spso_jax.app import cost_plots, plotting
 
     with tempfile.TemporaryDirectory() as folder:
         versions = {"checkout": (plotting, cost_plots)}
         if args.against:
             revision = import_revision(args.against, Path(folder))
-            versions[args.against] = tuple(importlib.import_module(f"{revision.__name__}.app.{module}")
-                                           for module in ("plotting", "cost_plots"))
+            versions[args.against] = tuple(
+                importlib.import_module(f"{revision.__name__}.app.{module}")
+                for module in ("plotting", "cost_plots")
+            )
         samples = {version: {name: [] for name in FIGURES} for version in versions}
         for repeat in range(args.repeats + 1):
             for version, modules in versions.items():
@@ -76,8 +86,10 @@ def main(argv=None) -> dict:
                 if repeat:  # the first call warms the relief's cache and matplotlib's fonts
                     for name, value in seconds.items():
                         samples[version][name].append(value)
-    medians = {version: {name: statistics.median(values) for name, values in by_figure.items()}
-               for version, by_figure in samples.items()}
+    medians = {
+        version: {name: statistics.median(values) for name, values in by_figure.items()}
+        for version, by_figure in samples.items()
+    }
     names = list(versions)
     print(f"Figures of one flight on the paper's map, median of {args.repeats} (seconds)\n")
     print("| figure | " + " | ".join(names) + (" | ratio |" if len(names) > 1 else ""))

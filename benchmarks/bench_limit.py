@@ -22,7 +22,6 @@ import jax.numpy as jnp
 from spso_jax import decode_spherical, open_terrain, paper_scenario, path_cost, spherical_search_box
 
 
-
 def median_seconds(compiled, *args, repeats: int) -> float:
     jax.block_until_ready(compiled(*args))
     samples = []
@@ -60,13 +59,19 @@ def peak_bandwidth(repeats: int, megabytes: int = 256) -> float:
 def analysed(compiled) -> dict:
     analysis = compiled.cost_analysis()
     analysis = analysis[0] if isinstance(analysis, (list, tuple)) else analysis
-    return {name: float(analysis.get(name, 0.0)) for name in ("flops", "transcendentals", "bytes accessed")}
+    return {
+        name: float(analysis.get(name, 0.0))
+        for name in ("flops", "transcendentals", "bytes accessed")
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default="christmas",
-                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
+    parser.add_argument(
+        "--terrain",
+        default="christmas",
+        help="christmas (the packaged paper map), synthetic or a GeoTIFF path",
+    )
     parser.add_argument("--batch", type=int, default=50_000)
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json", default=None, help="write the results here as JSON")
@@ -74,7 +79,9 @@ def main() -> None:
     terrain = open_terrain(args.terrain)
     scenario = paper_scenario(terrain, "reference")
     box = spherical_search_box(scenario, 10)
-    omega = jax.random.uniform(jax.random.key(0), (args.batch, 10, 3), minval=box.lower, maxval=box.upper)
+    omega = jax.random.uniform(
+        jax.random.key(0), (args.batch, 10, 3), minval=box.lower, maxval=box.upper
+    )
     points = decode_spherical(omega, scenario)
     flops, bandwidth = peak_flops(args.repeats), peak_bandwidth(args.repeats)
     rows = []
@@ -88,24 +95,43 @@ def main() -> None:
         by_flops = flops / max(counts["flops"], 1.0)
         by_bytes = bandwidth / max(counts["bytes accessed"], 1.0)
         limit = min(by_flops, by_bytes)
-        rows.append(dict(what=what, per_evaluation=counts, measured_per_s=measured, limit_by_flops=by_flops,
-                         limit_by_bytes=by_bytes, limit_per_s=limit, fraction_of_limit=measured / limit))
+        rows.append(
+            dict(
+                what=what,
+                per_evaluation=counts,
+                measured_per_s=measured,
+                limit_by_flops=by_flops,
+                limit_by_bytes=by_bytes,
+                limit_per_s=limit,
+                fraction_of_limit=measured / limit,
+            )
+        )
     device = jax.devices()[0]
-    header = (f"jax {jax.__version__}, {device.platform} ({device.device_kind}), {platform.machine()}, "
-              f"batch {args.batch}, {time.strftime('%Y-%m-%d')}; peak {flops / 1e9:.1f} GFLOP/s (matmul), "
-              f"{bandwidth / 1e9:.1f} GB/s (copy)")
+    header = (
+        f"jax {jax.__version__}, {device.platform} ({device.device_kind}), {platform.machine()}, "
+        f"batch {args.batch}, {time.strftime('%Y-%m-%d')}; peak {flops / 1e9:.1f} GFLOP/s (matmul), "
+        f"{bandwidth / 1e9:.1f} GB/s (copy)"
+    )
     print(header)
-    print("| kernel | flops / eval | transcendentals / eval | bytes / eval | measured evals/s | limit evals/s "
-          "(flops, bytes) | fraction of limit |\n|---|---|---|---|---|---|---|")
+    print(
+        "| kernel | flops / eval | transcendentals / eval | bytes / eval | measured evals/s | limit evals/s "
+        "(flops, bytes) | fraction of limit |\n|---|---|---|---|---|---|---|"
+    )
     for row in rows:
         c = row["per_evaluation"]
-        print(f"| {row['what']} | {c['flops']:,.0f} | {c['transcendentals']:,.0f} | {c['bytes accessed']:,.0f} | "
-              f"{row['measured_per_s']:,.0f} | {row['limit_per_s']:,.0f} ({row['limit_by_flops']:,.0f}, "
-              f"{row['limit_by_bytes']:,.0f}) | {row['fraction_of_limit']:.0%} |")
+        print(
+            f"| {row['what']} | {c['flops']:,.0f} | {c['transcendentals']:,.0f} | {c['bytes accessed']:,.0f} | "
+            f"{row['measured_per_s']:,.0f} | {row['limit_per_s']:,.0f} ({row['limit_by_flops']:,.0f}, "
+            f"{row['limit_by_bytes']:,.0f}) | {row['fraction_of_limit']:.0%} |"
+        )
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(dict(environment=header, peak_flops=flops, peak_bandwidth=bandwidth,
-                                                   rows=rows), indent=2))
+        Path(args.json).write_text(
+            json.dumps(
+                dict(environment=header, peak_flops=flops, peak_bandwidth=bandwidth, rows=rows),
+                indent=2,
+            )
+        )
 
 
 if __name__ == "__main__":

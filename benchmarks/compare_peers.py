@@ -3,11 +3,11 @@
 Christmas map, paper scenario, base weights (1, 5, 10, 1), N = 8 free nodes, population 500,
 ``--iterations`` iterations (default 50) and ``--runs`` independent runs (default 30) per method:
 
-- spso_jax SPSO: the runs as one jitted, vmapped call (``spso_jax.study.compile_plans``), with
+- spso_jax SPSO: the runs as one jitted, vmapped call (``spso_jax.batching.study.compile_plans``), with
   the default group-wise global-best update (groups of about 50) and synchronous
   (``update_groups=1``, the update evosax's and PySwarms' PSOs use);
 - spso_jax SPSO-DPP: ``--runs`` dynamic flights (8 re-plans each, ``--dpp-iterations``
-  iterations a plan) with ``spso_jax.study.compile_flights``;
+  iterations a plan) with ``spso_jax.batching.study.compile_flights``;
 - NumPy SPSO: the same algorithm in vectorised NumPy (benchmarks/numpy_spso.py), the runs on one
   batch axis;
 - the loop-by-loop port of the reference cost (tests/reference_loop.py), one path at a time, on
@@ -45,8 +45,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from spso_jax import decode_spherical, open_terrain, paper_scenario, path_cost, spherical_search_box
-from spso_jax.study import compile_flights, compile_plans
-from spso_jax.swarm_plan import default_update_groups
+from spso_jax.batching.study import compile_flights, compile_plans
+from spso_jax.optimizers.swarm_plan import default_update_groups
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -55,7 +55,15 @@ import numpy_spso  # noqa: E402
 
 DEFAULT_JSON = HERE / "results" / "compare_peers.json"
 N_NODES = 8
-METHODS = ("ours_spso", "ours_spso_sync", "ours_dpp", "numpy_spso", "loop_reference", "evosax_pso", "pyswarms_gbest")
+METHODS = (
+    "ours_spso",
+    "ours_spso_sync",
+    "ours_dpp",
+    "numpy_spso",
+    "loop_reference",
+    "evosax_pso",
+    "pyswarms_gbest",
+)
 # The reference SPSO settings (spso_jax.spso defaults), used by every swarm here.
 INERTIA, DAMPING, COGNITIVE, SOCIAL, VELOCITY_FRACTION = 1.0, 0.98, 1.5, 1.5, 0.5
 
@@ -92,12 +100,26 @@ def cost_summary(costs) -> dict:
     )
 
 
-def row(method, label, *, evaluations, median_s, samples, compile_s=None, costs=None, notes="", **extra):
-    out = dict(method=method, label=label, status="ok", runs=extra.pop("runs", None), evaluations=int(evaluations),
-               compile_s=compile_s, median_s=median_s, samples_s=samples, evaluations_per_s=evaluations / median_s,
-               notes=notes)
-    out.update(cost_summary(costs) if costs is not None else dict(mean_best_cost=None, std_best_cost=None,
-                                                                  feasible=None))
+def row(
+    method, label, *, evaluations, median_s, samples, compile_s=None, costs=None, notes="", **extra
+):
+    out = dict(
+        method=method,
+        label=label,
+        status="ok",
+        runs=extra.pop("runs", None),
+        evaluations=int(evaluations),
+        compile_s=compile_s,
+        median_s=median_s,
+        samples_s=samples,
+        evaluations_per_s=evaluations / median_s,
+        notes=notes,
+    )
+    out.update(
+        cost_summary(costs)
+        if costs is not None
+        else dict(mean_best_cost=None, std_best_cost=None, feasible=None)
+    )
     out.update(extra)
     return out
 
@@ -111,17 +133,32 @@ def bench_ours_spso(ctx, update_groups=None):
     weights = jnp.tile(ctx.scenario.weights[None], (a.runs, 1))
     started = time.perf_counter()
     groups = default_update_groups(a.population) if update_groups is None else update_groups
-    compiled, arguments = compile_plans(keys, weights, ctx.scenario, optimizer="spso", n_nodes=N_NODES,
-                                        population=a.population, iterations=a.iterations, update_groups=groups)
+    compiled, arguments = compile_plans(
+        keys,
+        weights,
+        ctx.scenario,
+        optimizer="spso",
+        n_nodes=N_NODES,
+        population=a.population,
+        iterations=a.iterations,
+        update_groups=groups,
+    )
     compile_s = time.perf_counter() - started
-    median_s, samples, result = median_time(lambda: jax.block_until_ready(compiled(*arguments)), a.repeats)
+    median_s, samples, result = median_time(
+        lambda: jax.block_until_ready(compiled(*arguments)), a.repeats
+    )
     sync = update_groups == 1
-    return row("ours_spso_sync" if sync else "ours_spso",
-               f"spso_jax SPSO{' synchronous (update_groups=1)' if sync else ''}, {a.runs} runs vmapped in one jit",
-               runs=a.runs,
-               evaluations=np.asarray(result.evaluations).sum(), median_s=median_s, samples=samples,
-               compile_s=compile_s, costs=result.best_cost,
-               notes=f"study.compile_plans; float32; {groups} update groups of {a.population // groups}")
+    return row(
+        "ours_spso_sync" if sync else "ours_spso",
+        f"spso_jax SPSO{' synchronous (update_groups=1)' if sync else ''}, {a.runs} runs vmapped in one jit",
+        runs=a.runs,
+        evaluations=np.asarray(result.evaluations).sum(),
+        median_s=median_s,
+        samples=samples,
+        compile_s=compile_s,
+        costs=result.best_cost,
+        notes=f"study.compile_plans; float32; {groups} update groups of {a.population // groups}",
+    )
 
 
 def bench_ours_dpp(ctx):
@@ -131,18 +168,37 @@ def bench_ours_dpp(ctx):
     radii = jnp.full((a.runs,), 50.0)
     weights = jnp.tile(ctx.scenario.weights[None], (a.runs, 1))
     started = time.perf_counter()
-    compiled, arguments = compile_flights(keys, motion_keys, radii, weights, ctx.scenario, optimizer="spso",
-                                          n_waypoints=N_NODES + 2, population=a.population,
-                                          iterations=a.dpp_iterations)
+    compiled, arguments = compile_flights(
+        keys,
+        motion_keys,
+        radii,
+        weights,
+        ctx.scenario,
+        optimizer="spso",
+        n_waypoints=N_NODES + 2,
+        population=a.population,
+        iterations=a.dpp_iterations,
+    )
     compile_s = time.perf_counter() - started
-    median_s, samples, result = median_time(lambda: jax.block_until_ready(compiled(*arguments)), a.repeats)
+    median_s, samples, result = median_time(
+        lambda: jax.block_until_ready(compiled(*arguments)), a.repeats
+    )
     feasible = np.asarray(result.feasible)
-    return row("ours_dpp", f"spso_jax SPSO-DPP, {a.runs} flights (run_flights), {a.dpp_iterations} it/plan",
-               runs=a.runs, evaluations=np.asarray(result.evaluations).sum(), median_s=median_s, samples=samples,
-               compile_s=compile_s, costs=np.asarray(result.checkpoint_costs)[:, 0],
-               notes=(f"8 re-plans per flight at {a.population} x {a.dpp_iterations}, motion radius 50; best cost "
-                      f"column = cost 1 (checkpoint-1 plan, {a.dpp_iterations} iterations, not the static budget); "
-                      f"flights feasible {int(feasible.sum())}/{feasible.size}"))
+    return row(
+        "ours_dpp",
+        f"spso_jax SPSO-DPP, {a.runs} flights (run_flights), {a.dpp_iterations} it/plan",
+        runs=a.runs,
+        evaluations=np.asarray(result.evaluations).sum(),
+        median_s=median_s,
+        samples=samples,
+        compile_s=compile_s,
+        costs=np.asarray(result.checkpoint_costs)[:, 0],
+        notes=(
+            f"8 re-plans per flight at {a.population} x {a.dpp_iterations}, motion radius 50; best cost "
+            f"column = cost 1 (checkpoint-1 plan, {a.dpp_iterations} iterations, not the static budget); "
+            f"flights feasible {int(feasible.sum())}/{feasible.size}"
+        ),
+    )
 
 
 def bench_numpy_spso(ctx):
@@ -151,13 +207,27 @@ def bench_numpy_spso(ctx):
     groups = default_update_groups(a.population)
 
     def call():
-        return numpy_spso.spso_np(np.random.default_rng(a.seed), np_scenario, N_NODES, a.population,
-                                  a.iterations, runs=a.runs, update_groups=groups)
+        return numpy_spso.spso_np(
+            np.random.default_rng(a.seed),
+            np_scenario,
+            N_NODES,
+            a.population,
+            a.iterations,
+            runs=a.runs,
+            update_groups=groups,
+        )
 
     median_s, samples, result = median_time(call, a.repeats, warm_up=False)
-    return row("numpy_spso", f"NumPy SPSO, {a.runs} runs vectorised", runs=a.runs,
-               evaluations=result.evaluations.sum(), median_s=median_s, samples=samples, costs=result.best_cost,
-               notes=f"benchmarks/numpy_spso.py; {a.numpy_dtype}; same algorithm, {groups} update groups")
+    return row(
+        "numpy_spso",
+        f"NumPy SPSO, {a.runs} runs vectorised",
+        runs=a.runs,
+        evaluations=result.evaluations.sum(),
+        median_s=median_s,
+        samples=samples,
+        costs=result.best_cost,
+        notes=f"benchmarks/numpy_spso.py; {a.numpy_dtype}; same algorithm, {groups} update groups",
+    )
 
 
 def bench_loop_reference(ctx):
@@ -166,7 +236,9 @@ def bench_loop_reference(ctx):
     a = ctx.args
     s = numpy_spso.from_scenario(ctx.scenario)
     lower, upper = numpy_spso.spherical_box_np(s, N_NODES)
-    omega = lower + np.random.default_rng(a.seed).random((a.loop_evals, N_NODES, 3)) * (upper - lower)
+    omega = lower + np.random.default_rng(a.seed).random((a.loop_evals, N_NODES, 3)) * (
+        upper - lower
+    )
     heights = np.asarray(ctx.scenario.terrain.heights)
     weights = tuple(float(w) for w in s.weights)
 
@@ -174,8 +246,17 @@ def bench_loop_reference(ctx):
         costs = np.empty(a.loop_evals)
         for i in range(a.loop_evals):
             nodes = reference_loop.decode(s.start, omega[i], s.lower, s.upper)
-            terms = reference_loop.cost_terms(nodes, s.start, s.goal, s.threats, heights, s.lower[2], s.upper[2],
-                                              s.drone_size, s.danger_distance)
+            terms = reference_loop.cost_terms(
+                nodes,
+                s.start,
+                s.goal,
+                s.threats,
+                heights,
+                s.lower[2],
+                s.upper[2],
+                s.drone_size,
+                s.danger_distance,
+            )
             costs[i] = reference_loop.weighted_cost(terms, weights)
         return costs
 
@@ -184,11 +265,20 @@ def bench_loop_reference(ctx):
     vectorised = numpy_spso.path_cost_np(numpy_spso.decode_np(omega, s), s)
     finite = np.isfinite(costs)
     same_inf = bool((finite == np.isfinite(vectorised)).all())
-    rel = float(np.max(np.abs(costs[finite] - vectorised[finite]) / np.abs(costs[finite]), initial=0.0))
-    return row("loop_reference", f"reference cost, loop port, {a.loop_evals} paths one at a time",
-               evaluations=a.loop_evals, median_s=median_s, samples=samples,
-               notes=(f"tests/reference_loop.py decode + cost_terms (float64); cost evaluation only, no optimiser; "
-                      f"vs numpy_spso cost: infeasible agree {same_inf}, max rel diff {rel:.1e}"))
+    rel = float(
+        np.max(np.abs(costs[finite] - vectorised[finite]) / np.abs(costs[finite]), initial=0.0)
+    )
+    return row(
+        "loop_reference",
+        f"reference cost, loop port, {a.loop_evals} paths one at a time",
+        evaluations=a.loop_evals,
+        median_s=median_s,
+        samples=samples,
+        notes=(
+            f"tests/reference_loop.py decode + cost_terms (float64); cost evaluation only, no optimiser; "
+            f"vs numpy_spso cost: infeasible agree {same_inf}, max rel diff {rel:.1e}"
+        ),
+    )
 
 
 def bench_evosax(ctx):
@@ -202,7 +292,9 @@ def bench_evosax(ctx):
     lower, width = box.lower.reshape(-1), (box.upper - box.lower).reshape(-1)
     dims = lower.size
     strategy = PSO(population_size=a.population, solution=jnp.zeros(dims))
-    params = strategy.default_params.replace(inertia_coeff=INERTIA, cognitive_coeff=COGNITIVE, social_coeff=SOCIAL)
+    params = strategy.default_params.replace(
+        inertia_coeff=INERTIA, cognitive_coeff=COGNITIVE, social_coeff=SOCIAL
+    )
 
     def fitness(unit):  # (P, V) in [0, 1] -> (P,) our kernel's cost
         omega = (lower[None] + unit * width[None]).reshape(-1, N_NODES, 3)
@@ -231,13 +323,24 @@ def bench_evosax(ctx):
     started = time.perf_counter()
     compiled = batched.lower(keys).compile()
     compile_s = time.perf_counter() - started
-    median_s, samples, (best, _) = median_time(lambda: jax.block_until_ready(compiled(keys)), a.repeats)
-    return row("evosax_pso", f"evosax {version('evosax')} PSO (ask/tell) on our JAX kernel, {a.runs} runs vmapped",
-               runs=a.runs, evaluations=a.runs * a.population * (a.iterations + 1), median_s=median_s,
-               samples=samples, compile_s=compile_s, costs=best,
-               notes=("unit cube -> our box; w = 0.98^t via params, c1 = c2 = 1.5; evosax draws r1, r2 per particle "
-                      "(not per variable), has no velocity limit and no bounds: positions clamped before "
-                      "evaluation; synchronous global best"))
+    median_s, samples, (best, _) = median_time(
+        lambda: jax.block_until_ready(compiled(keys)), a.repeats
+    )
+    return row(
+        "evosax_pso",
+        f"evosax {version('evosax')} PSO (ask/tell) on our JAX kernel, {a.runs} runs vmapped",
+        runs=a.runs,
+        evaluations=a.runs * a.population * (a.iterations + 1),
+        median_s=median_s,
+        samples=samples,
+        compile_s=compile_s,
+        costs=best,
+        notes=(
+            "unit cube -> our box; w = 0.98^t via params, c1 = c2 = 1.5; evosax draws r1, r2 per particle "
+            "(not per variable), has no velocity limit and no bounds: positions clamped before "
+            "evaluation; synchronous global best"
+        ),
+    )
 
 
 class _QuietPyswarmsLogging:
@@ -295,11 +398,15 @@ def _bench_pyswarms(ctx, pyswarms, GlobalBestPSO):
                     break
             evaluations -= a.population  # the last draw is evaluated again by its first iteration
             optimizer = GlobalBestPSO(
-                n_particles=a.population, dimensions=dims,
+                n_particles=a.population,
+                dimensions=dims,
                 options={"c1": COGNITIVE, "c2": SOCIAL, "w": INERTIA},
-                bounds=(np.zeros(dims), np.ones(dims)), bh_strategy="nearest",
-                velocity_clamp=(-VELOCITY_FRACTION, VELOCITY_FRACTION), vh_strategy="unmodified",
-                oh_strategy={"w": "lin_variation"}, init_pos=init,
+                bounds=(np.zeros(dims), np.ones(dims)),
+                bh_strategy="nearest",
+                velocity_clamp=(-VELOCITY_FRACTION, VELOCITY_FRACTION),
+                vh_strategy="unmodified",
+                oh_strategy={"w": "lin_variation"},
+                init_pos=init,
             )
             with np.errstate(invalid="ignore"):  # inf - inf in its ftol test
                 best[run], _ = optimizer.optimize(objective, iters=a.iterations + 1, verbose=False)
@@ -307,20 +414,41 @@ def _bench_pyswarms(ctx, pyswarms, GlobalBestPSO):
         return best, evaluations
 
     median_s, samples, (best, evaluations) = median_time(call, a.repeats, warm_up=False)
-    return row("pyswarms_gbest", f"PySwarms {pyswarms.__version__} GlobalBestPSO on the NumPy cost, "
-               f"{a.runs} runs in turn", runs=a.runs, evaluations=evaluations,
-               median_s=median_s, samples=samples, costs=best,
-               notes=(f"unit cube -> our box; {a.numpy_dtype}; c1 = c2 = 1.5, w linear 1 -> 0.4 (lin_variation; no "
-                      "geometric damping in its API), velocity clamp 0.5, positions clamped (nearest), no "
-                      "velocity mirroring, initial velocities random, initial swarm redrawn while wholly "
-                      "infeasible; synchronous global best"))
+    return row(
+        "pyswarms_gbest",
+        f"PySwarms {pyswarms.__version__} GlobalBestPSO on the NumPy cost, {a.runs} runs in turn",
+        runs=a.runs,
+        evaluations=evaluations,
+        median_s=median_s,
+        samples=samples,
+        costs=best,
+        notes=(
+            f"unit cube -> our box; {a.numpy_dtype}; c1 = c2 = 1.5, w linear 1 -> 0.4 (lin_variation; no "
+            "geometric damping in its API), velocity clamp 0.5, positions clamped (nearest), no "
+            "velocity mirroring, initial velocities random, initial swarm redrawn while wholly "
+            "infeasible; synchronous global best"
+        ),
+    )
 
 
-BENCHES = dict(ours_spso=bench_ours_spso, ours_spso_sync=lambda ctx: bench_ours_spso(ctx, update_groups=1),
-               ours_dpp=bench_ours_dpp, numpy_spso=bench_numpy_spso,
-               loop_reference=bench_loop_reference, evosax_pso=bench_evosax, pyswarms_gbest=bench_pyswarms)
-LABELS = dict(evosax_pso="evosax PSO", pyswarms_gbest="pyswarms", ours_spso="spso_jax SPSO", ours_spso_sync="spso_jax SPSO synchronous",
-              ours_dpp="spso_jax SPSO-DPP", numpy_spso="NumPy SPSO", loop_reference="reference loop port")
+BENCHES = dict(
+    ours_spso=bench_ours_spso,
+    ours_spso_sync=lambda ctx: bench_ours_spso(ctx, update_groups=1),
+    ours_dpp=bench_ours_dpp,
+    numpy_spso=bench_numpy_spso,
+    loop_reference=bench_loop_reference,
+    evosax_pso=bench_evosax,
+    pyswarms_gbest=bench_pyswarms,
+)
+LABELS = dict(
+    evosax_pso="evosax PSO",
+    pyswarms_gbest="pyswarms",
+    ours_spso="spso_jax SPSO",
+    ours_spso_sync="spso_jax SPSO synchronous",
+    ours_dpp="spso_jax SPSO-DPP",
+    numpy_spso="NumPy SPSO",
+    loop_reference="reference loop port",
+)
 
 
 class Context:
@@ -334,35 +462,65 @@ def fmt(value, spec):
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--terrain", default="christmas",
-                        help="christmas (the packaged paper map), synthetic or a GeoTIFF path")
+    parser.add_argument(
+        "--terrain",
+        default="christmas",
+        help="christmas (the packaged paper map), synthetic or a GeoTIFF path",
+    )
     parser.add_argument("--case", default="base", help="weight case of paper_scenario")
     parser.add_argument("--population", type=int, default=500)
     parser.add_argument("--iterations", type=int, default=50)
     parser.add_argument("--runs", type=int, default=30)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--dpp-iterations", type=int, default=10, help="iterations of each SPSO-DPP re-plan")
-    parser.add_argument("--loop-evals", type=int, default=2000, help="paths costed by the loop port")
+    parser.add_argument(
+        "--dpp-iterations", type=int, default=10, help="iterations of each SPSO-DPP re-plan"
+    )
+    parser.add_argument(
+        "--loop-evals", type=int, default=2000, help="paths costed by the loop port"
+    )
     parser.add_argument("--numpy-dtype", default="float64", choices=("float64", "float32"))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--only", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run")
-    parser.add_argument("--json", default=str(DEFAULT_JSON), help="write the results here ('' for none)")
+    parser.add_argument(
+        "--only", nargs="+", choices=METHODS, default=list(METHODS), help="methods to run"
+    )
+    parser.add_argument(
+        "--json", default=str(DEFAULT_JSON), help="write the results here ('' for none)"
+    )
     args = parser.parse_args(argv)
     scenario = paper_scenario(open_terrain(args.terrain), args.case)
     ctx = Context(args, scenario)
 
     device = jax.devices()[0]
     environment = dict(
-        date=time.strftime("%Y-%m-%d %H:%M"), python=platform.python_version(), machine=platform.machine(),
-        processor=platform.processor(), cpu_count=os.cpu_count(), device=f"{device.platform} ({device.device_kind})",
-        versions={p: version(p) for p in ("jax", "jaxlib", "numpy", "optax", "evosax", "flax", "pyswarms")},
+        date=time.strftime("%Y-%m-%d %H:%M"),
+        python=platform.python_version(),
+        machine=platform.machine(),
+        processor=platform.processor(),
+        cpu_count=os.cpu_count(),
+        device=f"{device.platform} ({device.device_kind})",
+        versions={
+            p: version(p) for p in ("jax", "jaxlib", "numpy", "optax", "evosax", "flax", "pyswarms")
+        },
     )
-    settings = dict(terrain=args.terrain, case=args.case, weights=np.asarray(scenario.weights).tolist(),
-                    n_nodes=N_NODES, population=args.population, iterations=args.iterations, runs=args.runs,
-                    repeats=args.repeats, dpp_iterations=args.dpp_iterations, loop_evals=args.loop_evals,
-                    numpy_dtype=args.numpy_dtype, seed=args.seed)
-    print(f"# compare_peers: {args.runs} runs x population {args.population} x {args.iterations} iterations, "
-          f"N = {N_NODES}, case {args.case}; median of {args.repeats}", flush=True)
+    settings = dict(
+        terrain=args.terrain,
+        case=args.case,
+        weights=np.asarray(scenario.weights).tolist(),
+        n_nodes=N_NODES,
+        population=args.population,
+        iterations=args.iterations,
+        runs=args.runs,
+        repeats=args.repeats,
+        dpp_iterations=args.dpp_iterations,
+        loop_evals=args.loop_evals,
+        numpy_dtype=args.numpy_dtype,
+        seed=args.seed,
+    )
+    print(
+        f"# compare_peers: {args.runs} runs x population {args.population} x {args.iterations} iterations, "
+        f"N = {N_NODES}, case {args.case}; median of {args.repeats}",
+        flush=True,
+    )
     rows = []
     for name in args.only:
         print(f"... {name}", file=sys.stderr, flush=True)
@@ -372,30 +530,49 @@ def main(argv=None) -> dict:
             result = dict(method=name, label=LABELS[name], status=f"not installed: {error}")
         except Exception as error:
             traceback.print_exc()
-            result = dict(method=name, label=LABELS[name], status=f"failed: {type(error).__name__}: {error}")
+            result = dict(
+                method=name, label=LABELS[name], status=f"failed: {type(error).__name__}: {error}"
+            )
         rows.append(result)
-        print(f"    {result['status']}" + (f", {result['median_s']:.2f} s" if result["status"] == "ok" else ""),
-              file=sys.stderr, flush=True)
+        print(
+            f"    {result['status']}"
+            + (f", {result['median_s']:.2f} s" if result["status"] == "ok" else ""),
+            file=sys.stderr,
+            flush=True,
+        )
 
     by_method = {r["method"]: r for r in rows if r["status"] == "ok"}
     ratios = {}
     if "numpy_spso" in by_method:
         base = by_method["numpy_spso"]["evaluations_per_s"]
-        for name in ("ours_spso", "ours_spso_sync", "ours_dpp", "evosax_pso", "pyswarms_gbest", "loop_reference"):
+        for name in (
+            "ours_spso",
+            "ours_spso_sync",
+            "ours_dpp",
+            "evosax_pso",
+            "pyswarms_gbest",
+            "loop_reference",
+        ):
             if name in by_method:
                 ratios[f"{name}/numpy_spso"] = by_method[name]["evaluations_per_s"] / base
 
-    header = (f"jax {environment['versions']['jax']}, numpy {environment['versions']['numpy']}, "
-              f"{environment['device']}, {environment['cpu_count']} CPUs, {environment['date']}")
+    header = (
+        f"jax {environment['versions']['jax']}, numpy {environment['versions']['numpy']}, "
+        f"{environment['device']}, {environment['cpu_count']} CPUs, {environment['date']}"
+    )
     print(header + "\n")
-    print("| method | status | evaluations | compile s | median s | evaluations / s | mean best cost | feasible |")
+    print(
+        "| method | status | evaluations | compile s | median s | evaluations / s | mean best cost | feasible |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         if r["status"] != "ok":
             print(f"| {r['label']} | {r['status']} | | | | | | |")
             continue
-        print(f"| {r['label']} | ok | {r['evaluations']:,} | {fmt(r['compile_s'], '.2f')} | {r['median_s']:.3f} | "
-              f"{r['evaluations_per_s']:,.0f} | {fmt(r['mean_best_cost'], '.1f')} | {r['feasible'] or '—'} |")
+        print(
+            f"| {r['label']} | ok | {r['evaluations']:,} | {fmt(r['compile_s'], '.2f')} | {r['median_s']:.3f} | "
+            f"{r['evaluations_per_s']:,.0f} | {fmt(r['mean_best_cost'], '.1f')} | {r['feasible'] or '—'} |"
+        )
     print()
     for r in rows:
         if r["status"] == "ok" and r["notes"]:

@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from spso_jax import christmas_terrain, paper_scenario
-from spso_jax.study import compile_flights
+from spso_jax.batching.study import compile_flights
 
 
 def flights(scenario, seeds: int, groups: int, iterations: int) -> dict:
@@ -29,45 +29,67 @@ def flights(scenario, seeds: int, groups: int, iterations: int) -> dict:
     keys = jax.random.split(jax.random.key(0), seeds)
     motion_keys = jax.random.split(jax.random.key(1), seeds)
     started = time.perf_counter()
-    run, arguments = compile_flights(keys, motion_keys, jnp.full((seeds,), 50.0), jnp.tile(scenario.weights, (seeds, 1)),
-                                     scenario, optimizer="spso", population=500, iterations=iterations,
-                                     update_groups=groups)
+    run, arguments = compile_flights(
+        keys,
+        motion_keys,
+        jnp.full((seeds,), 50.0),
+        jnp.tile(scenario.weights, (seeds, 1)),
+        scenario,
+        optimizer="spso",
+        population=500,
+        iterations=iterations,
+        update_groups=groups,
+    )
     compile_s = time.perf_counter() - started
     started = time.perf_counter()
     result = jax.block_until_ready(run(*arguments))
     wall_s = time.perf_counter() - started
     cost = np.asarray(result.flown_cost)
     finite = np.isfinite(cost)
-    return dict(groups=groups, compile_s=compile_s, wall_s=wall_s,
-                evaluations_per_s=float(np.sum(result.evaluations)) / wall_s,
-                mean=float(cost[finite].mean()), sem=float(cost[finite].std(ddof=1) / np.sqrt(finite.sum())),
-                median=float(np.median(cost[finite])), costs=cost.tolist(),
-                feasible=float(np.mean(np.asarray(result.feasible))),
-                collisions=int(np.sum(result.collisions)))
+    return dict(
+        groups=groups,
+        compile_s=compile_s,
+        wall_s=wall_s,
+        evaluations_per_s=float(np.sum(result.evaluations)) / wall_s,
+        mean=float(cost[finite].mean()),
+        sem=float(cost[finite].std(ddof=1) / np.sqrt(finite.sum())),
+        median=float(np.median(cost[finite])),
+        costs=cost.tolist(),
+        feasible=float(np.mean(np.asarray(result.feasible))),
+        collisions=int(np.sum(result.collisions)),
+    )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=100)
-    parser.add_argument("--groups", type=int, nargs="+", default=[50, 10], help="update_groups (divisors of 500)")
+    parser.add_argument(
+        "--groups", type=int, nargs="+", default=[50, 10], help="update_groups (divisors of 500)"
+    )
     parser.add_argument("--iterations", type=int, default=200)
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     scenario = paper_scenario(christmas_terrain())
     rows = [flights(scenario, args.seeds, groups, args.iterations) for groups in args.groups]
-    print(f"{args.seeds} SPSO-DPP flights, 500 x {args.iterations} a plan, jax {jax.__version__}, "
-          f"{jax.local_device_count()} {jax.default_backend()} devices, {time.strftime('%Y-%m-%d %H:%M')}\n")
-    print("| update_groups | compile s | wall s | evaluations / s | flown cost mean +- s.e. | median | "
-          f"minus groups={rows[0]['groups']}, same seeds | feasible | collisions |")
+    print(
+        f"{args.seeds} SPSO-DPP flights, 500 x {args.iterations} a plan, jax {jax.__version__}, "
+        f"{jax.local_device_count()} {jax.default_backend()} devices, {time.strftime('%Y-%m-%d %H:%M')}\n"
+    )
+    print(
+        "| update_groups | compile s | wall s | evaluations / s | flown cost mean +- s.e. | median | "
+        f"minus groups={rows[0]['groups']}, same seeds | feasible | collisions |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     first = np.asarray(rows[0]["costs"])
     for r in rows:
         paired = np.asarray(r["costs"]) - first  # a flight infeasible in either grouping drops out
         paired = paired[np.isfinite(paired)]
-        print(f"| {r['groups']} | {r['compile_s']:.1f} | {r['wall_s']:.1f} | {r['evaluations_per_s']:,.0f} | "
-              f"{r['mean']:.1f} +- {r['sem']:.1f} | {r['median']:.1f} | "
-              f"{paired.mean():+.1f} +- {paired.std(ddof=1) / np.sqrt(len(paired)) if len(paired) > 1 else 0.0:.1f} | "
-              f"{r['feasible']:.2f} | {r['collisions']} |")
+        print(
+            f"| {r['groups']} | {r['compile_s']:.1f} | {r['wall_s']:.1f} | {r['evaluations_per_s']:,.0f} | "
+            f"{r['mean']:.1f} +- {r['sem']:.1f} | {r['median']:.1f} | "
+            f"{paired.mean():+.1f} +- {paired.std(ddof=1) / np.sqrt(len(paired)) if len(paired) > 1 else 0.0:.1f} | "
+            f"{r['feasible']:.2f} | {r['collisions']} |"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
 

@@ -137,8 +137,10 @@ def cost_terms_np(points: np.ndarray, scenario: NumpyScenario) -> np.ndarray:
         climb_before = np.degrees(np.arctan2(dz[:, :-1], np.sqrt(bx * bx + by * by)))
         climb_after = np.degrees(np.arctan2(dz[:, 1:], np.sqrt(ax * ax + ay * ay)))
         climb_change = np.abs(climb_after - climb_before)
-        j4 = (np.where(turning > TURNING_MAX_DEG, turning, 0.0)
-              + np.where(climb_change > CLIMB_MAX_DEG, climb_change, 0.0)).sum(axis=1)
+        j4 = (
+            np.where(turning > TURNING_MAX_DEG, turning, 0.0)
+            + np.where(climb_change > CLIMB_MAX_DEG, climb_change, 0.0)
+        ).sum(axis=1)
     else:
         j4 = np.zeros_like(j1)
     return np.stack([j1, j2, j3, j4], axis=-1).astype(dtype, copy=False)
@@ -238,9 +240,12 @@ def spso_np(
     if update_groups is None:
         update_groups = default_update_groups(population)
     if population % update_groups:
-        raise ValueError(f"update_groups must divide population ({population}), got {update_groups}")
+        raise ValueError(
+            f"update_groups must divide population ({population}), got {update_groups}"
+        )
     dtype = scenario.start.dtype
     if evaluate is None:
+
         def evaluate(omega):
             return path_cost_np(decode_np(omega, scenario), scenario)
 
@@ -254,7 +259,9 @@ def spso_np(
     velocity_limit = velocity_fraction * width
 
     def draw(count):
-        return (lower + rng.random((count, population, n_nodes, 3), dtype=dtype) * width).astype(dtype)
+        return (lower + rng.random((count, population, n_nodes, 3), dtype=dtype) * width).astype(
+            dtype
+        )
 
     position = draw(runs)
     costs = costs_of(position)
@@ -281,9 +288,11 @@ def spso_np(
         for g in range(update_groups):
             part = slice(g * size, (g + 1) * size)
             pos, pbest = position[:, part], personal_best[:, part]
-            vel = (w * velocity[:, part]
-                   + cognitive * r1[:, part] * (pbest - pos)
-                   + social * r2[:, part] * (global_best[:, None] - pos))
+            vel = (
+                w * velocity[:, part]
+                + cognitive * r1[:, part] * (pbest - pos)
+                + social * r2[:, part] * (global_best[:, None] - pos)
+            )
             vel = np.clip(vel, -velocity_limit, velocity_limit)
             pos = pos + vel
             outside = (pos < lower) | (pos > upper)
@@ -298,7 +307,9 @@ def spso_np(
             best = np.argmin(personal_best_cost, axis=1)
             candidate = personal_best_cost[run_index, best]
             better = candidate < global_best_cost
-            global_best = np.where(better[:, None, None], personal_best[run_index, best], global_best)
+            global_best = np.where(
+                better[:, None, None], personal_best[run_index, best], global_best
+            )
             global_best_cost = np.where(better, candidate, global_best_cost)
         history[:, t] = global_best_cost
     return SwarmRuns(

@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 
 from spso_jax import christmas_terrain, paper_scenario
-from spso_jax.study import compile_flights
+from spso_jax.batching.study import compile_flights
 
 # Perfetto events that are the runtime's own bookkeeping or the host thread waiting, not a loop's work
 NOT_LOOPS = ("$", "Threadpool", "ThunkExecutor::Execute (wait")
@@ -55,7 +55,9 @@ def self_times(trace: Path) -> tuple[collections.Counter, collections.Counter]:
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--optimizer", default="spso", choices=("spso", "pso", "ga"))
-    parser.add_argument("--runs", type=int, default=25, help="flights in the call (25: one device's share of 50)")
+    parser.add_argument(
+        "--runs", type=int, default=25, help="flights in the call (25: one device's share of 50)"
+    )
     parser.add_argument("--iterations", type=int, default=20)
     parser.add_argument("--population", type=int, default=500)
     parser.add_argument("--top", type=int, default=25)
@@ -64,10 +66,22 @@ def main(argv=None) -> dict:
     scenario = paper_scenario(christmas_terrain(), "base")
     keys = jax.random.split(jax.random.key(0), args.runs)
     motion = jax.random.split(jax.random.key(1), args.runs)
-    radii, weights = jnp.full((args.runs,), 50.0), jnp.tile(jnp.asarray(scenario.weights), (args.runs, 1))
+    radii, weights = (
+        jnp.full((args.runs,), 50.0),
+        jnp.tile(jnp.asarray(scenario.weights), (args.runs, 1)),
+    )
     settings = dict(step_floor=0.5) if args.optimizer == "spso" else {}
-    run, arguments = compile_flights(keys, motion, radii, weights, scenario, optimizer=args.optimizer,
-                                     population=args.population, iterations=args.iterations, **settings)
+    run, arguments = compile_flights(
+        keys,
+        motion,
+        radii,
+        weights,
+        scenario,
+        optimizer=args.optimizer,
+        population=args.population,
+        iterations=args.iterations,
+        **settings,
+    )
     jax.block_until_ready(run(*arguments))
     with tempfile.TemporaryDirectory() as folder:
         jax.profiler.start_trace(folder, create_perfetto_trace=True)
@@ -77,17 +91,35 @@ def main(argv=None) -> dict:
         jax.profiler.stop_trace()
         own, calls = self_times(next(Path(folder).rglob("perfetto_trace.json.gz")))
     busy = sum(own.values())
-    print(f"{args.runs} {args.optimizer} flights, {args.population} x {args.iterations} a plan, "
-          f"{jax.device_count()} {jax.devices()[0].platform} device(s), jax {jax.__version__}, "
-          f"{time.strftime('%Y-%m-%d %H:%M')}: {wall:.3f} s wall (profiled), {busy / 1e6:.3f} s in loops")
+    print(
+        f"{args.runs} {args.optimizer} flights, {args.population} x {args.iterations} a plan, "
+        f"{jax.device_count()} {jax.devices()[0].platform} device(s), jax {jax.__version__}, "
+        f"{time.strftime('%Y-%m-%d %H:%M')}: {wall:.3f} s wall (profiled), {busy / 1e6:.3f} s in loops"
+    )
     print("\n| loop | calls | ms | us a call | share |\n|---|---|---|---|---|")
     rows = []
     for name, microseconds in own.most_common(args.top):
-        rows.append(dict(loop=name, calls=calls[name], ms=microseconds / 1e3, us_per_call=microseconds / calls[name]))
-        print(f"| {name} | {calls[name]} | {microseconds / 1e3:.1f} | {microseconds / calls[name]:.1f} | "
-              f"{microseconds / busy:.1%} |")
-    results = dict(optimizer=args.optimizer, runs=args.runs, iterations=args.iterations,
-                   population=args.population, wall_s=wall, busy_s=busy / 1e6, loops=rows)
+        rows.append(
+            dict(
+                loop=name,
+                calls=calls[name],
+                ms=microseconds / 1e3,
+                us_per_call=microseconds / calls[name],
+            )
+        )
+        print(
+            f"| {name} | {calls[name]} | {microseconds / 1e3:.1f} | {microseconds / calls[name]:.1f} | "
+            f"{microseconds / busy:.1%} |"
+        )
+    results = dict(
+        optimizer=args.optimizer,
+        runs=args.runs,
+        iterations=args.iterations,
+        population=args.population,
+        wall_s=wall,
+        busy_s=busy / 1e6,
+        loops=rows,
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
     return results

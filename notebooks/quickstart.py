@@ -74,16 +74,29 @@ import jax.numpy as jnp
 import numpy as np
 from matplotlib.figure import Figure
 
-from spso_jax import (WEIGHT_CASES, christmas_terrain, load_geotiff, paper_scenario, plan_dynamic,
-                      run_study, spso, synthetic_terrain)
+from spso_jax import (
+    WEIGHT_CASES,
+    christmas_terrain,
+    paper_scenario,
+    plan_dynamic,
+    run_study,
+    spso,
+)
 from spso_jax.app.cost_plots import plot_convergence, plot_mean_costs
 from spso_jax.app.plotting import plot_checkpoints, plot_flight_3d
 
 terrain = christmas_terrain()  # or synthetic_terrain(), or load_geotiff("my_dem.tif")
 scenario = paper_scenario(terrain, "base")
 
-print("terrain:", terrain.heights.shape, "cells, heights", float(terrain.heights.min()), "to",
-      float(terrain.heights.max()), "m")
+print(
+    "terrain:",
+    terrain.heights.shape,
+    "cells, heights",
+    float(terrain.heights.min()),
+    "to",
+    float(terrain.heights.max()),
+    "m",
+)
 print("start:", scenario.start, " goal:", scenario.goal)
 print("threats (x, y, z, R):")
 print(scenario.threats)
@@ -102,14 +115,20 @@ print("weight cases:", WEIGHT_CASES)
 
 # %%
 start = time.perf_counter()
-plan = spso(jax.random.key(SEED), scenario, n_nodes=N_NODES, population=POPULATION,
-            iterations=ITERATIONS)
+plan = spso(
+    jax.random.key(SEED), scenario, n_nodes=N_NODES, population=POPULATION, iterations=ITERATIONS
+)
 plan.best_cost.block_until_ready()
 print(f"first call (compiles, then runs): {time.perf_counter() - start:.1f} s")
 
 start = time.perf_counter()
-spso(jax.random.key(SEED + 1), scenario, n_nodes=N_NODES, population=POPULATION,
-     iterations=ITERATIONS).best_cost.block_until_ready()
+spso(
+    jax.random.key(SEED + 1),
+    scenario,
+    n_nodes=N_NODES,
+    population=POPULATION,
+    iterations=ITERATIONS,
+).best_cost.block_until_ready()
 print(f"second call, new key (runs only): {time.perf_counter() - start:.2f} s")
 
 j1, j2, j3, j4 = np.asarray(plan.best_terms)
@@ -136,8 +155,14 @@ plot_flight_3d(plan, scenario)
 # threat layout, and whether the flight stayed clear of the threats.
 
 # %%
-flight = plan_dynamic(jax.random.key(SEED), scenario, motion_radius=50.0, n_waypoints=N_WAYPOINTS,
-                      population=POPULATION, iterations=ITERATIONS)
+flight = plan_dynamic(
+    jax.random.key(SEED),
+    scenario,
+    motion_radius=50.0,
+    n_waypoints=N_WAYPOINTS,
+    population=POPULATION,
+    iterations=ITERATIONS,
+)
 
 print("cost of each checkpoint's plan:", np.round(np.asarray(flight.checkpoint_costs), 1))
 print("feasible:", bool(flight.feasible))
@@ -175,8 +200,16 @@ plot_convergence({"SPSO-DPP": flight.histories})
 CASES = ("base", "safer")
 RADII = (50.0, 100.0)
 
-study = run_study(jax.random.key(SEED), scenario, cases=CASES, motion_radii=RADII, runs=RUNS,
-                  n_waypoints=N_WAYPOINTS, population=POPULATION, iterations=ITERATIONS)
+study = run_study(
+    jax.random.key(SEED),
+    scenario,
+    cases=CASES,
+    motion_radii=RADII,
+    runs=RUNS,
+    n_waypoints=N_WAYPOINTS,
+    population=POPULATION,
+    iterations=ITERATIONS,
+)
 print("checkpoint costs:", study.checkpoint_costs.shape, "(cases, radii, runs, checkpoints)")
 
 feasible = np.asarray(study.feasible)
@@ -185,8 +218,10 @@ clearance = np.asarray(study.min_clearance)
 print(f"{'case':<8} {'radius':>6} {'feasible':>9} {'mean length':>12} {'mean clearance':>15}")
 for c, case in enumerate(CASES):
     for r, radius in enumerate(RADII):
-        print(f"{case:<8} {radius:>6.0f} {feasible[c, r].mean():>9.0%} "
-              f"{length[c, r].mean():>12.1f} {clearance[c, r].mean():>15.1f}")
+        print(
+            f"{case:<8} {radius:>6.0f} {feasible[c, r].mean():>9.0%} "
+            f"{length[c, r].mean():>12.1f} {clearance[c, r].mean():>15.1f}"
+        )
 
 # %% [markdown]
 # `plot_mean_costs` draws the mean cost at each checkpoint with a band of one standard
@@ -212,6 +247,7 @@ plot_mean_costs(by_radius, CASES, title_prefix="case")
 # terrain is not baked into the program as a constant. Values are checked only when they are
 # concrete, so build the scenario (as above) before tracing.
 
+
 # %%
 def plan_with_threat_weight(scenario, b2, key):
     weighted = scenario._replace(weights=scenario.weights.at[1].set(b2))
@@ -228,8 +264,10 @@ best_costs, best_terms = sweep(scenario, b2_grid, keys)  # (N_WEIGHTS, RUNS), (N
 
 mean_costs, mean_terms = np.asarray(best_costs).mean(axis=1), np.asarray(best_terms).mean(axis=1)
 print(f"means over {RUNS} runs per weight")
-print(f"{'b2':>8} {'best F':>10} {'J1 length':>10} {'J2 threat':>10} {'J3 altitude':>12} "
-      f"{'J4 smooth':>10}")
+print(
+    f"{'b2':>8} {'best F':>10} {'J1 length':>10} {'J2 threat':>10} {'J3 altitude':>12} "
+    f"{'J4 smooth':>10}"
+)
 for b2, cost, (j1, j2, j3, j4) in zip(np.asarray(b2_grid), mean_costs, mean_terms):
     print(f"{b2:8.2f} {cost:10.2f} {j1:10.2f} {j2:10.4f} {j3:12.4f} {j4:10.4f}")
 
@@ -243,8 +281,13 @@ fig = Figure(figsize=(8.5, 3.4), layout="constrained")
 for ax, term, label in zip(fig.subplots(1, 2), (0, 1), ("J1 (path length)", "J2 (threat cost)")):
     ax.semilogx(b2_grid, mean_terms[:, term], "-", color="tab:blue", label="mean")
     for run in range(RUNS):
-        ax.semilogx(b2_grid, best_terms[:, run, term], ".", color="tab:gray",
-                    label="runs" if run == 0 else None)
+        ax.semilogx(
+            b2_grid,
+            best_terms[:, run, term],
+            ".",
+            color="tab:gray",
+            label="runs" if run == 0 else None,
+        )
     ax.set(xlabel="threat weight b2", ylabel=label, title=f"{label.split()[0]} of the best paths")
     ax.legend(fontsize="small")
 fig

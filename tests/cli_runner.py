@@ -25,7 +25,9 @@ def in_subprocess(*overrides, cwd, env=None, multirun=False, timeout=900):
     """``python -m spso_jax OVERRIDES`` in ``cwd``, on the CPU, with ``env`` added to the environment."""
     environment = {**os.environ, "JAX_PLATFORMS": "cpu", **(env or {})}
     command = [sys.executable, "-m", "spso_jax", *_arguments(overrides, cwd, multirun)]
-    return subprocess.run(command, capture_output=True, text=True, env=environment, cwd=cwd, timeout=timeout)
+    return subprocess.run(
+        command, capture_output=True, text=True, env=environment, cwd=cwd, timeout=timeout
+    )
 
 
 def in_process(monkeypatch, *overrides, cwd, env=None, multirun=False):

@@ -15,7 +15,6 @@ os.environ["XLA_FLAGS"] = " ".join(filter(None, [FAST_COMPILE, os.environ.get("X
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-
 from skip_policy import pytest_make_collect_report, pytest_runtest_makereport  # noqa: F401  (hooks)
 
 pytest_plugins = ["pytester"]  # tests/test_skip_policy.py runs the policy in an inner session
@@ -36,7 +35,9 @@ def small_scenario():
     draws are feasible and budgets are nominal."""
     from spso_jax import paper_scenario, synthetic_terrain
 
-    return paper_scenario(synthetic_terrain(), "base", threats=[(400, 500, 100, 80), (650, 750, 150, 80)])
+    return paper_scenario(
+        synthetic_terrain(), "base", threats=[(400, 500, 100, 80), (650, 750, 150, 80)]
+    )
 
 
 @pytest.fixture(scope="session")
@@ -79,8 +80,11 @@ def reference_rows():
 
 # Test files whose compiled programs are shared run in the same pytest-xdist worker
 # (`--dist loadgroup`): the flight program of tests/flights.py, and the SMALL optimiser programs.
-SHARED_PROGRAMS = {"test_study.py": "test_dynamic.py", "test_spso.py": "test_optimizers.py",
-                   "test_swarm_api.py": "test_optimizers.py"}
+SHARED_PROGRAMS = {
+    "test_study.py": "test_dynamic.py",
+    "test_spso.py": "test_optimizers.py",
+    "test_swarm_api.py": "test_optimizers.py",
+}
 
 
 def pytest_collection_modifyitems(config, items):

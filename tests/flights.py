@@ -8,7 +8,7 @@ import functools
 
 import jax
 
-from spso_jax.dynamic import plan_dynamic
+from spso_jax.flight.dynamic import plan_dynamic
 
 FLY = dict(population=30, iterations=8, n_waypoints=5)
 
@@ -16,5 +16,8 @@ FLY = dict(population=30, iterations=8, n_waypoints=5)
 @functools.cache
 def fly(**static):
     """``(key, motion_key, motion_radius, scenario) -> DynamicResult``, jitted once per ``static``."""
-    return jax.jit(lambda key, motion_key, radius, scenario: plan_dynamic(
-        key, scenario, motion_radius=radius, motion_key=motion_key, **FLY, **static))
+    return jax.jit(
+        lambda key, motion_key, radius, scenario: plan_dynamic(
+            key, scenario, motion_radius=radius, motion_key=motion_key, **FLY, **static
+        )
+    )

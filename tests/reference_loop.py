@@ -4,6 +4,7 @@ Independent of the project's vectorised implementation; used as a test oracle.
 Each function mirrors one MATLAB file statement by statement, with MATLAB's
 1-based indices shifted to 0-based, in float64 unless noted.
 """
+
 import math
 
 import numpy as np
@@ -33,9 +34,11 @@ def decode(start, omega, lower, upper):
     prev = [float(c) for c in start]
     for i in range(omega.shape[0]):
         r, psi, phi = (float(c) for c in omega[i])
-        step = (r * math.cos(psi) * math.sin(phi),
-                r * math.cos(psi) * math.cos(phi),
-                r * math.sin(psi))
+        step = (
+            r * math.cos(psi) * math.sin(phi),
+            r * math.cos(psi) * math.cos(phi),
+            r * math.sin(psi),
+        )
         for k in range(3):
             c = prev[k] + step[k]
             if c > upper[k]:
@@ -63,8 +66,7 @@ def _dist_p2s(x, a, b):
     return d_ax  # a and b identical
 
 
-def cost_terms(nodes, start, goal, threats, H, zmin, zmax, drone_size=1.0,
-               danger_dist=10.0):
+def cost_terms(nodes, start, goal, threats, H, zmin, zmax, drone_size=1.0, danger_dist=10.0):
     """Port of MyCost.m: returns (J1, J2, J3, J4) as Python floats.
 
     nodes: (N, 3) free nodes (z above ground), start/goal excluded.
@@ -75,8 +77,11 @@ def cost_terms(nodes, start, goal, threats, H, zmin, zmax, drone_size=1.0,
     """
     nodes = np.asarray(nodes, dtype=np.float64)
     n = nodes.shape[0]
-    pts = [[float(c) for c in start]] + [list(map(float, p)) for p in nodes] \
+    pts = (
+        [[float(c) for c in start]]
+        + [list(map(float, p)) for p in nodes]
         + [[float(c) for c in goal]]
+    )
     x_all = [p[0] for p in pts]
     y_all = [p[1] for p in pts]
     z_all = [p[2] for p in pts]
@@ -97,12 +102,11 @@ def cost_terms(nodes, start, goal, threats, H, zmin, zmax, drone_size=1.0,
     for t in np.asarray(threats, dtype=np.float64).reshape(-1, 4):
         tx, ty, tr = float(t[0]), float(t[1]), float(t[3])
         for j in range(N - 1):
-            dist = _dist_p2s((tx, ty), (x_all[j], y_all[j]),
-                             (x_all[j + 1], y_all[j + 1]))
+            dist = _dist_p2s((tx, ty), (x_all[j], y_all[j]), (x_all[j + 1], y_all[j + 1]))
             if dist > tr + drone_size + danger_dist:
-                threat_cost = 0.0          # no collision
+                threat_cost = 0.0  # no collision
             elif dist < tr + drone_size:
-                threat_cost = math.inf     # collision
+                threat_cost = math.inf  # collision
             else:
                 threat_cost = (tr + drone_size + danger_dist) - dist  # danger
             J2 += threat_cost
@@ -127,8 +131,7 @@ def cost_terms(nodes, start, goal, threats, H, zmin, zmax, drone_size=1.0,
                 break
         climb1 = _atan2d(z_abs[i + 1] - z_abs[i], math.sqrt(s1[0] ** 2 + s1[1] ** 2))
         climb2 = _atan2d(z_abs[i + 2] - z_abs[i + 1], math.sqrt(s2[0] ** 2 + s2[1] ** 2))
-        turning = _atan2d(abs(s1[0] * s2[1] - s1[1] * s2[0]),
-                          s1[0] * s2[0] + s1[1] * s2[1])
+        turning = _atan2d(abs(s1[0] * s2[1] - s1[1] * s2[0]), s1[0] * s2[0] + s1[1] * s2[1])
         if abs(turning) > turning_max:
             J4 += abs(turning)
         if abs(climb2 - climb1) > climb_max:

@@ -18,9 +18,15 @@ def _reason(longrepr) -> str:
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_makereport(item, call):
     report = yield
-    if report.skipped and not hasattr(report, "wasxfail") and item.get_closest_marker("optional") is None:
+    if (
+        report.skipped
+        and not hasattr(report, "wasxfail")
+        and item.get_closest_marker("optional") is None
+    ):
         report.outcome = "failed"
-        report.longrepr = f"skipped, which counts as a failure here: {_reason(report.longrepr)} ({ADVICE})"
+        report.longrepr = (
+            f"skipped, which counts as a failure here: {_reason(report.longrepr)} ({ADVICE})"
+        )
     return report
 
 
@@ -29,6 +35,8 @@ def pytest_make_collect_report(collector):
     report = yield
     if report.skipped:
         report.outcome = "failed"
-        report.longrepr = f"{collector.nodeid} skipped at collection, which counts as a failure here: " \
-                          f"{_reason(report.longrepr)} ({ADVICE})"
+        report.longrepr = (
+            f"{collector.nodeid} skipped at collection, which counts as a failure here: "
+            f"{_reason(report.longrepr)} ({ADVICE})"
+        )
     return report

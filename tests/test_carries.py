@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from spso_jax.carries import batched_like
+from spso_jax._xla import batched_like
 
 
 def test_values_are_unchanged_and_follow_the_references_batching():
@@ -28,7 +28,7 @@ def test_values_are_unchanged_and_follow_the_references_batching():
 
 def test_keys_pass_through_and_key_references_count():
     keys = jax.random.split(jax.random.key(0), 3)
-    key, = batched_like((jax.random.key(1),), keys[0])
+    (key,) = batched_like((jax.random.key(1),), keys[0])
     assert jax.random.key_data(key).tolist() == jax.random.key_data(jax.random.key(1)).tolist()
     counts = jax.vmap(lambda k: batched_like(jnp.float32(2.0), k))(keys)
     np.testing.assert_array_equal(counts, [2.0, 2.0, 2.0])

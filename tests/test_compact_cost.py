@@ -9,11 +9,10 @@ exactly where the kernel is, and within 1e-6 relative plus 1e-4 absolute (a thre
 import jax
 import jax.numpy as jnp
 import numpy as np
+from test_cost import _assert_terms_match, _full_path, _random_case, _scenario
 
 from spso_jax import cost_terms, make_scenario, path_cost
-from spso_jax.compact_cost import compact_cost_terms, compact_path_cost
-
-from test_cost import _assert_terms_match, _full_path, _random_case, _scenario
+from spso_jax.problem.compact_cost import compact_cost_terms, compact_path_cost
 
 
 def _assert_same(compact, kernel):
@@ -27,8 +26,11 @@ def test_reference_rows_term_by_term(christmas, reference_rows):
     """The reference program's own terms, with the kernel's tolerance (tests/test_cost.py)."""
     terms = jax.jit(compact_cost_terms)
     for row in reference_rows:
-        _assert_terms_match(terms(jnp.asarray(_full_path(row), jnp.float32), _scenario(christmas, row)), row["terms"],
-                            1e-4)
+        _assert_terms_match(
+            terms(jnp.asarray(_full_path(row), jnp.float32), _scenario(christmas, row)),
+            row["terms"],
+            1e-4,
+        )
 
 
 def test_random_paths_pinned_nodes_and_moving_threats_cost_as_the_kernel_does(christmas):
@@ -50,7 +52,9 @@ def test_random_paths_pinned_nodes_and_moving_threats_cost_as_the_kernel_does(ch
         _assert_same(batched(paths, scenario), kernel)
         checked += paths.shape[0]
         infinite += int(np.sum(~np.isfinite(np.asarray(kernel))))
-    assert checked == 160 and infinite > 0 and moving > 0  # infeasible paths and moving threats were among them
+    assert (
+        checked == 160 and infinite > 0 and moving > 0
+    )  # infeasible paths and moving threats were among them
 
 
 def test_two_point_paths_and_no_threats(christmas):

@@ -4,12 +4,20 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-
 import reference_loop
-from spso_jax import cost as cost_module
-from spso_jax import (cost_terms, decode_spherical, make_scenario, path_cost, paper_scenario, spherical_path_cost,
-                      spherical_search_box, weighted_cost)
-from spso_jax.paths import sin_cos
+
+from spso_jax import (
+    cost_terms,
+    decode_spherical,
+    make_scenario,
+    paper_scenario,
+    path_cost,
+    spherical_path_cost,
+    spherical_search_box,
+    weighted_cost,
+)
+from spso_jax.problem import cost as cost_module
+from spso_jax.problem.paths import sin_cos
 
 
 def _scenario(terrain, row):
@@ -27,21 +35,29 @@ def _assert_terms_match(ours, reference, rtol):
     np.testing.assert_allclose(ours[finite], reference[finite], rtol=rtol, atol=rtol)
 
 
-@pytest.mark.parametrize("x64, rtol", [(False, 1e-4), pytest.param(True, 1e-9, marks=pytest.mark.slow)])  # float64: 10 programs
+@pytest.mark.parametrize(
+    "x64, rtol", [(False, 1e-4), pytest.param(True, 1e-9, marks=pytest.mark.slow)]
+)  # float64: 10 programs
 def test_reference_rows_term_by_term(christmas, reference_rows, x64, rtol):
     with jax.enable_x64(x64):
         terrain = type(christmas)(jnp.asarray(christmas.heights))
         for index, row in enumerate(reference_rows):
             scenario = _scenario(terrain, row)
-            terms = cost_terms(jnp.asarray(_full_path(row)), scenario)  # jitted: one program a shape
+            terms = cost_terms(
+                jnp.asarray(_full_path(row)), scenario
+            )  # jitted: one program a shape
             assert terms.dtype == (jnp.float64 if x64 else jnp.float32)
             try:
                 _assert_terms_match(terms, row["terms"], rtol)
             except AssertionError as error:
-                raise AssertionError(f"row {index + 1} (n={row['n']}, kind={row['kind']})") from error
+                raise AssertionError(
+                    f"row {index + 1} (n={row['n']}, kind={row['kind']})"
+                ) from error
 
 
-@pytest.mark.parametrize("x64", [False, pytest.param(True, marks=pytest.mark.slow)])  # float64: 10 programs
+@pytest.mark.parametrize(
+    "x64", [False, pytest.param(True, marks=pytest.mark.slow)]
+)  # float64: 10 programs
 def test_reference_rows_decoding(christmas, reference_rows, x64):
     with jax.enable_x64(x64):
         terrain = type(christmas)(jnp.asarray(christmas.heights))
@@ -57,9 +73,15 @@ def test_reference_rows_decoded_then_costed(christmas, reference_rows):
     terms are path_cost's, bitwise: test_batched_over_leading_dimensions)."""
     for row in reference_rows:
         scenario = _scenario(christmas, row)
-        cost = weighted_cost(cost_terms(decode_spherical(jnp.asarray(row["omega"]), scenario), scenario),
-                             scenario.weights)
-        expected = reference_loop.weighted_cost(row["terms"]) if np.isfinite(row["terms"]).all() else np.inf
+        cost = weighted_cost(
+            cost_terms(decode_spherical(jnp.asarray(row["omega"]), scenario), scenario),
+            scenario.weights,
+        )
+        expected = (
+            reference_loop.weighted_cost(row["terms"])
+            if np.isfinite(row["terms"]).all()
+            else np.inf
+        )
         if np.isinf(expected):
             assert np.isinf(cost)
         else:
@@ -70,8 +92,12 @@ def test_loop_port_reproduces_reference_rows(christmas_heights, reference_rows):
     """The test oracle itself agrees with the reference program, so it can judge random paths."""
     for row in reference_rows:
         lower, upper = np.array([1, 1, 100.0]), np.array([1045, 879, 200.0])
-        np.testing.assert_allclose(reference_loop.decode(row["start"], row["omega"], lower, upper), row["nodes"], atol=1e-9)
-        terms = reference_loop.cost_terms(row["nodes"], row["start"], row["goal"], row["threats"], christmas_heights, 100.0, 200.0)
+        np.testing.assert_allclose(
+            reference_loop.decode(row["start"], row["omega"], lower, upper), row["nodes"], atol=1e-9
+        )
+        terms = reference_loop.cost_terms(
+            row["nodes"], row["start"], row["goal"], row["threats"], christmas_heights, 100.0, 200.0
+        )
         _assert_terms_match(terms, row["terms"], 1e-12)
 
 
@@ -81,13 +107,20 @@ def _random_case(rng, heights):
     n = int(rng.choice([1, 3, 8]))  # few shapes, so that few programs compile
     k = int(rng.choice([0, 3, 6]))
     threats = np.column_stack(
-        [rng.uniform(1, width, k), rng.uniform(1, height, k), rng.uniform(50, 200, k), rng.uniform(10, 120, k)]
+        [
+            rng.uniform(1, width, k),
+            rng.uniform(1, height, k),
+            rng.uniform(50, 200, k),
+            rng.uniform(10, 120, k),
+        ]
     )
     start = np.array([rng.uniform(1, width), rng.uniform(1, height), rng.uniform(100, 200)])
     goal = np.array([rng.uniform(1, width), rng.uniform(1, height), rng.uniform(100, 200)])
     paths = []
     for _ in range(20):
-        nodes = np.column_stack([rng.uniform(1, width, n), rng.uniform(1, height, n), rng.uniform(100, 200, n)])
+        nodes = np.column_stack(
+            [rng.uniform(1, width, n), rng.uniform(1, height, n), rng.uniform(100, 200, n)]
+        )
         style = rng.integers(0, 4)
         if style == 1:  # short steps around the start
             nodes = start + np.cumsum(rng.normal(0, 15, (n, 3)), axis=0)
@@ -117,7 +150,9 @@ def test_kernel_matches_loop_port_on_random_paths(christmas):
             scenario = make_scenario(terrain, start, goal, threats, validate=False)
             ours = np.asarray(kernel(jnp.asarray(paths), scenario))
             for path, terms in zip(paths, ours):
-                expected = reference_loop.cost_terms(path[1:-1], start, goal, threats, heights, 100.0, 200.0)
+                expected = reference_loop.cost_terms(
+                    path[1:-1], start, goal, threats, heights, 100.0, 200.0
+                )
                 _assert_terms_match(terms, expected, 1e-9)
                 checked += 1
     assert checked == 2000
@@ -133,7 +168,12 @@ def test_float32_agrees_with_float64_on_random_paths(christmas):
         scenario = make_scenario(christmas, start, goal, threats, validate=False)
         low = np.asarray(cost_terms(jnp.asarray(paths, jnp.float32), scenario), np.float64)
         with jax.enable_x64(True):
-            high = np.asarray(cost_terms(jnp.asarray(paths), make_scenario(christmas, start, goal, threats, validate=False)))
+            high = np.asarray(
+                cost_terms(
+                    jnp.asarray(paths),
+                    make_scenario(christmas, start, goal, threats, validate=False),
+                )
+            )
         # a float32 rounding can tip a distance across the collision edge or an angle across 45
         # degrees; such flips are rare, and the continuous terms agree closely
         assert (np.isinf(low) == np.isinf(high)).mean() > 0.99
@@ -150,10 +190,14 @@ def test_batched_over_leading_dimensions(christmas):
     assert points.shape == (2, 3, 5, 6, 3)
     terms = cost_terms(points, scenario)
     assert terms.shape == (2, 3, 5, 4)
-    assert np.isfinite(np.asarray(terms)).any() and np.isinf(np.asarray(terms)).any()  # both kinds of path
+    assert (
+        np.isfinite(np.asarray(terms)).any() and np.isinf(np.asarray(terms)).any()
+    )  # both kinds of path
     flat = jax.vmap(cost_terms, in_axes=(0, None))(points.reshape(-1, 6, 3), scenario)
     np.testing.assert_allclose(terms.reshape(-1, 4), flat, rtol=1e-6)  # layouts sum in other orders
-    np.testing.assert_array_equal(path_cost(points, scenario), weighted_cost(terms, scenario.weights))
+    np.testing.assert_array_equal(
+        path_cost(points, scenario), weighted_cost(terms, scenario.weights)
+    )
 
 
 def test_many_paths_take_the_rows_layout_with_the_same_costs(christmas):
@@ -162,7 +206,9 @@ def test_many_paths_take_the_rows_layout_with_the_same_costs(christmas):
     scenario = paper_scenario(christmas)
     count = cost_module.ROWS_FROM_PATHS
     box = spherical_search_box(scenario, 4)
-    omega = jax.random.uniform(jax.random.key(5), (2, count // 2, 4, 3), minval=box.lower, maxval=box.upper)
+    omega = jax.random.uniform(
+        jax.random.key(5), (2, count // 2, 4, 3), minval=box.lower, maxval=box.upper
+    )
     points = decode_spherical(omega, scenario)
     traced = []
     real_terms_of_rows = cost_module.terms_of_rows
@@ -175,7 +221,9 @@ def test_many_paths_take_the_rows_layout_with_the_same_costs(christmas):
         patch.setattr(cost_module, "terms_of_rows", recorded)
         many = jax.jit(lambda p: cost_terms(p, scenario))(points)  # count paths: rows
         assert traced == ["rows"]
-        halves = [jax.jit(lambda p: cost_terms(p, scenario))(half) for half in points]  # count / 2: arrays
+        halves = [
+            jax.jit(lambda p: cost_terms(p, scenario))(half) for half in points
+        ]  # count / 2: arrays
         assert traced == ["rows"]
     few = np.concatenate([np.asarray(h)[None] for h in halves])
     finite = np.isfinite(few)
@@ -191,8 +239,12 @@ def test_spherical_path_cost_is_the_decoded_paths_cost(christmas):
     scenario = paper_scenario(christmas)
     box = spherical_search_box(scenario, 6)
     span = box.upper - box.lower
-    omega = jax.random.uniform(jax.random.key(3), (4, 250, 6, 3), minval=box.lower - 0.5 * span,
-                               maxval=box.upper + 0.5 * span)
+    omega = jax.random.uniform(
+        jax.random.key(3),
+        (4, 250, 6, 3),
+        minval=box.lower - 0.5 * span,
+        maxval=box.upper + 0.5 * span,
+    )
     fused = np.asarray(spherical_path_cost(omega, scenario))
     pair = np.asarray(path_cost(decode_spherical(omega, scenario), scenario))
     assert fused.shape == (4, 250)
@@ -215,13 +267,17 @@ def test_weighted_cost_is_inf_not_nan_for_zero_weight():
 @pytest.mark.slow  # a program of its own
 def test_gradient_is_finite_on_feasible_paths(christmas):
     scenario = paper_scenario(christmas, threats=np.zeros((0, 4)))
-    omega = jnp.asarray(np.random.default_rng(3).uniform([20, -0.5, 0.3], [120, 0.5, 1.1], (8, 3)), jnp.float32)
+    omega = jnp.asarray(
+        np.random.default_rng(3).uniform([20, -0.5, 0.3], [120, 0.5, 1.1], (8, 3)), jnp.float32
+    )
     grad = jax.grad(lambda o: path_cost(decode_spherical(o, scenario), scenario))(omega)
     assert grad.shape == omega.shape and np.isfinite(np.asarray(grad)).all()
     assert np.abs(np.asarray(grad)).max() > 0
 
 
-@pytest.mark.parametrize("pinned", [1, pytest.param(4, marks=pytest.mark.slow), pytest.param(7, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "pinned", [1, pytest.param(4, marks=pytest.mark.slow), pytest.param(7, marks=pytest.mark.slow)]
+)
 def test_pinned_nodes_cost_as_the_shorter_path(christmas, pinned):
     """Pinned leading nodes (on the start) are skipped: the cost is the shorter path's."""
     rng = np.random.default_rng(pinned)
@@ -230,22 +286,32 @@ def test_pinned_nodes_cost_as_the_shorter_path(christmas, pinned):
         terrain = type(christmas)(jnp.asarray(heights))
         for _ in range(10):
             _, threats, start, goal, _ = _random_case(rng, heights)
-            nodes = np.column_stack([rng.uniform(1, 1045, 8), rng.uniform(1, 879, 8), rng.uniform(100, 200, 8)])
-            nodes[pinned] = start if rng.random() < 0.3 else nodes[pinned]  # a zero step after the pins
+            nodes = np.column_stack(
+                [rng.uniform(1, 1045, 8), rng.uniform(1, 879, 8), rng.uniform(100, 200, 8)]
+            )
+            nodes[pinned] = (
+                start if rng.random() < 0.3 else nodes[pinned]
+            )  # a zero step after the pins
             nodes[:pinned] = start
             scenario = make_scenario(terrain, start, goal, threats, validate=False)
             padded = np.concatenate([start[None], nodes, goal[None]])
             shorter = np.concatenate([start[None], nodes[pinned:], goal[None]])
-            ours = cost_terms(jnp.asarray(padded), scenario._replace(pinned_nodes=jnp.int32(pinned)))
+            ours = cost_terms(
+                jnp.asarray(padded), scenario._replace(pinned_nodes=jnp.int32(pinned))
+            )
             _assert_terms_match(ours, cost_terms(jnp.asarray(shorter), scenario), 1e-9)
-            expected = reference_loop.cost_terms(nodes[pinned:], start, goal, threats, heights, 100.0, 200.0)
+            expected = reference_loop.cost_terms(
+                nodes[pinned:], start, goal, threats, heights, 100.0, 200.0
+            )
             _assert_terms_match(ours, expected, 1e-9)
 
 
 def test_sin_cos_within_1e_7_of_float64():
     """The decoder's vectorised sin and cos: within 1e-7 of float64 on [-1000, 1000] radians, and
     exactly jnp's in float64."""
-    angles = np.concatenate([np.linspace(-1000, 1000, 400_001), np.linspace(-7, 7, 100_001)]).astype(np.float32)
+    angles = np.concatenate(
+        [np.linspace(-1000, 1000, 400_001), np.linspace(-7, 7, 100_001)]
+    ).astype(np.float32)
     sine, cosine = jax.jit(sin_cos)(angles)
     exact = angles.astype(np.float64)
     assert np.abs(np.asarray(sine, np.float64) - np.sin(exact)).max() <= 1e-7
@@ -253,4 +319,6 @@ def test_sin_cos_within_1e_7_of_float64():
     assert np.all(np.abs(np.asarray(sine)) <= 1) and np.all(np.abs(np.asarray(cosine)) <= 1)
     with jax.enable_x64(True):
         wide = jnp.asarray(exact)
-        assert all(np.array_equal(a, b) for a, b in zip(sin_cos(wide), (jnp.sin(wide), jnp.cos(wide))))
+        assert all(
+            np.array_equal(a, b) for a, b in zip(sin_cos(wide), (jnp.sin(wide), jnp.cos(wide)))
+        )

@@ -1,19 +1,27 @@
 """SPSO-DPP: the checkpoint protocol, the cost of each plan, batching, and every optimiser."""
 
+import math
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-
-import math
-
-from spso_jax import OPTIMIZERS, make_scenario, move_threats, paper_scenario, path_cost, synthetic_terrain
-from spso_jax.dynamic import HOLD, START_STREAM, _fallback_ladder, plan_dynamic
-from spso_jax.geometry import segment_clearance
-
 from flights import FLY, fly
 
-SHORT = dict(population=20, iterations=6, n_waypoints=5)  # 3 checkpoints: batching does not depend on the count
+from spso_jax import (
+    OPTIMIZERS,
+    make_scenario,
+    move_threats,
+    paper_scenario,
+    path_cost,
+    synthetic_terrain,
+)
+from spso_jax.flight.dynamic import HOLD, START_STREAM, _fallback_ladder, plan_dynamic
+from spso_jax.problem.geometry import segment_clearance
+
+SHORT = dict(
+    population=20, iterations=6, n_waypoints=5
+)  # 3 checkpoints: batching does not depend on the count
 CHECKPOINTS = FLY["n_waypoints"] - 2
 
 
@@ -36,7 +44,9 @@ def test_checkpoint_protocol(scenario, flight):
     np.testing.assert_array_equal(waypoints[-1], scenario.goal)
     for k in range(C):  # 0-based checkpoint: the UAV is at waypoints[k]
         np.testing.assert_array_equal(plans[k, : k + 1], waypoints[: k + 1])  # flown so far
-        np.testing.assert_array_equal(plans[k, k + 1], waypoints[k + 1])  # the plan's first node is flown
+        np.testing.assert_array_equal(
+            plans[k, k + 1], waypoints[k + 1]
+        )  # the plan's first node is flown
     assert flight.threat_layouts.shape == (C + 1, 6, 4)
     # each search spends P x (T + initial draws, 1 to 20) and one for a warm start's known path; a
     # fallback of step f ran min(f, 2) + 1 searches (a hold follows the three failed ones)
@@ -58,10 +68,16 @@ def test_each_checkpoint_cost_is_its_remaining_path_against_the_threats_then(sce
 
 
 def test_threats_move_within_the_radius_at_every_way_point_the_first_included(scenario, flight):
-    layouts = np.concatenate([np.asarray(scenario.threats)[None], np.asarray(flight.threat_layouts)])
-    step = np.hypot(*np.moveaxis(np.diff(layouts[..., :2], axis=0), -1, 0))  # (C + 1, K): before plan 1, then after each
+    layouts = np.concatenate(
+        [np.asarray(scenario.threats)[None], np.asarray(flight.threat_layouts)]
+    )
+    step = np.hypot(
+        *np.moveaxis(np.diff(layouts[..., :2], axis=0), -1, 0)
+    )  # (C + 1, K): before plan 1, then after each
     assert np.all(step <= 100.0 + 1e-3)
-    assert np.all(step.max(axis=1) > 0)  # every move moved some threat, the one before the first plan too
+    assert np.all(
+        step.max(axis=1) > 0
+    )  # every move moved some threat, the one before the first plan too
 
 
 def test_clearance_summary(scenario, flight):
@@ -79,9 +95,15 @@ def test_batched_flight_equals_the_single_one(scenario):
     keys = jax.random.split(jax.random.key(3), 2)
     radii = jnp.array([50.0, 200.0])
     motion = jax.random.key(11)
-    study = jax.jit(jax.vmap(jax.vmap(
-        lambda k, r: plan_dynamic(k, scenario, motion_radius=r, motion_key=motion, **SHORT), in_axes=(None, 0)
-    ), in_axes=(0, None)))
+    study = jax.jit(
+        jax.vmap(
+            jax.vmap(
+                lambda k, r: plan_dynamic(k, scenario, motion_radius=r, motion_key=motion, **SHORT),
+                in_axes=(None, 0),
+            ),
+            in_axes=(0, None),
+        )
+    )
     batched = study(keys, radii)
     assert batched.checkpoint_costs.shape == (2, 2, 3)
     single = plan_dynamic(keys[1], scenario, motion_radius=radii[0], motion_key=motion, **SHORT)
@@ -96,13 +118,18 @@ def test_batched_flight_equals_the_single_one(scenario):
 @pytest.mark.slow  # a flight program per optimiser; the fast tier flies SPSO (above) and the ladders below
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
 def test_every_optimiser_flies(scenario, name):
-    flight = jax.jit(lambda key, here: plan_dynamic(key, here, optimizer=name, population=10, iterations=3))(
-        jax.random.key(1), scenario)
+    flight = jax.jit(
+        lambda key, here: plan_dynamic(key, here, optimizer=name, population=10, iterations=3)
+    )(jax.random.key(1), scenario)
     assert not np.isnan(np.asarray(flight.checkpoint_costs)).any()
-    for k in range(flight.checkpoint_costs.shape[0]):  # each plan is wired into the flight: pinned, flown, costed
+    for k in range(
+        flight.checkpoint_costs.shape[0]
+    ):  # each plan is wired into the flight: pinned, flown, costed
         np.testing.assert_array_equal(flight.plans[k, : k + 2], flight.waypoints[: k + 2])
         here = scenario._replace(start=flight.waypoints[k], threats=flight.threat_layouts[k])
-        np.testing.assert_allclose(flight.checkpoint_costs[k], path_cost(flight.plans[k, k:], here), rtol=1e-5)
+        np.testing.assert_allclose(
+            flight.checkpoint_costs[k], path_cost(flight.plans[k, k:], here), rtol=1e-5
+        )
 
 
 def test_bad_settings(scenario):
@@ -122,11 +149,15 @@ def _far_threats(count):
 def test_the_first_plan_sees_the_threats_moved(scenario):
     motion = jax.random.key(7)
     moved = fly()(jax.random.key(1), motion, 100.0, scenario)
-    expected = move_threats(jax.random.fold_in(motion, START_STREAM), scenario, scenario.start, 100.0)
+    expected = move_threats(
+        jax.random.fold_in(motion, START_STREAM), scenario, scenario.start, 100.0
+    )
     np.testing.assert_allclose(moved.threat_layouts[0], expected, atol=1e-3)
     assert np.abs(np.asarray(moved.threat_layouts[0] - scenario.threats)).max() > 1.0
     here = scenario._replace(threats=moved.threat_layouts[0])
-    np.testing.assert_allclose(moved.checkpoint_costs[0], path_cost(moved.plans[0], here), rtol=1e-5)
+    np.testing.assert_allclose(
+        moved.checkpoint_costs[0], path_cost(moved.plans[0], here), rtol=1e-5
+    )
 
 
 @pytest.mark.slow  # a flight program of its own
@@ -155,30 +186,39 @@ def _enclosed():
 def test_a_blocked_window_falls_back_to_a_wider_one_and_the_flight_stays_clear():
     blocked = _blocked_window()
     flight = fly()(jax.random.key(2), jax.random.key(3), 0.0, blocked)
-    assert int(flight.fallbacks[0]) == 1  # the plain search in the +-45 degree window found no finite plan
+    assert (
+        int(flight.fallbacks[0]) == 1
+    )  # the plain search in the +-45 degree window found no finite plan
     assert np.isfinite(np.asarray(flight.checkpoint_costs)).all()
     assert int(flight.collisions) == 0 and bool(flight.feasible)
     step = np.asarray(flight.waypoints[1] - flight.waypoints[0])
     assert abs(math.degrees(math.atan2(step[0], step[1]))) > 45.0  # flew outside the narrow window
-    assert int(flight.evaluations) >= 4 * FLY["population"] * (FLY["iterations"] + 1)  # 3 plans + 1 fallback
+    assert int(flight.evaluations) >= 4 * FLY["population"] * (
+        FLY["iterations"] + 1
+    )  # 3 plans + 1 fallback
 
 
 def test_an_enclosed_uav_holds_position_and_reports_what_it_flew():
     enclosed = _enclosed()
     flight = fly()(jax.random.key(2), jax.random.key(3), 0.0, enclosed)
     np.testing.assert_array_equal(np.asarray(flight.fallbacks), [HOLD] * 3)
-    np.testing.assert_array_equal(np.asarray(flight.waypoints[:4]), np.broadcast_to(enclosed.start, (4, 3)))
+    np.testing.assert_array_equal(
+        np.asarray(flight.waypoints[:4]), np.broadcast_to(enclosed.start, (4, 3))
+    )
     assert np.isinf(np.asarray(flight.checkpoint_costs)).all()
     # holding is the last resort: the final segment to the goal, flown without a plan, crosses the ring
     assert int(flight.collisions) == 1 and not bool(flight.feasible)
-    assert int(flight.evaluations) >= 3 * 3 * FLY["population"] * FLY["iterations"]  # every search was made
+    assert (
+        int(flight.evaluations) >= 3 * 3 * FLY["population"] * FLY["iterations"]
+    )  # every search was made
 
 
 @pytest.mark.slow  # a ladder program each; the fast tier climbs SPSO's ladder in its flights
 @pytest.mark.parametrize("name", ["pso", "ga"])
 def test_the_cartesian_optimisers_search_again_then_hold(name):
-    ladder = jax.jit(_fallback_ladder(OPTIMIZERS[name], 3, dict(population=10, iterations=3)),
-                     static_argnums=2)
+    ladder = jax.jit(
+        _fallback_ladder(OPTIMIZERS[name], 3, dict(population=10, iterations=3)), static_argnums=2
+    )
     enclosed = _enclosed()
     result, fallback = ladder(jax.random.key(0), enclosed, None)
     assert int(fallback) == HOLD and np.isinf(float(result.best_cost))
@@ -194,9 +234,13 @@ def test_a_warm_started_replan_is_never_worse_than_the_previous_remainder(scenar
     for seed in range(4):  # small moves, so that most remainders stay feasible
         flight = fly()(jax.random.key(seed), jax.random.key(100 + seed), 20.0, scenario)
         for k in range(1, FLY["n_waypoints"] - 2):
-            here = scenario._replace(start=flight.waypoints[k], threats=flight.threat_layouts[k], pinned_nodes=k)
+            here = scenario._replace(
+                start=flight.waypoints[k], threats=flight.threat_layouts[k], pinned_nodes=k
+            )
             remainder = jnp.where(index <= k, flight.waypoints[k], flight.plans[k - 1])
-            still = float(path_cost(remainder, here))  # the remainder against the threats as they stand now
+            still = float(
+                path_cost(remainder, here)
+            )  # the remainder against the threats as they stand now
             if np.isfinite(still):
                 assert float(flight.checkpoint_costs[k]) <= still
                 compared += 1

@@ -11,11 +11,11 @@ import subprocess
 import sys
 import time
 
+import cli_runner
 import numpy as np
 import pytest
 import tifffile
 
-import cli_runner
 from spso_jax.app.results_file import read_results
 
 
@@ -29,8 +29,12 @@ def command_line(request, monkeypatch):
 
 def _expect_error(done, *fragments):
     assert done.returncode == 2, (done.returncode, done.stdout, done.stderr)
-    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) <= 8, done.stderr
-    assert any(line.startswith("spso-jax: error: ") for line in done.stderr.splitlines()), done.stderr
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) <= 8, (
+        done.stderr
+    )
+    assert any(line.startswith("spso-jax: error: ") for line in done.stderr.splitlines()), (
+        done.stderr
+    )
     for fragment in fragments:
         assert fragment in done.stderr, done.stderr
     assert "wrote" not in done.stdout
@@ -45,25 +49,45 @@ SETTINGS = [
     (("case.weights=[1,5,-10,1]",), ("case.weights must be 4 finite values >= 0",)),
     (("scenario.start=[0,100,150]",), ("start x must be in [1, 1045], got 0",)),
     (("scenario.goal=[800,900,150]",), ("goal y must be in [1, 879], got 900",)),
-    (("scenario.threats=[[200,100,150,30]]",), ("start (200, 100) lies inside threat 1's collision zone",)),
+    (
+        ("scenario.threats=[[200,100,150,30]]",),
+        ("start (200, 100) lies inside threat 1's collision zone",),
+    ),
     (("scenario.threats=[[500,500,150,0]]",), ("threat 1 radius R must be > 0, got 0",)),
     (("population=many",), ("population=many", "could not be converted to Integer")),
     (("colour=red",), ("Could not override 'colour'", "Key 'colour' not in 'Config'")),
     (("algorithm=sgd",), ("Could not find 'algorithm/sgd'", "spso")),
     (("experiment=test4",), ("Could not find 'experiment/test4'", "radius_sweep")),
     (("algorithm.settings.inertia=-1",), ("inertia must be in [0, inf], got -1",)),
-    (("+algorithm.settings.speed=3",), ("algorithm.settings.speed is not a setting of spso", "inertia")),
-    (("+nosuchkey=1",), ("unknown setting nosuchkey",)),  # `+` adds a key Hydra does not know: refused
-    (("+experiment.tests.averaged.radius=5",), ("unknown setting experiment.tests.averaged.radius",)),
-    (("experiment.tests.averaged.cases=[bold]",), ("experiment.tests.averaged.cases must be one of base",)),
-    (("motion_model=zigzag",), ("motion_model must be one of random_walk, drifting, got 'zigzag'",)),
+    (
+        ("+algorithm.settings.speed=3",),
+        ("algorithm.settings.speed is not a setting of spso", "inertia"),
+    ),
+    (
+        ("+nosuchkey=1",),
+        ("unknown setting nosuchkey",),
+    ),  # `+` adds a key Hydra does not know: refused
+    (
+        ("+experiment.tests.averaged.radius=5",),
+        ("unknown setting experiment.tests.averaged.radius",),
+    ),
+    (
+        ("experiment.tests.averaged.cases=[bold]",),
+        ("experiment.tests.averaged.cases must be one of base",),
+    ),
+    (
+        ("motion_model=zigzag",),
+        ("motion_model must be one of random_walk, drifting, got 'zigzag'",),
+    ),
     (("terrain=file",), ("terrain.path must name a GeoTIFF file",)),
 ]
 
 
 @pytest.mark.parametrize("overrides, fragments", SETTINGS, ids=[" ".join(o) for o, _ in SETTINGS])
 def test_bad_settings_stop_before_any_work(tmp_path, command_line, overrides, fragments):
-    done = command_line("iterations=1", "population=4", "runs=1", "plots=false", *overrides, cwd=tmp_path)
+    done = command_line(
+        "iterations=1", "population=4", "runs=1", "plots=false", *overrides, cwd=tmp_path
+    )
     _expect_error(done, *fragments)
     assert not (tmp_path / "results.json").exists()
 
@@ -83,34 +107,72 @@ def _dem_cases(folder):
     return [
         (folder / "missing.tif", ("terrain file not found",)),
         (folder / "notes.tif", ("is not a readable TIFF",)),
-        (_write_tiff(folder / "rgb.tif", np.zeros((879, 1045, 3), np.uint8)), ("must be a 2-D (H, W) grid", "3-D")),
-        (_write_tiff(folder / "line.tif", np.zeros((1, 1045), np.float32)), ("must be a 2-D (H, W) grid of at least 2 x 2 cells", "shape (1, 1045)")),
+        (
+            _write_tiff(folder / "rgb.tif", np.zeros((879, 1045, 3), np.uint8)),
+            ("must be a 2-D (H, W) grid", "3-D"),
+        ),
+        (
+            _write_tiff(folder / "line.tif", np.zeros((1, 1045), np.float32)),
+            ("must be a 2-D (H, W) grid of at least 2 x 2 cells", "shape (1, 1045)"),
+        ),
         (_write_tiff(folder / "nan.tif", with_nan), ("2 non-finite", "row 11, column 21")),
-        (_write_tiff(folder / "nodata.tif", with_nodata, extratags=[(42113, "s", 0, "-9999", True)]),
-         ("2 nodata cells (GDAL nodata -9999)", "row 6, column 9")),
+        (
+            _write_tiff(
+                folder / "nodata.tif", with_nodata, extratags=[(42113, "s", 0, "-9999", True)]
+            ),
+            ("2 nodata cells (GDAL nodata -9999)", "row 6, column 9"),
+        ),
         (_write_tiff(folder / "small.tif", hills[:300, :400]), ("x must be in [1, 400], got 800",)),
     ]
 
 
 def test_bad_terrain_files(tmp_path, command_line):
     for path, fragments in _dem_cases(tmp_path):
-        done = command_line("terrain=file", f"terrain.path={path}", "experiment=plan", "iterations=1", "population=4",
-                         "plots=false", cwd=tmp_path)
+        done = command_line(
+            "terrain=file",
+            f"terrain.path={path}",
+            "experiment=plan",
+            "iterations=1",
+            "population=4",
+            "plots=false",
+            cwd=tmp_path,
+        )
         _expect_error(done, *fragments)
 
 
 def test_debug_switch_shows_the_traceback(tmp_path, command_line):
     done = command_line("population=1", "plots=false", cwd=tmp_path, env={"SPSO_JAX_DEBUG": "1"})
-    assert done.returncode != 0 and "Traceback" in done.stderr and "population must be >= 2" in done.stderr
+    assert (
+        done.returncode != 0
+        and "Traceback" in done.stderr
+        and "population must be >= 2" in done.stderr
+    )
 
 
 @pytest.mark.slow
 def test_interrupted_multirun_keeps_finished_jobs(tmp_path):
     environment = {**os.environ, "JAX_PLATFORMS": "cpu"}
-    command = [sys.executable, "-m", "spso_jax", "-m", "experiment=plan", "seed=0,1,2,3,4,5", "population=6",
-               "iterations=1", "n_nodes=3", "plots=false", f"hydra.sweep.dir={tmp_path}"]
-    process = subprocess.Popen(command, env=environment, cwd=tmp_path, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.DEVNULL, start_new_session=True)
+    command = [
+        sys.executable,
+        "-m",
+        "spso_jax",
+        "-m",
+        "experiment=plan",
+        "seed=0,1,2,3,4,5",
+        "population=6",
+        "iterations=1",
+        "n_nodes=3",
+        "plots=false",
+        f"hydra.sweep.dir={tmp_path}",
+    ]
+    process = subprocess.Popen(
+        command,
+        env=environment,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + 240
         while len(list(tmp_path.glob("*/results.json"))) < 2 and time.monotonic() < deadline:

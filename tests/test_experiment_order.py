@@ -35,11 +35,21 @@ def test_each_program_runs_as_soon_as_it_is_compiled_while_the_next_compiles(mon
             return program
 
     lowered = []
-    monkeypatch.setattr(experiment, "_lower", lambda phase, *a, **k: lowered.append(phase) or
-                        experiment.Lowered(phase, Batch(len(lowered) - 1), None))
+    monkeypatch.setattr(
+        experiment,
+        "_lower",
+        lambda phase, *a, **k: (
+            lowered.append(phase) or experiment.Lowered(phase, Batch(len(lowered) - 1), None)
+        ),
+    )
     monkeypatch.setattr(experiment, "_records", lambda phase, outcome, scenario: ([], {}))
-    outcome = experiment.run_experiment(None, experiment_tests(config), experiment_algorithms(config), progress=None,
-                                        compile_threads=2)
+    outcome = experiment.run_experiment(
+        None,
+        experiment_tests(config),
+        experiment_algorithms(config),
+        progress=None,
+        compile_threads=2,
+    )
     assert len(lowered) == 3  # SPSO, PSO and the GA flights
     assert events[0] == ("ran", 0)
     assert ("compiled", 1, True) in events and ("compiled", 2, True) in events
@@ -60,16 +70,25 @@ def test_batches_of_one_program_compile_it_once_and_each_runs_its_own_arguments(
 
         def compile(self):
             compiles.append(self.program)
-            return lambda name: runs.append((self.program, name)) or SimpleNamespace(evaluations=np.int64(1))
+            return lambda name: (
+                runs.append((self.program, name)) or SimpleNamespace(evaluations=np.int64(1))
+            )
 
         def runner(self, compiled):
             return compiled
 
-    monkeypatch.setattr(experiment, "_lower", lambda phase, *a, **k: experiment.Lowered(phase, Batch(phase), None))
+    monkeypatch.setattr(
+        experiment, "_lower", lambda phase, *a, **k: experiment.Lowered(phase, Batch(phase), None)
+    )
     monkeypatch.setattr(experiment, "_records", lambda phase, outcome, scenario: ([], {}))
     lines = []
-    experiment.run_experiment(None, experiment_tests(config), experiment_algorithms(config), progress=lines.append,
-                              compile_threads=2)
+    experiment.run_experiment(
+        None,
+        experiment_tests(config),
+        experiment_algorithms(config),
+        progress=lines.append,
+        compile_threads=2,
+    )
     assert sorted(compiles) == ["ga", "swarm"]
     assert runs == [("swarm", "spso"), ("swarm", "pso"), ("ga", "ga")]
     assert "pso: the program of spso" in lines

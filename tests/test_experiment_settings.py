@@ -14,11 +14,15 @@ def _algorithms(*overrides):
     return experiment_algorithms(config)
 
 
-@pytest.mark.parametrize("experiment", ["paper", "radius_sweep", "averaged", "fixed_motion", "dynamic", "predictive"])
+@pytest.mark.parametrize(
+    "experiment", ["paper", "radius_sweep", "averaged", "fixed_motion", "dynamic", "predictive"]
+)
 def test_dynamic_experiments_fly_spso_with_half_the_even_spacing_as_its_floor(experiment):
     algorithms = _algorithms(f"experiment={experiment}")
     assert algorithms["spso"]["step_floor"] == 0.5
-    assert all("step_floor" not in settings for name, settings in algorithms.items() if name != "spso")
+    assert all(
+        "step_floor" not in settings for name, settings in algorithms.items() if name != "spso"
+    )
 
 
 def test_static_plans_keep_the_reference_box_and_the_user_has_the_last_word():
@@ -35,7 +39,9 @@ def test_a_floor_out_of_range_is_refused_before_any_work():
 
 def test_the_swarms_grouping_is_resolved_to_the_number_flown():
     algorithms = _algorithms()  # the paper experiment: SPSO, PSO and GA with 500 each
-    assert algorithms["spso"]["update_groups"] == algorithms["pso"]["update_groups"] == 10  # groups of 50
+    assert (
+        algorithms["spso"]["update_groups"] == algorithms["pso"]["update_groups"] == 10
+    )  # groups of 50
     assert "update_groups" not in algorithms["ga"]
     assert _algorithms("algorithm.settings.update_groups=50")["spso"]["update_groups"] == 50
     assert _algorithms("population=120")["pso"]["update_groups"] == 2

@@ -11,8 +11,14 @@ from spso_jax.app.figure_worker import FigureWorker, _split
 
 
 def _jobs():
-    histories = {"spso": np.linspace(30.0, 10.0, 12).reshape(2, 6), "pso": np.linspace(40.0, 20.0, 12).reshape(2, 6)}
-    return [figures.FigureJob(figures._convergence, (histories, f"test{i}"), cost) for i, cost in enumerate((1, 2, 1))]
+    histories = {
+        "spso": np.linspace(30.0, 10.0, 12).reshape(2, 6),
+        "pso": np.linspace(40.0, 20.0, 12).reshape(2, 6),
+    }
+    return [
+        figures.FigureJob(figures._convergence, (histories, f"test{i}"), cost)
+        for i, cost in enumerate((1, 2, 1))
+    ]
 
 
 def test_the_worker_draws_its_share_as_this_process_would(tmp_path):
@@ -22,8 +28,11 @@ def test_the_worker_draws_its_share_as_this_process_would(tmp_path):
     alone = [path for job in jobs for path in job.draw(*job.arguments, tmp_path / "alone")]
     with FigureWorker() as worker:
         shared = worker.draw(jobs, tmp_path / "shared")
-    assert [path.name for path in shared] == [path.name for path in alone] == [f"convergence_test{i}.png"
-                                                                                for i in range(3)]
+    assert (
+        [path.name for path in shared]
+        == [path.name for path in alone]
+        == [f"convergence_test{i}.png" for i in range(3)]
+    )
     assert all(a.read_bytes() == b.read_bytes() for a, b in zip(alone, shared))
 
 

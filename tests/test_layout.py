@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from spso_jax import decode_spherical, path_cost, spherical_search_box
-from spso_jax.paths import cartesian_search_box, with_endpoints
-from spso_jax import layout, swarm
+from spso_jax.optimizers import swarm
+from spso_jax.problem import layout
+from spso_jax.problem.paths import cartesian_search_box, with_endpoints
 
 
 def _particles(box, key, batch):
@@ -16,9 +17,15 @@ def _particles(box, key, batch):
     return drawn, swarm.by_kind(drawn)
 
 
-@pytest.mark.parametrize("encoding", ["spherical", pytest.param("cartesian", marks=pytest.mark.slow)])
-def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_arrays_vmapped(small_scenario, encoding):
-    scenario = small_scenario._replace(threat_velocities=jnp.ones((2, 2)), pinned_nodes=1)  # moving, pinned
+@pytest.mark.parametrize(
+    "encoding", ["spherical", pytest.param("cartesian", marks=pytest.mark.slow)]
+)
+def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_arrays_vmapped(
+    small_scenario, encoding
+):
+    scenario = small_scenario._replace(
+        threat_velocities=jnp.ones((2, 2)), pinned_nodes=1
+    )  # moving, pinned
     n_nodes, batch = 5, 7
     if encoding == "spherical":
         box, decode = spherical_search_box(scenario, n_nodes), decode_spherical
@@ -38,16 +45,23 @@ def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_array
         def run(rows, scenario):
             traced.append(name)
             return kernel(rows, scenario)
+
         return run
 
-    dispatch = layout.rows_unless_vmapped(recorded("rows", rows_kernel), recorded("arrays", arrays_kernel))
+    dispatch = layout.rows_unless_vmapped(
+        recorded("rows", rows_kernel), recorded("arrays", arrays_kernel)
+    )
     by_rows = np.asarray(jax.jit(dispatch)(rows, scenario))
     assert traced == ["rows"]
     stacked = jax.tree.map(lambda a: jnp.stack([a, a[..., ::-1]]), rows)
     weights = jnp.stack([scenario.weights, 2.0 * scenario.weights])
-    vmapped = jax.jit(jax.vmap(lambda r, w: dispatch(r, scenario._replace(weights=w))))(stacked, weights)
+    vmapped = jax.jit(jax.vmap(lambda r, w: dispatch(r, scenario._replace(weights=w))))(
+        stacked, weights
+    )
     assert "arrays" in traced
-    reference = jax.jit(jax.vmap(lambda r, w: arrays_kernel(r, scenario._replace(weights=w))))(stacked, weights)
+    reference = jax.jit(jax.vmap(lambda r, w: arrays_kernel(r, scenario._replace(weights=w))))(
+        stacked, weights
+    )
     np.testing.assert_array_equal(np.asarray(vmapped), np.asarray(reference))
 
     finite = np.isfinite(expected)

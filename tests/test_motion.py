@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from spso_jax import paper_scenario, synthetic_terrain
-from spso_jax.geometry import point_segment_distance
-from spso_jax.motion import drift_threats, initial_headings, move_threats
+from spso_jax.flight.motion import drift_threats, initial_headings, move_threats
+from spso_jax.problem.geometry import point_segment_distance
 
 
 @pytest.fixture(scope="module")
@@ -24,9 +24,13 @@ def _walk(scenario, key, radius, steps):
         return moved, moved
 
     uav_key, motion_key = jax.random.split(key)
-    uavs = jax.random.uniform(uav_key, (steps, 2), minval=jnp.array([1.0, 1.0]), maxval=jnp.array([1045.0, 879.0]))
+    uavs = jax.random.uniform(
+        uav_key, (steps, 2), minval=jnp.array([1.0, 1.0]), maxval=jnp.array([1045.0, 879.0])
+    )
     _, layouts = jax.lax.scan(step, scenario.threats, (jax.random.split(motion_key, steps), uavs))
-    return np.concatenate([np.asarray(scenario.threats)[None], np.asarray(layouts)]), np.asarray(uavs)
+    return np.concatenate([np.asarray(scenario.threats)[None], np.asarray(layouts)]), np.asarray(
+        uavs
+    )
 
 
 @pytest.mark.parametrize("radius", [50.0, 100.0, 200.0])
@@ -39,7 +43,9 @@ def test_invariants_over_thousands_of_steps(scenario, radius):
     moved = step > 0
     assert moved.mean() > 0.9, "threats hardly ever found a valid place"
     # every pair apart, always (a threat that stays was respected by the others' moves)
-    gaps = np.hypot(after[:, :, None, 0] - after[:, None, :, 0], after[:, :, None, 1] - after[:, None, :, 1])
+    gaps = np.hypot(
+        after[:, :, None, 0] - after[:, None, :, 0], after[:, :, None, 1] - after[:, None, :, 1]
+    )
     sizes = after[:, :, None, 3] + after[:, None, :, 3]
     off_diagonal = ~np.eye(after.shape[1], dtype=bool)[None]
     assert np.all((gaps >= sizes - 1e-3) | ~off_diagonal)
@@ -59,7 +65,9 @@ def test_candidates_are_uniform_in_the_disc():
     moved = jax.vmap(lambda k: move_threats(k, scenario, uav, 80.0))(keys)
     distance = np.hypot(moved[:, 0, 0] - 500.0, moved[:, 0, 1] - 450.0)
     assert abs(distance.mean() - 2 / 3 * 80.0) < 1.5  # E|d| = 2R/3 for a uniform disc
-    assert abs((distance < 40.0).mean() - 0.25) < 0.03  # area fraction of the inner half-radius disc
+    assert (
+        abs((distance < 40.0).mean() - 0.25) < 0.03
+    )  # area fraction of the inner half-radius disc
 
 
 def test_same_key_same_motion_and_none_without_threats(scenario):
@@ -77,24 +85,36 @@ def test_vmap_over_radii(scenario):
     batched = jax.vmap(lambda r: move_threats(jax.random.key(1), scenario, uav, r))(radii)
     np.testing.assert_array_equal(batched[0], scenario.threats)  # radius 0 keeps every threat
     for i in (1, 2):
-        np.testing.assert_allclose(batched[i], move_threats(jax.random.key(1), scenario, uav, radii[i]), rtol=1e-6)
+        np.testing.assert_allclose(
+            batched[i], move_threats(jax.random.key(1), scenario, uav, radii[i]), rtol=1e-6
+        )
 
 
 def _open_field():
     from spso_jax import make_scenario, synthetic_terrain
 
     threats = [(300.0, 300.0, 150.0, 20.0), (700.0, 300.0, 150.0, 20.0)]
-    return make_scenario(synthetic_terrain(), (100.0, 800.0, 150.0), (1000.0, 800.0, 150.0), threats)
+    return make_scenario(
+        synthetic_terrain(), (100.0, 800.0, 150.0), (1000.0, 800.0, 150.0), threats
+    )
 
 
 def test_noiseless_drift_is_constant_velocity():
-    from spso_jax.motion import drift_threats
+    from spso_jax.flight.motion import drift_threats
 
     scenario = _open_field()
     headings = jnp.asarray([0.3, 2.0])
     layouts = [scenario.threats]
-    drift = jax.jit(lambda key, threats: drift_threats(key, scenario._replace(threats=threats),
-                                                       jnp.asarray([100.0, 800.0]), headings, 12.0, turn_noise=0.0))
+    drift = jax.jit(
+        lambda key, threats: drift_threats(
+            key,
+            scenario._replace(threats=threats),
+            jnp.asarray([100.0, 800.0]),
+            headings,
+            12.0,
+            turn_noise=0.0,
+        )
+    )
     for step in range(5):
         moved, new_headings = drift(jax.random.key(step), layouts[-1])
         np.testing.assert_allclose(new_headings, headings, atol=1e-5)
@@ -105,18 +125,29 @@ def test_noiseless_drift_is_constant_velocity():
 
 
 def test_drift_turns_away_at_the_edge_and_keeps_the_invariants():
-    from spso_jax.motion import drift_threats
+    from spso_jax.flight.motion import drift_threats
 
     scenario = _open_field()
-    threats = scenario.threats.at[0, :2].set(jnp.asarray([1040.0, 300.0]))  # heading into the east edge
-    moved, headings = drift_threats(jax.random.key(0), scenario._replace(threats=threats), jnp.asarray([100.0, 800.0]),
-                                    jnp.asarray([0.0, 1.0]), 30.0, turn_noise=0.0)
+    threats = scenario.threats.at[0, :2].set(
+        jnp.asarray([1040.0, 300.0])
+    )  # heading into the east edge
+    moved, headings = drift_threats(
+        jax.random.key(0),
+        scenario._replace(threats=threats),
+        jnp.asarray([100.0, 800.0]),
+        jnp.asarray([0.0, 1.0]),
+        30.0,
+        turn_noise=0.0,
+    )
     assert float(moved[0, 0]) == pytest.approx(1010.0, abs=1e-3)  # reflected: moved west
     assert abs(float(jnp.cos(headings[0])) + 1.0) < 1e-5
     layout, heading = scenario.threats, jnp.asarray([0.5, -2.0])
     uav = jnp.asarray([500.0, 600.0])
-    drift = jax.jit(lambda key, threats, heading: drift_threats(key, scenario._replace(threats=threats), uav, heading,
-                                                                  60.0))
+    drift = jax.jit(
+        lambda key, threats, heading: drift_threats(
+            key, scenario._replace(threats=threats), uav, heading, 60.0
+        )
+    )
     for step in range(300):
         layout, heading = drift(jax.random.key(step), layout, heading)
         xy, r = np.asarray(layout[:, :2]), np.asarray(layout[:, 3])
@@ -131,7 +162,9 @@ def _segment_clearances(layouts, a, b, drone=1.0):
     layouts: (T, K, 4); a, b: (T, 2).
     """
     centres = jnp.asarray(layouts[..., :2])
-    distance = np.asarray(point_segment_distance(centres, jnp.asarray(a)[:, None], jnp.asarray(b)[:, None]))
+    distance = np.asarray(
+        point_segment_distance(centres, jnp.asarray(a)[:, None], jnp.asarray(b)[:, None])
+    )
     return distance - (np.asarray(layouts)[..., 3] + drone)
 
 
@@ -157,8 +190,11 @@ def test_moves_keep_the_uavs_current_segment_clear(scenario, model, radius):
     uavs = jax.random.uniform(uav_key, (steps, 2), minval=low, maxval=high)
     ends = jnp.clip(uavs + jax.random.normal(end_key, (steps, 2)) * 150.0, low[None], high[None])
     headings = initial_headings(jax.random.key(0), scenario.threats.shape[0])
-    _, layouts = jax.jit(lambda: jax.lax.scan(step, (scenario.threats, headings),
-                                              (jax.random.split(motion_key, steps), uavs, ends)))()
+    _, layouts = jax.jit(
+        lambda: jax.lax.scan(
+            step, (scenario.threats, headings), (jax.random.split(motion_key, steps), uavs, ends)
+        )
+    )()
     before = np.concatenate([np.asarray(scenario.threats)[None], np.asarray(layouts)[:-1]])
     after = np.asarray(layouts)
     moved = np.hypot(*(after[..., :2] - before[..., :2]).transpose(2, 0, 1)) > 0  # (steps, K)

@@ -69,8 +69,12 @@ def executed():
     # the caller's XLA_FLAGS come last, so they win
     env["XLA_FLAGS"] = " ".join(filter(None, [FAST_COMPILE, os.environ.get("XLA_FLAGS")]))
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
-    client = nbclient.NotebookClient(notebook, timeout=CELL_TIMEOUT, kernel_name="python3",
-                                     resources={"metadata": {"path": str(NOTEBOOKS)}})
+    client = nbclient.NotebookClient(
+        notebook,
+        timeout=CELL_TIMEOUT,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(NOTEBOOKS)}},
+    )
     client.execute(env=env)  # raises CellExecutionError, naming the cell, if any cell fails
     probe = notebook.cells.pop()
     return notebook, stream_text(probe).split("interpreter:", 1)[1].strip()
@@ -97,8 +101,9 @@ def test_every_figure_is_displayed_once_as_an_image(executed):
     assert len(figure_cells) == FIGURES
     images = 0
     for cell in code_cells(notebook):
-        pngs = [out["data"]["image/png"] for out in cell.outputs
-                if "image/png" in out.get("data", {})]
+        pngs = [
+            out["data"]["image/png"] for out in cell.outputs if "image/png" in out.get("data", {})
+        ]
         assert len(pngs) == (1 if cell in figure_cells else 0), cell.source
         for png in pngs:
             image = Image.open(io.BytesIO(base64.b64decode(png))).convert("L")
@@ -143,7 +148,10 @@ def test_study_table_has_one_row_per_case_and_radius(executed):
     table = text.split("mean clearance", 1)[1]
     rows = [line.split() for line in table.splitlines() if line.strip()]
     assert [(case, float(radius)) for case, radius, *_ in rows] == [
-        ("base", 50.0), ("base", 100.0), ("safer", 50.0), ("safer", 100.0)
+        ("base", 50.0),
+        ("base", 100.0),
+        ("safer", 50.0),
+        ("safer", 100.0),
     ]
 
 

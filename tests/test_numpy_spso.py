@@ -3,11 +3,10 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
+import numpy_spso  # benchmarks/numpy_spso.py: pytest's `pythonpath` (pyproject.toml) holds benchmarks/
 import pytest
 
 from spso_jax import cost_terms, decode_spherical, paper_scenario, spherical_search_box
-
-import numpy_spso  # benchmarks/numpy_spso.py: pytest's `pythonpath` (pyproject.toml) holds benchmarks/
 
 N_NODES = 8
 
@@ -21,7 +20,9 @@ def random_paths(scenario, count, seed):
     return omega, np.asarray(decode_spherical(jnp.asarray(omega), scenario))
 
 
-@pytest.mark.parametrize("x64", [True, pytest.param(False, marks=pytest.mark.slow)], ids=["float64", "float32"])
+@pytest.mark.parametrize(
+    "x64", [True, pytest.param(False, marks=pytest.mark.slow)], ids=["float64", "float32"]
+)
 def test_numpy_cost_equals_cost_terms(christmas, x64):
     with jax.enable_x64(x64):
         scenario = paper_scenario(christmas, "base")
@@ -54,7 +55,9 @@ def test_numpy_cost_matches_weighted_cost(christmas):
     costs = numpy_spso.path_cost_np(points, np_scenario)
     feasible = np.isfinite(terms).all(axis=1)
     np.testing.assert_array_equal(np.isfinite(costs), feasible)
-    np.testing.assert_allclose(costs[feasible], terms[feasible] @ np.asarray(scenario.weights), rtol=1e-6)
+    np.testing.assert_allclose(
+        costs[feasible], terms[feasible] @ np.asarray(scenario.weights), rtol=1e-6
+    )
 
 
 def test_numpy_decode_equals_decode_spherical(christmas):
@@ -73,8 +76,15 @@ def test_numpy_decode_equals_decode_spherical(christmas):
 def test_numpy_spso_improves_and_stays_in_bounds(christmas):
     np_scenario = numpy_spso.from_scenario(paper_scenario(christmas, "base"))
     runs, population, iterations = 3, 40, 15
-    result = numpy_spso.spso_np(np.random.default_rng(0), np_scenario, N_NODES, population, iterations,
-                                runs=runs, update_groups=4)
+    result = numpy_spso.spso_np(
+        np.random.default_rng(0),
+        np_scenario,
+        N_NODES,
+        population,
+        iterations,
+        runs=runs,
+        update_groups=4,
+    )
     assert result.history.shape == (runs, iterations)
     assert result.best_omega.shape == (runs, N_NODES, 3)
     assert np.isfinite(result.best_cost).all()
@@ -85,7 +95,9 @@ def test_numpy_spso_improves_and_stays_in_bounds(christmas):
     nodes = result.best_points[:, 1:-1]
     assert ((nodes >= np_scenario.lower) & (nodes <= np_scenario.upper)).all()
     # the reported best cost is the cost of the reported best path
-    np.testing.assert_allclose(numpy_spso.path_cost_np(result.best_points, np_scenario), result.best_cost)
+    np.testing.assert_allclose(
+        numpy_spso.path_cost_np(result.best_points, np_scenario), result.best_cost
+    )
     assert (result.evaluations >= (iterations + 1) * population).all()
     assert (result.evaluations % population == 0).all()
 

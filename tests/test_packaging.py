@@ -9,13 +9,18 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-MAP_FILES = {"spso_jax/data/ChrismasTerrain.heights.xz", "spso_jax/data/ChrismasTerrain.LICENSE.txt"}
+MAP_FILES = {
+    "spso_jax/data/ChrismasTerrain.heights.xz",
+    "spso_jax/data/ChrismasTerrain.LICENSE.txt",
+}
 
 
 def _build(kind, source, out):
     """Builds a ``kind`` ("sdist" or "wheel") of the project in ``source`` into ``out``; its path."""
     script = f"from setuptools import build_meta; print(build_meta.build_{kind}({str(out)!r}))"
-    done = subprocess.run([sys.executable, "-c", script], cwd=source, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=source, capture_output=True, text=True, timeout=600
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     return out / done.stdout.strip().splitlines()[-1]
 

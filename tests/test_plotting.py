@@ -19,7 +19,7 @@ from PIL import Image  # noqa: E402
 
 from spso_jax import DynamicResult, PlanResult, make_scenario, plan_dynamic, synthetic_terrain  # noqa: E402
 from spso_jax.app import cost_plots, plotting  # noqa: E402
-from spso_jax.terrain import ground_height  # noqa: E402
+from spso_jax.problem.terrain import ground_height  # noqa: E402
 
 THREATS = [(30.0, 25.0, 150.0, 7.0), (50.0, 38.0, 150.0, 6.0), (42.0, 12.0, 150.0, 5.0)]
 DRONE, DANGER = 1.0, 3.0
@@ -29,8 +29,9 @@ BLANK = 1e-4  # pixel variance below which a PNG counts as blank
 @pytest.fixture(scope="module")
 def scenario():
     terrain = synthetic_terrain(seed=0, shape=(60, 80))
-    return make_scenario(terrain, (5, 5, 150), (75, 55, 150), THREATS, drone_size=DRONE,
-                         danger_distance=DANGER)
+    return make_scenario(
+        terrain, (5, 5, 150), (75, 55, 150), THREATS, drone_size=DRONE, danger_distance=DANGER
+    )
 
 
 @pytest.fixture(scope="module", params=["hand-made", pytest.param("flown", marks=pytest.mark.slow)])
@@ -39,7 +40,9 @@ def flight(request, scenario):
     with threats moving by up to 5 cells (slow tier: it compiles a flight program)."""
     if request.param == "hand-made":
         return fake_flight(scenario, 8)
-    result = plan_dynamic(jax.random.key(0), scenario, motion_radius=5.0, population=8, iterations=3)
+    result = plan_dynamic(
+        jax.random.key(0), scenario, motion_radius=5.0, population=8, iterations=3
+    )
     return jax.tree_util.tree_map(np.asarray, result)
 
 
@@ -51,7 +54,12 @@ def fake_flight(scenario, checkpoints, costs=None):
     plans = np.repeat(waypoints[None], checkpoints, axis=0)
     for k in range(checkpoints):  # the UAV is at way-point k and flies to plans[k, k + 1]
         plans[k, k + 2 : -1, 1] += 2.0 * (k + 1)
-    layouts = np.asarray(THREATS)[None] + np.arange(checkpoints + 1)[:, None, None] * [1.0, 0.0, 0.0, 0.0]
+    layouts = np.asarray(THREATS)[None] + np.arange(checkpoints + 1)[:, None, None] * [
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+    ]
     costs = np.linspace(900.0, 100.0, checkpoints) if costs is None else np.asarray(costs, float)
     return DynamicResult(
         checkpoint_costs=costs,
@@ -98,7 +106,9 @@ def test_checkpoint_panels_show_each_checkpoints_threats_and_path_parts(scenario
         bands = [p for p in ax.patches if isinstance(p, Annulus)]
         assert len(bands) == len(THREATS)
         np.testing.assert_allclose([b.get_radii()[0] for b in bands], layout[:, 3] + DRONE + DANGER)
-        np.testing.assert_allclose([b.get_radii()[0] - b.get_width() for b in bands], layout[:, 3] + DRONE)
+        np.testing.assert_allclose(
+            [b.get_radii()[0] - b.get_width() for b in bands], layout[:, 3] + DRONE
+        )
         parts = lines(ax)
         assert set(parts) == {"flown", "current segment", "planned", "start", "goal"}
         assert parts["flown"].get_linestyle() == "-."
@@ -124,7 +134,9 @@ def test_checkpoint_panels_for_any_count(scenario, checkpoints, geometry):
     last = fig.axes[-1]
     assert last.get_title().startswith(f"Checkpoint {checkpoints}:")
     centres = [p.center for p in last.patches if isinstance(p, Circle)]
-    np.testing.assert_allclose(np.asarray(centres)[:, 0], np.asarray(THREATS)[:, 0] + checkpoints - 1)
+    np.testing.assert_allclose(
+        np.asarray(centres)[:, 0], np.asarray(THREATS)[:, 0] + checkpoints - 1
+    )
 
 
 @pytest.mark.parametrize("checkpoints", [1, 3, 5, 8])
@@ -134,7 +146,9 @@ def test_checkpoint_panels_labels_titles_and_legend_fit_without_overlapping(scen
     renderer = FigureCanvasAgg(fig).get_renderer()
     fig.draw_without_rendering()
     boxes = [ax.get_tightbbox(renderer) for ax in fig.axes]  # each panel with its ticks and title
-    boxes += [fig.legends[0].get_window_extent(renderer)] + [text.get_window_extent(renderer) for text in fig.texts]
+    boxes += [fig.legends[0].get_window_extent(renderer)] + [
+        text.get_window_extent(renderer) for text in fig.texts
+    ]
     assert len(boxes) == checkpoints + 2  # the suptitle is the figure's one text
     _boxes_fit_apart(fig, boxes, renderer)
 
@@ -143,9 +157,14 @@ def _boxes_fit_apart(fig, boxes, renderer):
     """Every box inside the page (to the pixel), no two overlapping."""
     page = fig.bbox
     for box in boxes:
-        assert box.x0 >= page.x0 - 1 and box.y0 >= page.y0 - 1 and box.x1 <= page.x1 + 1 and box.y1 <= page.y1 + 1
+        assert (
+            box.x0 >= page.x0 - 1
+            and box.y0 >= page.y0 - 1
+            and box.x1 <= page.x1 + 1
+            and box.y1 <= page.y1 + 1
+        )
     for i, a in enumerate(boxes):
-        for b in boxes[i + 1:]:
+        for b in boxes[i + 1 :]:
             overlap = min(a.x1, b.x1) - max(a.x0, b.x0), min(a.y1, b.y1) - max(a.y0, b.y0)
             assert min(overlap) <= 0, (a, b)
 
@@ -153,14 +172,19 @@ def _boxes_fit_apart(fig, boxes, renderer):
 @pytest.mark.parametrize("panels", [1, 3])
 def test_cost_panels_labels_titles_fit_without_overlapping(panels):
     costs = np.random.default_rng(2).uniform(100.0, 40000.0, size=(panels, 3, 8))  # 5-digit ticks
-    figures = [cost_plots.plot_mean_costs({"spso": costs, "pso": costs / 2}, list(range(panels)), title_prefix="radius"),
-               cost_plots.plot_convergence({f"m{i}": costs[0] for i in range(panels)})]
+    figures = [
+        cost_plots.plot_mean_costs(
+            {"spso": costs, "pso": costs / 2}, list(range(panels)), title_prefix="radius"
+        ),
+        cost_plots.plot_convergence({f"m{i}": costs[0] for i in range(panels)}),
+    ]
     for fig in figures:
         fig.suptitle("a test: mean cost per checkpoint")
         renderer = FigureCanvasAgg(fig).get_renderer()
         fig.draw_without_rendering()
-        boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [text.get_window_extent(renderer)
-                                                                  for text in fig.texts]
+        boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [
+            text.get_window_extent(renderer) for text in fig.texts
+        ]
         assert len(boxes) == panels + 1
         _boxes_fit_apart(fig, boxes, renderer)
 
@@ -199,15 +223,21 @@ def test_flight_3d_draws_terrain_cylinders_and_the_path_at_absolute_altitude(sce
 
 def test_flight_3d_accepts_plan_results_and_points_and_subsamples_large_maps(scenario, flight):
     points = flight.waypoints
-    plan = PlanResult(np.zeros((8, 3)), points, np.array(1.0), np.zeros(4), np.zeros(3), np.array(1))
+    plan = PlanResult(
+        np.zeros((8, 3)), points, np.array(1.0), np.zeros(4), np.zeros(3), np.array(1)
+    )
     from_plan = plotting.plot_flight_3d(plan, scenario)
     from_points = plotting.plot_flight_3d(points, scenario, threats=np.asarray(THREATS)[:1])
     for fig, threats in ((from_plan, len(THREATS)), (from_points, 1)):
         (ax,) = fig.axes
         assert len([c for c in ax.collections if c.get_gid() == "threat"]) == threats
-        np.testing.assert_allclose(np.column_stack(lines(ax)["path"].get_data_3d()[:2]), points[:, :2])
+        np.testing.assert_allclose(
+            np.column_stack(lines(ax)["path"].get_data_3d()[:2]), points[:, :2]
+        )
     big = make_scenario(synthetic_terrain(seed=1, shape=(300, 250)), (5, 5, 150), (240, 290, 150))
-    fig = plotting.plot_flight_3d(np.asarray([[5.0, 5.0, 150.0], [240.0, 290.0, 150.0]]), big, max_cells=50)
+    fig = plotting.plot_flight_3d(
+        np.asarray([[5.0, 5.0, 150.0], [240.0, 290.0, 150.0]]), big, max_cells=50
+    )
     fig.savefig(io.BytesIO(), format="png")  # projects the surface into 2-D polygons
     (terrain,) = [c for c in fig.axes[0].collections if c.get_gid() == "terrain"]
     assert 40 * 40 <= len(terrain.get_paths()) <= 50 * 50
@@ -226,7 +256,9 @@ def test_convergence_masks_infinite_costs_and_colours_checkpoints_alike():
     np.testing.assert_array_equal(first[0].get_ydata(), [900.0, 800.0])
     assert len(first[2].get_xdata()) == 0 and "never feasible" in first[2].get_label()
     colors = [line.get_color() for line in first]
-    assert colors == [line.get_color() for line in fig.axes[1].lines] == plotting.checkpoint_colors(3)
+    assert (
+        colors == [line.get_color() for line in fig.axes[1].lines] == plotting.checkpoint_colors(3)
+    )
     assert len(set(colors)) == 3
     with pytest.raises(ValueError, match="histories"):
         cost_plots.plot_convergence({"spso": np.zeros((2, 3, 4))})
@@ -240,8 +272,9 @@ def test_mean_costs_exclude_infeasible_runs_without_nan_or_warnings():
     single = costs[:, :1]  # a method with one run: no spread
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        fig = cost_plots.plot_mean_costs({"spso": costs, "GA": costs * 3, "mine": single}, [50, 100],
-                                       title_prefix="radius")
+        fig = cost_plots.plot_mean_costs(
+            {"spso": costs, "GA": costs * 3, "mine": single}, [50, 100], title_prefix="radius"
+        )
         fig.savefig(io.BytesIO(), format="png")
     assert [ax.get_title() for ax in fig.axes] == ["radius 50", "radius 100"]
     for g, ax in enumerate(fig.axes):
@@ -275,10 +308,18 @@ def test_mean_costs_exclude_infeasible_runs_without_nan_or_warnings():
 
 def test_mean_costs_draw_the_published_means_dashed_beside_ours():
     costs = np.random.default_rng(1).uniform(200.0, 1000.0, size=(2, 3, 8))
-    paper = np.array([[1032.0, 849.2, 676.6, 562.4, 507.1, 383.9, 343.0, 246.4],
-                      [967.1, 784.4, 665.3, 567.6, 491.9, 411.3, 348.9, 360.0]])
-    fig = cost_plots.plot_mean_costs({"spso": costs, "pso": costs * 2}, [50, 100], title_prefix="radius",
-                                   published={"spso": paper})
+    paper = np.array(
+        [
+            [1032.0, 849.2, 676.6, 562.4, 507.1, 383.9, 343.0, 246.4],
+            [967.1, 784.4, 665.3, 567.6, 491.9, 411.3, 348.9, 360.0],
+        ]
+    )
+    fig = cost_plots.plot_mean_costs(
+        {"spso": costs, "pso": costs * 2},
+        [50, 100],
+        title_prefix="radius",
+        published={"spso": paper},
+    )
     for g, ax in enumerate(fig.axes):
         (line,) = [line for line in ax.lines if line.get_gid() == "published"]  # PSO has none
         assert line.get_label() == "spso (paper)" and line.get_linestyle() == "--"

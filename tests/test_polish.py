@@ -4,10 +4,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-
 from conftest import SMALL
-from spso_jax import decode_spherical, paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
-from spso_jax.polish import bilinear_ground, polish, smooth_cost
+
+from spso_jax import (
+    decode_spherical,
+    paper_scenario,
+    path_cost,
+    spherical_search_box,
+    spso,
+    synthetic_terrain,
+)
+from spso_jax.optimizers.polish import bilinear_ground, polish, smooth_cost
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +24,9 @@ def scenario():
 
 def test_bilinear_ground_hits_cell_centres_and_interpolates(scenario):
     heights = scenario.terrain.heights
-    assert float(bilinear_ground(heights, jnp.float32(5.0), jnp.float32(7.0))) == pytest.approx(float(heights[6, 4]))
+    assert float(bilinear_ground(heights, jnp.float32(5.0), jnp.float32(7.0))) == pytest.approx(
+        float(heights[6, 4])
+    )
     middle = float(bilinear_ground(heights, jnp.float32(5.5), jnp.float32(7.0)))
     assert middle == pytest.approx(0.5 * float(heights[6, 4] + heights[6, 5]), rel=1e-6)
 
@@ -27,10 +36,13 @@ def test_polish_never_returns_a_worse_path(scenario):
     omegas = jax.random.uniform(jax.random.key(0), (64, 5, 3), minval=box.lower, maxval=box.upper)
     costs = path_cost(decode_spherical(omegas, scenario), scenario)
     assert np.isinf(np.asarray(costs)).any() and np.isfinite(np.asarray(costs)).any()
-    polished, polished_costs = jax.jit(jax.vmap(lambda o, c: polish(o, c, scenario, box, steps=60, learning_rate=3e-3)))(
-        omegas, costs)
+    polished, polished_costs = jax.jit(
+        jax.vmap(lambda o, c: polish(o, c, scenario, box, steps=60, learning_rate=3e-3))
+    )(omegas, costs)
     assert (np.asarray(polished_costs) <= np.asarray(costs)).all()
-    np.testing.assert_allclose(polished_costs, path_cost(decode_spherical(polished, scenario), scenario), rtol=1e-6)
+    np.testing.assert_allclose(
+        polished_costs, path_cost(decode_spherical(polished, scenario), scenario), rtol=1e-6
+    )
     before, after = np.asarray(costs), np.asarray(polished_costs)
     assert (after < before).mean() > 0.3  # it often helps a random path
     assert (np.isinf(before) & np.isfinite(after)).any()  # and pulls some out of collision zones
@@ -44,12 +56,16 @@ def test_smooth_cost_tracks_the_true_cost_and_stays_finite(scenario):
     omegas = jax.random.uniform(jax.random.key(1), (256, 8, 3), minval=box.lower, maxval=box.upper)
     points = decode_spherical(omegas, scenario)
     true = np.asarray(path_cost(points, scenario))
-    smooth = np.asarray(jax.jit(jax.vmap(lambda p: smooth_cost(p, scenario)))(points))  # jitted: one program
+    smooth = np.asarray(
+        jax.jit(jax.vmap(lambda p: smooth_cost(p, scenario)))(points)
+    )  # jitted: one program
     assert np.isfinite(smooth).all()
     finite = np.isfinite(true)
     assert np.corrcoef(true[finite], smooth[finite])[0, 1] > 0.95
     assert np.median(smooth[~finite]) > np.median(true[finite])  # collisions are penalised
-    gradients = jax.jit(jax.vmap(jax.grad(lambda o: smooth_cost(decode_spherical(o, scenario), scenario))))(omegas)
+    gradients = jax.jit(
+        jax.vmap(jax.grad(lambda o: smooth_cost(decode_spherical(o, scenario), scenario)))
+    )(omegas)
     assert np.isfinite(np.asarray(gradients)).all()
 
 

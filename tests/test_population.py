@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from spso_jax.population import hashed_uniform, stream_seed, uniform_at
+from spso_jax.optimizers.population import hashed_uniform, stream_seed, uniform_at
 
 COUNT = 200_000
 
@@ -31,7 +31,9 @@ def test_hashed_uniforms_are_uniform_in_the_unit_interval():
 
 def test_consecutive_counters_and_seeds_give_uncorrelated_streams():
     seeds = [stream_seed(key) for key in jax.random.split(jax.random.key(1), 2)]
-    streams = [np.asarray(hashed_uniform(seed, counter, (COUNT,))) for seed in seeds for counter in (0, 1)]
+    streams = [
+        np.asarray(hashed_uniform(seed, counter, (COUNT,))) for seed in seeds for counter in (0, 1)
+    ]
     bound = 4.0 / np.sqrt(COUNT)  # four standard errors of a correlation coefficient
     for i in range(len(streams)):
         for j in range(i + 1, len(streams)):
@@ -44,5 +46,7 @@ def test_uniform_at_gives_the_same_numbers_in_any_layout():
     seed = stream_seed(jax.random.key(2))
     flat = hashed_uniform(seed, 7, (4, 5, 3))
     transposed = jnp.arange(60, dtype=jnp.uint32).reshape(4, 5, 3).transpose(2, 0, 1)
-    np.testing.assert_array_equal(uniform_at(seed, 7, transposed), np.asarray(flat).transpose(2, 0, 1))
+    np.testing.assert_array_equal(
+        uniform_at(seed, 7, transposed), np.asarray(flat).transpose(2, 0, 1)
+    )
     assert not np.array_equal(np.asarray(hashed_uniform(seed, 8, (4, 5, 3))), np.asarray(flat))

@@ -4,8 +4,9 @@ import jax
 import numpy as np
 import pytest
 
-from spso_jax import paper_scenario, synthetic_terrain, study
-from spso_jax.program_cache import program_key
+from spso_jax import paper_scenario, synthetic_terrain
+from spso_jax.batching import study
+from spso_jax.batching.program_cache import program_key
 
 SETTINGS = dict(n_nodes=3, population=12, iterations=3)
 PLANS = dict(optimizer="spso", **SETTINGS)
@@ -21,14 +22,20 @@ def _run(batch):
 
 
 def _inputs(scenario, runs=2):
-    return jax.random.split(jax.random.key(4), runs), np.tile(np.asarray(scenario.weights), (runs, 1)), scenario
+    return (
+        jax.random.split(jax.random.key(4), runs),
+        np.tile(np.asarray(scenario.weights), (runs, 1)),
+        scenario,
+    )
 
 
 def test_second_lowering_reads_the_program_instead_of_tracing(scenario, tmp_path, monkeypatch):
     first = study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)
     (kept,) = tmp_path.glob("_plans-*.jaxexport")
     exports = []
-    monkeypatch.setattr(jax.export, "export", lambda *a, **k: exports.append(a) or pytest.fail("traced again"))
+    monkeypatch.setattr(
+        jax.export, "export", lambda *a, **k: exports.append(a) or pytest.fail("traced again")
+    )
 
     def no_tracing(*args, **kwargs):
         raise AssertionError("the plans were traced again")
@@ -37,7 +44,9 @@ def test_second_lowering_reads_the_program_instead_of_tracing(scenario, tmp_path
     again = study.lower_plans(*_inputs(scenario), program_cache=tmp_path, **PLANS)
     monkeypatch.undo()
     assert exports == [] and list(tmp_path.iterdir()) == [kept]
-    assert again.lowered.as_text() == first.lowered.as_text()  # the module JAX's compilation cache keeps
+    assert (
+        again.lowered.as_text() == first.lowered.as_text()
+    )  # the module JAX's compilation cache keeps
 
 
 @pytest.mark.slow  # two plan programs compiled
@@ -59,15 +68,22 @@ def test_other_settings_and_shapes_are_other_programs(scenario, tmp_path):
     assert key != program_key("_plans", {**static, "settings": (("iterations", 4),)}, arguments)
     wider, _, _ = study._plan_arguments(*_inputs(scenario, runs=3)[:2], scenario, "spso", SETTINGS)
     assert program_key("_plans", static, wider) != key
-    partitionable = jax.config.jax_threefry_partitionable  # a setting that changes the random bits drawn
+    partitionable = (
+        jax.config.jax_threefry_partitionable
+    )  # a setting that changes the random bits drawn
     try:
         jax.config.update("jax_threefry_partitionable", not partitionable)
         assert program_key("_plans", static, arguments) != key
     finally:
         jax.config.update("jax_threefry_partitionable", partitionable)
     # a callable among the settings has no stable identity: such a program is never kept
-    assert program_key("_plans", {**static, "settings": (("inertia_schedule", abs),)}, arguments) is None
-    study.lower_plans(keys, weights, scenario, program_cache=tmp_path, inertia_schedule=lambda t: 0.5, **PLANS)
+    assert (
+        program_key("_plans", {**static, "settings": (("inertia_schedule", abs),)}, arguments)
+        is None
+    )
+    study.lower_plans(
+        keys, weights, scenario, program_cache=tmp_path, inertia_schedule=lambda t: 0.5, **PLANS
+    )
     assert list(tmp_path.iterdir()) == []
 
 

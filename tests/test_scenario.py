@@ -8,9 +8,17 @@ import numpy as np
 import pytest
 from jax.experimental import checkify
 
-from spso_jax import (WEIGHT_CASES, Scenario, checkify_scenario, make_scenario, paper_scenario, path_cost,
-                      synthetic_terrain, validate_scenario)
-from spso_jax.scenario import PAPER_THREATS
+from spso_jax import (
+    WEIGHT_CASES,
+    Scenario,
+    checkify_scenario,
+    make_scenario,
+    paper_scenario,
+    path_cost,
+    synthetic_terrain,
+    validate_scenario,
+)
+from spso_jax.problem.scenario import PAPER_THREATS
 
 
 @pytest.fixture(scope="module")
@@ -32,10 +40,14 @@ def test_paper_cases(terrain):
 
 
 def test_overrides_and_no_threats(terrain):
-    scenario = paper_scenario(terrain, "safer", start=(10, 20, 120), goal=(900, 700, 130), threats=np.zeros((0, 4)))
+    scenario = paper_scenario(
+        terrain, "safer", start=(10, 20, 120), goal=(900, 700, 130), threats=np.zeros((0, 4))
+    )
     assert scenario.threats.shape == (0, 4)
     np.testing.assert_array_equal(scenario.start, [10, 20, 120])
-    np.testing.assert_array_equal(paper_scenario(terrain, weights=(2, 2, 2, 2)).weights, [2, 2, 2, 2])
+    np.testing.assert_array_equal(
+        paper_scenario(terrain, weights=(2, 2, 2, 2)).weights, [2, 2, 2, 2]
+    )
 
 
 @pytest.mark.parametrize(
@@ -78,7 +90,9 @@ def _routes(terrain):
 def test_every_route_builds_one_structure_and_one_trace(terrain):
     routes = _routes(terrain)
     reference = routes["paper_scenario"]
-    signature = lambda scenario: [(np.shape(leaf), jnp.result_type(leaf)) for leaf in jax.tree.leaves(scenario)]
+    signature = lambda scenario: [
+        (np.shape(leaf), jnp.result_type(leaf)) for leaf in jax.tree.leaves(scenario)
+    ]
     for name, scenario in routes.items():
         assert jax.tree.structure(scenario) == jax.tree.structure(reference), name
         assert signature(scenario) == signature(reference), name
@@ -96,18 +110,28 @@ def test_every_route_builds_one_structure_and_one_trace(terrain):
 
 
 def test_stacked_scenarios_vmap_along_every_leaf(terrain):
-    first, second = paper_scenario(terrain, "base"), paper_scenario(terrain, "safer", start=(150, 100, 150))
+    first, second = (
+        paper_scenario(terrain, "base"),
+        paper_scenario(terrain, "safer", start=(150, 100, 150)),
+    )
     stacked = jax.tree.map(lambda *leaves: jnp.stack(leaves), first, second)
-    path = lambda scenario: jnp.stack([scenario.start, jnp.asarray([500.0, 300.0, 150.0]), scenario.goal])
+    path = lambda scenario: jnp.stack(
+        [scenario.start, jnp.asarray([500.0, 300.0, 150.0]), scenario.goal]
+    )
     batched = jax.vmap(lambda scenario: path_cost(path(scenario), scenario))(stacked)
-    np.testing.assert_array_equal(batched, [path_cost(path(first), first), path_cost(path(second), second)])
+    np.testing.assert_array_equal(
+        batched, [path_cost(path(first), first), path_cost(path(second), second)]
+    )
 
 
 @pytest.mark.parametrize(
     "change, message",
     [
         (dict(weights=jnp.asarray([1.0, -5.0, 10.0, 1.0])), "weights must be 4 finite values >= 0"),
-        (dict(start=jnp.asarray([400.0, 480.0, 150.0])), "start .* inside threat 1's collision zone"),
+        (
+            dict(start=jnp.asarray([400.0, 480.0, 150.0])),
+            "start .* inside threat 1's collision zone",
+        ),
         (dict(lower=jnp.asarray([1.0, 1.0, 300.0])), "zmin < zmax, got zmin=300, zmax=200"),
     ],
 )
@@ -133,6 +157,9 @@ def test_unchecked_non_finite_values_under_jit_cost_inf_never_nan(terrain):
     scenario = paper_scenario(terrain)
     points = jnp.stack([scenario.start, jnp.asarray([500.0, 300.0, 150.0]), scenario.goal])
     cost = jax.jit(path_cost)
-    for change in (dict(weights=jnp.asarray([1.0, jnp.nan, 10.0, 1.0])), dict(weights=jnp.asarray([jnp.inf] * 4)),
-                   dict(threats=scenario.threats.at[0, 0].set(jnp.nan))):
+    for change in (
+        dict(weights=jnp.asarray([1.0, jnp.nan, 10.0, 1.0])),
+        dict(weights=jnp.asarray([jnp.inf] * 4)),
+        dict(threats=scenario.threats.at[0, 0].set(jnp.nan)),
+    ):
         assert float(cost(points, scenario._replace(**change))) == np.inf, change

@@ -10,8 +10,8 @@ import pytest
 SCRIPT = textwrap.dedent("""
     import jax, jax.numpy as jnp, numpy as np
     from spso_jax import paper_scenario, plan_dynamic, synthetic_terrain
-    from spso_jax.sharding import spread_over_devices
-    from spso_jax.study import run_flights
+    from spso_jax.batching.sharding import spread_over_devices
+    from spso_jax.batching.study import run_flights
 
     assert jax.local_device_count() == 2
     scenario = paper_scenario(synthetic_terrain(), "base")
@@ -30,7 +30,7 @@ SCRIPT = textwrap.dedent("""
         np.testing.assert_allclose(flights.waypoints[i], alone.waypoints, rtol=1e-5, atol=1e-3)
     # static plans too, here the GA's (sorts and gathers: each device runs its own shard)
     from spso_jax import ga
-    from spso_jax.study import run_plans
+    from spso_jax.batching.study import run_plans
     plans = run_plans(keys, weights, scenario, optimizer="ga", n_nodes=4, population=10, iterations=3)
     for i in range(3):
         alone = ga(keys[i], scenario, n_nodes=4, population=10, iterations=3)
@@ -42,8 +42,13 @@ SCRIPT = textwrap.dedent("""
 
 @pytest.mark.slow  # a fresh interpreter with two CPU devices compiles its own programs
 def test_flights_sharded_over_two_cpu_devices_equal_single_runs():
-    environment = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": "--xla_force_host_platform_device_count=2"}
-    done = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=environment,
-                          timeout=600)
+    environment = {
+        **os.environ,
+        "JAX_PLATFORMS": "cpu",
+        "XLA_FLAGS": "--xla_force_host_platform_device_count=2",
+    }
+    done = subprocess.run(
+        [sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=environment, timeout=600
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert "sharded ok" in done.stdout

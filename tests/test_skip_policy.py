@@ -50,10 +50,20 @@ def test_unmarked_skips_fail_and_optional_ones_stay_skipped(pytester):
     # the body skip fails in its call; the fixture skip, the skipif and the module skip fail in
     # setup or collection (errors)
     assert outcomes.get("failed") == 1 and outcomes.get("errors") == 3, outcomes
-    assert outcomes.get("skipped") == 1 and outcomes.get("xfailed") == 1 and outcomes.get("passed") == 1, outcomes
+    assert (
+        outcomes.get("skipped") == 1
+        and outcomes.get("xfailed") == 1
+        and outcomes.get("passed") == 1
+    ), outcomes
     assert result.ret != 0
     result.stdout.fnmatch_lines(["*skipped, which counts as a failure here: Skipped: no data*"])
-    result.stdout.fnmatch_lines(["*test_module_skip.py skipped at collection, which counts as a failure*"])
-    for line in ("FAILED test_inner.py::test_skips_in_its_body*", "ERROR test_module_skip.py*",
-                 "ERROR test_inner.py::test_skips_in_a_fixture*", "ERROR test_inner.py::test_skipif*"):
+    result.stdout.fnmatch_lines(
+        ["*test_module_skip.py skipped at collection, which counts as a failure*"]
+    )
+    for line in (
+        "FAILED test_inner.py::test_skips_in_its_body*",
+        "ERROR test_module_skip.py*",
+        "ERROR test_inner.py::test_skips_in_a_fixture*",
+        "ERROR test_inner.py::test_skipif*",
+    ):
         result.stdout.fnmatch_lines([line])

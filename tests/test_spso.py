@@ -8,12 +8,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-
 from conftest import SMALL
-from spso_jax import paper_scenario, path_cost, spherical_search_box, spso, synthetic_terrain
+
+from spso_jax import (
+    paper_scenario,
+    path_cost,
+    spherical_search_box,
+    spso,
+    synthetic_terrain,
+)
 from spso_jax import spso as spso_module_function
-from spso_jax import swarm_plan
-from spso_jax.swarm_plan import default_update_groups
+from spso_jax.optimizers import swarm_plan
+from spso_jax.optimizers.swarm_plan import default_update_groups
 
 
 @pytest.fixture(scope="module")
@@ -48,8 +54,14 @@ def test_runs_under_x64(scenario):
 @pytest.mark.slow  # a program of its own
 def test_wholly_infeasible_start_is_redrawn_a_bounded_number_of_times(scenario):
     # a wall of threats around the start: every path collides, nothing becomes NaN
-    walls = np.array([[scenario.start[0] + dx, scenario.start[1] + dy, 100.0, 40.0]
-                      for dx in (-60, 0, 60) for dy in (-60, 0, 60) if dx or dy])
+    walls = np.array(
+        [
+            [scenario.start[0] + dx, scenario.start[1] + dy, 100.0, 40.0]
+            for dx in (-60, 0, 60)
+            for dy in (-60, 0, 60)
+            if dx or dy
+        ]
+    )
     trapped = scenario._replace(threats=jnp.asarray(walls, scenario.threats.dtype))
     result = spso(jax.random.key(0), trapped, **SMALL, max_init_draws=3)
     assert np.isinf(float(result.best_cost)) and not np.isnan(np.asarray(result.history)).any()
@@ -63,7 +75,6 @@ def test_default_update_groups_make_groups_of_about_fifty():
 def test_update_groups_must_divide_the_population(scenario):
     with pytest.raises(ValueError, match=r"update_groups must divide population \(20\), got 3"):
         spso(jax.random.key(0), scenario, **SMALL, update_groups=3)
-
 
 
 @pytest.mark.slow  # a plan program per grouping
@@ -88,7 +99,9 @@ def test_every_grouping_keeps_the_best_cost_falling(scenario, groups):
 )
 def test_bad_settings_raise_before_tracing(scenario, setting, value, message, monkeypatch):
     calls = []  # the jitted planner is never called, so nothing is traced or run, static or traced settings alike
-    monkeypatch.setattr(swarm_plan, "swarm_run", lambda *arguments, **settings: calls.append(settings))
+    monkeypatch.setattr(
+        swarm_plan, "swarm_run", lambda *arguments, **settings: calls.append(settings)
+    )
     with pytest.raises(ValueError, match=re.escape(message)):
         spso(jax.random.key(0), scenario, **{**SMALL, setting: value})
     assert calls == []
@@ -106,7 +119,9 @@ def test_christmas_reference_weights_reach_the_reference_program(christmas):
     """
     scenario = paper_scenario(christmas, "reference")
     keys = jax.random.split(jax.random.key(0), 20)
-    results = jax.vmap(lambda k: spso(k, scenario, n_nodes=10, population=500, iterations=200))(keys)
+    results = jax.vmap(lambda k: spso(k, scenario, n_nodes=10, population=500, iterations=200))(
+        keys
+    )
     costs = np.asarray(results.best_cost)
     assert np.isfinite(costs).all()
     assert np.median(costs) <= 4800.0, costs
@@ -116,7 +131,9 @@ def test_christmas_reference_weights_reach_the_reference_program(christmas):
 def test_search_box_centres_its_azimuth_window_and_floors_the_steps(scenario, window):
     box = spherical_search_box(scenario, 4, azimuth_window=window, step_floor=0.5)
     dx, dy, _ = np.asarray(scenario.goal - scenario.start, np.float64)
-    centre = np.arctan2(dx, dy) if window == "bearing" else np.arctan2(dy, dx)  # the MATLAB program's
+    centre = (
+        np.arctan2(dx, dy) if window == "bearing" else np.arctan2(dy, dx)
+    )  # the MATLAB program's
     lower, upper = np.asarray(box.lower), np.asarray(box.upper)
     np.testing.assert_allclose((lower[:, 2] + upper[:, 2]) / 2, centre, rtol=1e-6)
     np.testing.assert_allclose((upper[:, 2] - lower[:, 2]) / 2, np.pi / 4, rtol=1e-6)
@@ -128,9 +145,13 @@ def test_search_box_centres_its_azimuth_window_and_floors_the_steps(scenario, wi
 @pytest.mark.slow  # a plan program of its own
 def test_a_plan_keeps_the_step_floor_in_the_reference_window(scenario):
     result = spso(jax.random.key(6), scenario, **SMALL, step_floor=1.0, azimuth_window="reference")
-    box = spherical_search_box(scenario, SMALL["n_nodes"], step_floor=1.0, azimuth_window="reference")
+    box = spherical_search_box(
+        scenario, SMALL["n_nodes"], step_floor=1.0, azimuth_window="reference"
+    )
     omega = np.asarray(result.best_omega)
-    assert np.all(omega >= np.asarray(box.lower) - 1e-5) and np.all(omega <= np.asarray(box.upper) + 1e-5)
+    assert np.all(omega >= np.asarray(box.lower) - 1e-5) and np.all(
+        omega <= np.asarray(box.upper) + 1e-5
+    )
     np.testing.assert_allclose(path_cost(result.best_points, scenario), result.best_cost, rtol=1e-5)
 
 
@@ -142,6 +163,13 @@ def test_an_inertia_schedule_sets_the_inertia_of_each_iteration(scenario):
     constant = spso(key, scenario, **SMALL, inertia_schedule=optax.constant_schedule(0.3))
     damped_by_one = spso(key, scenario, **SMALL, inertia=0.3, inertia_damping=1.0)
     np.testing.assert_allclose(constant.history, damped_by_one.history, rtol=1e-5)
-    np.testing.assert_allclose(constant.best_points, damped_by_one.best_points, rtol=1e-5, atol=1e-3)
-    falling = spso(key, scenario, **SMALL, inertia_schedule=optax.linear_schedule(1.2, 0.0, SMALL["iterations"]))
+    np.testing.assert_allclose(
+        constant.best_points, damped_by_one.best_points, rtol=1e-5, atol=1e-3
+    )
+    falling = spso(
+        key,
+        scenario,
+        **SMALL,
+        inertia_schedule=optax.linear_schedule(1.2, 0.0, SMALL["iterations"]),
+    )
     assert not np.array_equal(np.asarray(falling.history), np.asarray(constant.history))

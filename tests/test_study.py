@@ -4,11 +4,11 @@ alike), fixed motion."""
 import jax
 import numpy as np
 import pytest
+from flights import FLY as TINY  # the shared flight program: W = 5 (3 checkpoints)
+from flights import fly
 
 from spso_jax import move_threats, paper_scenario, synthetic_terrain
-from spso_jax.study import _flights, run_study
-
-from flights import FLY as TINY, fly  # the shared flight program: W = 5 (3 checkpoints)
+from spso_jax.batching.study import _flights, run_study
 
 
 @pytest.fixture(scope="module")
@@ -19,15 +19,29 @@ def scenario():
 @pytest.mark.slow  # a study program of its own; the fast tier runs the study's plan programs (test_cli.py)
 def test_member_equals_its_flight_and_compiles_once(scenario):
     key, motion = jax.random.key(0), jax.random.key(1)
-    study = run_study(key, scenario, cases=("base", "safest"), motion_radii=(50.0, 200.0), runs=2,
-                      motion_key=motion, **TINY)
+    study = run_study(
+        key,
+        scenario,
+        cases=("base", "safest"),
+        motion_radii=(50.0, 200.0),
+        runs=2,
+        motion_key=motion,
+        **TINY,
+    )
     assert study.checkpoint_costs.shape == (2, 2, 2, 3)
     keys, motion_keys = jax.random.split(key, 2), jax.random.split(motion, 2)
     alone = fly()(keys[1], motion_keys[1], 200.0, paper_scenario(synthetic_terrain(), "safest"))
     np.testing.assert_allclose(study.checkpoint_costs[1, 1, 1], alone.checkpoint_costs, rtol=1e-5)
     np.testing.assert_allclose(study.waypoints[1, 1, 1], alone.waypoints, rtol=1e-5, atol=1e-3)
     compiled = _flights._cache_size()
-    run_study(jax.random.key(5), scenario, cases=("shorter", "safer"), motion_radii=(100.0, 10.0), runs=2, **TINY)
+    run_study(
+        jax.random.key(5),
+        scenario,
+        cases=("shorter", "safer"),
+        motion_radii=(100.0, 10.0),
+        runs=2,
+        **TINY,
+    )
     assert _flights._cache_size() == compiled
 
 
@@ -41,7 +55,9 @@ def test_spso_and_pso_studies_are_one_program_and_each_member_is_its_flight_alon
     keys, motion_keys = jax.random.split(key, 2), jax.random.split(motion, 2)
     for flight, study in ((fly(), spso_study), (fly(optimizer="pso"), pso_study)):
         alone = flight(keys[1], motion_keys[1], 50.0, scenario)
-        np.testing.assert_allclose(study.checkpoint_costs[0, 0, 1], alone.checkpoint_costs, rtol=1e-5)
+        np.testing.assert_allclose(
+            study.checkpoint_costs[0, 0, 1], alone.checkpoint_costs, rtol=1e-5
+        )
         np.testing.assert_allclose(study.waypoints[0, 0, 1], alone.waypoints, rtol=1e-5, atol=1e-3)
     assert not np.allclose(spso_study.waypoints, pso_study.waypoints)
 
@@ -49,8 +65,10 @@ def test_spso_and_pso_studies_are_one_program_and_each_member_is_its_flight_alon
 @pytest.mark.slow  # two study programs of their own
 def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):
     motion = jax.random.key(9)
-    flights = [run_study(jax.random.key(i), scenario, optimizer=name, runs=1, motion_key=motion, **TINY)
-               for i, name in enumerate(("spso", "ga"))]
+    flights = [
+        run_study(jax.random.key(i), scenario, optimizer=name, runs=1, motion_key=motion, **TINY)
+        for i, name in enumerate(("spso", "ga"))
+    ]
     layouts = [flight.threat_layouts[0, 0, 0] for flight in flights]
     # the move before the first plan depends on the motion key and the start only: the same for both
     np.testing.assert_array_equal(layouts[0][0], layouts[1][0])
@@ -61,10 +79,14 @@ def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):
     for flight, layout in zip(flights, layouts):
         here = scenario._replace(threats=layout[0])
         plan = flight.plans[0, 0, 0, 0]
-        np.testing.assert_array_equal(move_threats(second_key, here, plan[1], 50.0, segment_end=plan[2]), layout[1])
+        np.testing.assert_array_equal(
+            move_threats(second_key, here, plan[1], 50.0, segment_end=plan[2]), layout[1]
+        )
 
 
-def test_bad_input(scenario):  # (the paper presets equal the paper experiment's config: test_cli.py)
+def test_bad_input(
+    scenario,
+):  # (the paper presets equal the paper experiment's config: test_cli.py)
     with pytest.raises(ValueError, match="case must be one of"):
         run_study(jax.random.key(0), scenario, cases=("bold",), **TINY)
     with pytest.raises(ValueError, match="runs must be >= 1"):

@@ -4,14 +4,34 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-
-import spso_jax
-from spso_jax import (SwarmParams, ga, ga_init, ga_params, ga_result, ga_settings, ga_step, paper_scenario, path_cost,
-                      pso, spso, swarm_init, swarm_params, swarm_result, swarm_settings, swarm_step, synthetic_terrain)
-
 from conftest import SMALL
 
-NODES, POPULATION, ITERATIONS = SMALL["n_nodes"], SMALL["population"], SMALL["iterations"]  # the wrappers' programs
+import spso_jax
+from spso_jax import (
+    SwarmParams,
+    ga,
+    ga_init,
+    ga_params,
+    ga_result,
+    ga_settings,
+    ga_step,
+    paper_scenario,
+    path_cost,
+    pso,
+    spso,
+    swarm_init,
+    swarm_params,
+    swarm_result,
+    swarm_settings,
+    swarm_step,
+    synthetic_terrain,
+)
+
+NODES, POPULATION, ITERATIONS = (
+    SMALL["n_nodes"],
+    SMALL["population"],
+    SMALL["iterations"],
+)  # the wrappers' programs
 TINY = dict(n_nodes=2, population=4)  # programs of their own, kept small
 
 
@@ -56,7 +76,9 @@ def test_a_vmap_over_a_coefficient_traces_the_step_once(scenario):
     def sweep(cognitive, inertia):
         def one(c1, w):
             here = params._replace(cognitive=c1, inertia=w)
-            state = counted_step(swarm_init(jax.random.key(1), scenario, here, settings), scenario, here, settings)
+            state = counted_step(
+                swarm_init(jax.random.key(1), scenario, here, settings), scenario, here, settings
+            )
             return counted_step(state, scenario, here, settings).velocity[0]
 
         return jax.vmap(one)(cognitive, inertia)
@@ -74,13 +96,17 @@ def test_a_vmap_over_a_coefficient_traces_the_step_once(scenario):
 def test_a_warm_started_state_is_never_worse_than_its_known_path(scenario):
     settings = swarm_settings(encoding="spherical", n_nodes=NODES, population=POPULATION)
     params = swarm_params()
-    known_plan = spso(jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
+    known_plan = spso(
+        jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS
+    )
     path, cost, known = spso_jax.known_particle(known_plan.best_points, scenario, params, settings)
     assert np.isfinite(cost) and bool(known[1])
     state = swarm_init(jax.random.key(3), scenario, params, settings, known=known)
     # the known particle is particle 0 of the swarm, re-encoded into the box: it costs what the path costs
     particle = jnp.stack([kind[0, :, 0] for kind in state.position], axis=-1)
-    np.testing.assert_allclose(path_cost(spso_jax.decode_spherical(particle, scenario), scenario), cost, rtol=1e-4)
+    np.testing.assert_allclose(
+        path_cost(spso_jax.decode_spherical(particle, scenario), scenario), cost, rtol=1e-4
+    )
     assert float(state.global_best_cost) <= float(cost) * (1 + 1e-5)
     for _ in range(2):
         state = swarm_step(state, scenario, params, settings)
@@ -102,9 +128,15 @@ def test_params_and_settings_are_checked_where_they_are_made():
         ga_settings(n_nodes=3, population=10, elites=10)
     assert all(leaf.shape == () for leaf in ga_params(mutation_rate=0.1))
     params = swarm_params()
-    assert isinstance(params, SwarmParams) and all(leaf.shape == () for leaf in jax.tree.leaves(params))
-    assert params.spherical is None and swarm_params(spherical=True).spherical.dtype == bool  # a switched swarm's
-    assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(swarm_params(social=2.0))
+    assert isinstance(params, SwarmParams) and all(
+        leaf.shape == () for leaf in jax.tree.leaves(params)
+    )
+    assert (
+        params.spherical is None and swarm_params(spherical=True).spherical.dtype == bool
+    )  # a switched swarm's
+    assert jax.tree_util.tree_structure(params) == jax.tree_util.tree_structure(
+        swarm_params(social=2.0)
+    )
 
 
 @pytest.mark.slow  # a plan program of its own
@@ -112,15 +144,31 @@ def test_a_new_inertia_schedule_object_reuses_the_compiled_plan(scenario, monkey
     import optax
 
     traces = []
-    step = spso_jax.swarm_plan.swarm_step
-    monkeypatch.setattr(spso_jax.swarm_plan, "swarm_step", lambda *a, **k: (traces.append(1), step(*a, **k))[1])
+    step = spso_jax.optimizers.swarm_plan.swarm_step
+    monkeypatch.setattr(
+        spso_jax.optimizers.swarm_plan,
+        "swarm_step",
+        lambda *a, **k: (traces.append(1), step(*a, **k))[1],
+    )
     small = dict(n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
-    first = spso(jax.random.key(0), scenario, inertia_schedule=optax.linear_schedule(1.0, 0.2, ITERATIONS), **small)
+    first = spso(
+        jax.random.key(0),
+        scenario,
+        inertia_schedule=optax.linear_schedule(1.0, 0.2, ITERATIONS),
+        **small,
+    )
     traced = len(traces)
-    second = spso(jax.random.key(0), scenario, inertia_schedule=optax.linear_schedule(1.0, 0.2, ITERATIONS), **small)
+    second = spso(
+        jax.random.key(0),
+        scenario,
+        inertia_schedule=optax.linear_schedule(1.0, 0.2, ITERATIONS),
+        **small,
+    )
     assert len(traces) == traced
     np.testing.assert_array_equal(first.history, second.history)
-    other = spso(jax.random.key(0), scenario, inertia_schedule=optax.constant_schedule(0.3), **small)
+    other = spso(
+        jax.random.key(0), scenario, inertia_schedule=optax.constant_schedule(0.3), **small
+    )
     assert len(traces) == traced and not np.array_equal(other.history, first.history)
 
 
@@ -159,7 +207,9 @@ def test_ga_params_vmap_in_one_trace_and_a_known_genome_is_never_beaten_down(sce
     def sweep(rates):
         def one(rate):
             here = params._replace(crossover_rate=rate, mutation_rate=rate)
-            return counted_step(ga_init(jax.random.key(1), scenario, here, settings), scenario, here, settings).children
+            return counted_step(
+                ga_init(jax.random.key(1), scenario, here, settings), scenario, here, settings
+            ).children
 
         return jax.vmap(one)(rates)
 
@@ -170,14 +220,24 @@ def test_ga_params_vmap_in_one_trace_and_a_known_genome_is_never_beaten_down(sce
     children = np.stack(by_kind, axis=-1).swapaxes(1, 2)  # (rates, P, N, 3)
     # rates 0: neither crossed nor mutated, every child is one of the initial genomes (SBX's
     # mean - half gap returns a parent up to rounding)
-    parents = np.stack(ga_init(jax.random.key(1), scenario, params, settings).genomes, axis=-1).swapaxes(0, 1)
+    parents = np.stack(
+        ga_init(jax.random.key(1), scenario, params, settings).genomes, axis=-1
+    ).swapaxes(0, 1)
     gaps = np.abs(np.asarray(children[0])[:, None] - parents[None]).max(axis=(2, 3)).min(axis=1)
     assert gaps.max() <= 1e-3 * np.abs(parents).max()
     assert not np.array_equal(children[0], children[2])
 
-    known_plan = spso(jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
-    path, cost, known = spso_jax.known_genome(known_plan.best_points, scenario, ga_settings(n_nodes=NODES,
-                                                                                            population=POPULATION))
-    state = ga_init(jax.random.key(3), scenario, ga_params(mutation_rate=0.1),
-                    ga_settings(n_nodes=NODES, population=POPULATION), known=known)
+    known_plan = spso(
+        jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS
+    )
+    path, cost, known = spso_jax.known_genome(
+        known_plan.best_points, scenario, ga_settings(n_nodes=NODES, population=POPULATION)
+    )
+    state = ga_init(
+        jax.random.key(3),
+        scenario,
+        ga_params(mutation_rate=0.1),
+        ga_settings(n_nodes=NODES, population=POPULATION),
+        known=known,
+    )
     assert bool(known[1]) and float(state.best_cost) <= float(cost) * (1 + 1e-5)

@@ -9,17 +9,28 @@ import numpy as np
 import pytest
 import tifffile
 
-import spso_jax.terrain
+import spso_jax.problem.terrain
 from spso_jax import Terrain, christmas_terrain, load_geotiff, synthetic_terrain, terrain_from_array
-from spso_jax.terrain import (CHRISTMAS_HEIGHTS_SHA256, CHRISTMAS_SHAPE, christmas_path, decode_heights,
-                              default_cache_dir, encode_heights, ground_height, heights_sha256)
+from spso_jax.problem.terrain import (
+    CHRISTMAS_HEIGHTS_SHA256,
+    CHRISTMAS_SHAPE,
+    christmas_path,
+    decode_heights,
+    default_cache_dir,
+    encode_heights,
+    ground_height,
+    heights_sha256,
+)
 
 
 def test_packaged_christmas_heights_are_the_reference_map_bit_for_bit(christmas):
     heights = np.asarray(christmas.heights)
     assert heights.shape == CHRISTMAS_SHAPE and heights.dtype == np.float32
     # sha256 of the float32 heights load_geotiff reads from the reference's ChrismasTerrain.tif
-    assert hashlib.sha256(np.ascontiguousarray(heights).tobytes()).hexdigest() == CHRISTMAS_HEIGHTS_SHA256
+    assert (
+        hashlib.sha256(np.ascontiguousarray(heights).tobytes()).hexdigest()
+        == CHRISTMAS_HEIGHTS_SHA256
+    )
     assert heights_sha256(christmas) == CHRISTMAS_HEIGHTS_SHA256
     np.testing.assert_allclose([heights.min(), heights.max()], [48.924694, 296.0362], rtol=1e-6)
 
@@ -28,7 +39,10 @@ def test_packaged_map_is_small_licensed_and_read_without_network(monkeypatch):
     path = christmas_path()
     assert path.is_file() and path.stat().st_size < 6_000_000
     licence = (path.parent / "ChrismasTerrain.LICENSE.txt").read_text()
-    assert "Manh Duong Phung" in licence and "Redistribution and use in source and binary forms" in licence
+    assert (
+        "Manh Duong Phung" in licence
+        and "Redistribution and use in source and binary forms" in licence
+    )
 
     def no_network(*args, **kwargs):
         raise OSError("network access attempted")
@@ -40,7 +54,7 @@ def test_packaged_map_is_small_licensed_and_read_without_network(monkeypatch):
 
 def test_damaged_packaged_map_says_to_reinstall(tmp_path, monkeypatch):
     damaged = tmp_path / "map.xz"
-    monkeypatch.setattr(spso_jax.terrain, "christmas_path", lambda: damaged)
+    monkeypatch.setattr(spso_jax.problem.terrain, "christmas_path", lambda: damaged)
     for content in (b"", b"not xz", encode_heights(np.zeros(CHRISTMAS_SHAPE, np.float32))):
         damaged.write_bytes(content)
         with pytest.raises(OSError, match="reinstall spso_jax"):

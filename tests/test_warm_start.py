@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spso_jax import OPTIMIZERS, paper_scenario, path_cost, spherical_search_box, synthetic_terrain
-from spso_jax.paths import decode_spherical, encode_spherical, steps_in_box
+from spso_jax.problem.paths import decode_spherical, encode_spherical, steps_in_box
 
 BUDGET = dict(n_nodes=4, population=10, iterations=2)
 
@@ -18,14 +18,19 @@ def scenario():
 
 # A program pair (cold and warm) per optimiser, so these run in the slow tier; the fast tier's
 # flights warm-start every re-plan (test_dynamic.py).
-WARM_STARTED = [pytest.param(name, marks=pytest.mark.slow) for name in sorted(OPTIMIZERS)]  # evosax's too, if installed
+WARM_STARTED = [
+    pytest.param(name, marks=pytest.mark.slow) for name in sorted(OPTIMIZERS)
+]  # evosax's too, if installed
 
 
 @pytest.fixture(scope="module")
 def good_path(scenario):
     """A feasible path better than a typical run of the warm-started budget: the best of 16 SPSO
     runs of that budget, with keys the tests below do not use."""
-    runs = [OPTIMIZERS["spso"](key, scenario, **BUDGET) for key in jax.random.split(jax.random.key(0), 16)]
+    runs = [
+        OPTIMIZERS["spso"](key, scenario, **BUDGET)
+        for key in jax.random.split(jax.random.key(0), 16)
+    ]
     best = min(runs, key=lambda run: float(run.best_cost))
     assert np.isfinite(float(best.best_cost))
     return best.best_points
@@ -36,7 +41,9 @@ def test_a_warm_start_never_ends_worse_than_its_path(scenario, good_path, name):
     known = float(path_cost(good_path, scenario))
     for seed in range(3):
         cold = OPTIMIZERS[name](jax.random.key(seed + 10), scenario, **BUDGET)
-        warm = OPTIMIZERS[name](jax.random.key(seed + 10), scenario, initial_path=good_path, **BUDGET)
+        warm = OPTIMIZERS[name](
+            jax.random.key(seed + 10), scenario, initial_path=good_path, **BUDGET
+        )
         assert float(warm.best_cost) <= known
         assert float(warm.history[0]) <= known  # the known path is there from the first iteration
         np.testing.assert_allclose(path_cost(warm.best_points, scenario), warm.best_cost, rtol=1e-5)
@@ -45,8 +52,16 @@ def test_a_warm_start_never_ends_worse_than_its_path(scenario, good_path, name):
 
 @pytest.mark.parametrize("name", WARM_STARTED)
 def test_an_infeasible_warm_path_is_ignored(scenario, name):
-    through_a_threat = jnp.asarray([[200.0, 100.0, 150.0], [400.0, 500.0, 150.0], [400.0, 500.0, 150.0],
-                                    [400.0, 500.0, 150.0], [400.0, 500.0, 150.0], [800.0, 800.0, 150.0]])
+    through_a_threat = jnp.asarray(
+        [
+            [200.0, 100.0, 150.0],
+            [400.0, 500.0, 150.0],
+            [400.0, 500.0, 150.0],
+            [400.0, 500.0, 150.0],
+            [400.0, 500.0, 150.0],
+            [800.0, 800.0, 150.0],
+        ]
+    )
     assert np.isinf(float(path_cost(through_a_threat, scenario)))
     cold = OPTIMIZERS[name](jax.random.key(3), scenario, **BUDGET)
     warm = OPTIMIZERS[name](jax.random.key(3), scenario, initial_path=through_a_threat, **BUDGET)
@@ -78,7 +93,9 @@ def test_encode_spherical_inverts_decoding_inside_the_bounds(scenario):
 
 def test_steps_in_box_take_the_azimuth_on_the_windows_branch():
     # heading south, the window straddles +-180 degrees: a step's atan2 of +174 degrees is -186 in it
-    south = paper_scenario(synthetic_terrain(), start=(500.0, 800.0, 150.0), goal=(490.0, 100.0, 150.0))
+    south = paper_scenario(
+        synthetic_terrain(), start=(500.0, 800.0, 150.0), goal=(490.0, 100.0, 150.0)
+    )
     box = spherical_search_box(south, 1)
     path = jnp.asarray([[500.0, 800.0, 150.0], [510.0, 700.0, 150.0], [490.0, 100.0, 150.0]])
     steps = steps_in_box(path, box)
@@ -88,6 +105,14 @@ def test_steps_in_box_take_the_azimuth_on_the_windows_branch():
 
 def test_a_warm_path_of_the_wrong_shape_is_refused(scenario):
     six_points = jnp.linspace(scenario.start, scenario.goal, 6)  # a path of 4 free nodes
-    with pytest.raises(ValueError, match=r"initial_path must have shape \(n_nodes \+ 2, 3\) = \(8, 3\)"):
-        OPTIMIZERS["spso"](jax.random.key(0), scenario, n_nodes=6, population=10, iterations=2,
-                           initial_path=six_points)
+    with pytest.raises(
+        ValueError, match=r"initial_path must have shape \(n_nodes \+ 2, 3\) = \(8, 3\)"
+    ):
+        OPTIMIZERS["spso"](
+            jax.random.key(0),
+            scenario,
+            n_nodes=6,
+            population=10,
+            iterations=2,
+            initial_path=six_points,
+        )

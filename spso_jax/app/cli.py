@@ -16,13 +16,12 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from .. import configs  # noqa: F401  (registers the typed schema)
-from ..optimizers import get_optimizer
-from ..swarm_plan import default_update_groups
+from ..optimizers.registry import get_optimizer
+from ..optimizers.swarm_plan import default_update_groups
+from ..validation import check_choice
 from .config import check_config
 from .experiment import ExperimentTest, run_experiment
 from .figure_worker import FigureWorker
-from ..validation import check_choice
-
 
 
 def load_terrain(terrain_config):
@@ -32,7 +31,7 @@ def load_terrain(terrain_config):
       ``(terrain, path)``: the :class:`~spso_jax.Terrain` and the file it was read from (the
       packaged data file for the paper's map, None for the synthetic map).
     """
-    from ..terrain import christmas_path, christmas_terrain, load_geotiff, synthetic_terrain
+    from ..problem.terrain import christmas_path, christmas_terrain, load_geotiff, synthetic_terrain
 
     source = terrain_config.source
     if source == "synthetic":
@@ -47,16 +46,20 @@ def load_terrain(terrain_config):
 
 def build_scenario(config: DictConfig, terrain):
     """The paper's scenario on ``terrain`` with the config's case and ``scenario`` replacements."""
-    from ..scenario import paper_scenario
+    from ..problem.scenario import paper_scenario
 
-    geometry = {name: OmegaConf.to_object(config.scenario[name]) if config.scenario[name] is not None else None
-                for name in ("start", "goal", "threats")}
+    geometry = {
+        name: OmegaConf.to_object(config.scenario[name])
+        if config.scenario[name] is not None
+        else None
+        for name in ("start", "goal", "threats")
+    }
     return paper_scenario(terrain, "base", weights=list(config.case.weights), **geometry)
 
 
 def experiment_tests(config: DictConfig) -> list[ExperimentTest]:
     """The experiment's tests; ``cases: null`` means the ``case`` group's case."""
-    from ..scenario import WEIGHT_CASES
+    from ..problem.scenario import WEIGHT_CASES
 
     def weights_of(name):
         if name == config.case.name:
@@ -69,10 +72,17 @@ def experiment_tests(config: DictConfig) -> list[ExperimentTest]:
         cases = [config.case.name] if spec.cases is None else list(spec.cases)
         radii = spec.get("motion_radius")
         radii = [] if radii is None else list(radii) if OmegaConf.is_list(radii) else [radii]
-        tests.append(ExperimentTest(name=str(name), kind=str(spec.kind), cases=tuple((c, weights_of(c)) for c in cases),
-                          motion_radii=tuple(float(r) for r in radii), runs=int(spec.runs),
-                          planner=str(spec.planner),
-                          motion_model=None if spec.motion_model is None else str(spec.motion_model)))
+        tests.append(
+            ExperimentTest(
+                name=str(name),
+                kind=str(spec.kind),
+                cases=tuple((c, weights_of(c)) for c in cases),
+                motion_radii=tuple(float(r) for r in radii),
+                runs=int(spec.runs),
+                planner=str(spec.planner),
+                motion_model=None if spec.motion_model is None else str(spec.motion_model),
+            )
+        )
     return tests
 
 
@@ -83,10 +93,14 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
     ``algorithm`` group also gets its ``algorithm.settings``, the others their defaults. SPSO's
     ``step_floor`` is the experiment's (``experiment.step_floor``) unless
     ``algorithm.settings.step_floor`` sets it. The swarms' ``update_groups`` is resolved to its
-    number (``null``: :func:`~spso_jax.swarm_plan.default_update_groups`), so that
+    number (``null``: :func:`~spso_jax.optimizers.swarm_plan.default_update_groups`), so that
     ``results.json`` records the grouping the flights used, whatever the default of the day.
     """
-    names = [config.algorithm.name] if config.experiment.algorithms is None else list(config.experiment.algorithms)
+    names = (
+        [config.algorithm.name]
+        if config.experiment.algorithms is None
+        else list(config.experiment.algorithms)
+    )
     algorithms = {}
     for name in names:
         settings = dict(population=int(config.population), iterations=int(config.iterations))
@@ -94,7 +108,10 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
             settings.update(OmegaConf.to_container(config.algorithm.settings))
         if name == "spso" and settings.get("step_floor") is None:
             settings["step_floor"] = float(config.experiment.step_floor)
-        if settings.get("update_groups") is None and "update_groups" in signature(get_optimizer(name)).parameters:
+        if (
+            settings.get("update_groups") is None
+            and "update_groups" in signature(get_optimizer(name)).parameters
+        ):
             settings["update_groups"] = default_update_groups(settings["population"])
         algorithms[str(name)] = settings
     return algorithms
@@ -102,8 +119,9 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
 
 def summary(document: dict, files: list[Path]) -> str:
     """The one-screen summary printed at the end of a run."""
-    from .tables import METHOD_NAMES, summarize_costs
     import numpy as np
+
+    from .tables import METHOD_NAMES, summarize_costs
 
     terrain, timing = document["terrain"], document["timing"]
     lines = [
@@ -115,15 +133,21 @@ def summary(document: dict, files: list[Path]) -> str:
     ]
     groups = {}
     for record in document["runs"]:
-        groups.setdefault((record["test"], record["case"], record["motion_radius"], record["algorithm"]), []).append(record)
+        groups.setdefault(
+            (record["test"], record["case"], record["motion_radius"], record["algorithm"]), []
+        ).append(record)
     for (test, case, radius, algorithm), runs in groups.items():
         costs = summarize_costs(np.asarray([r["checkpoint_costs"] for r in runs], float))
         feasible = sum(r["feasible"] for r in runs)
         where = f"{test} {case}" + ("" if radius is None else f" R={radius:g}")
-        trend = " -> ".join(f"{mean:.1f}" for mean, _, _ in (costs if len(costs) <= 2 else (costs[0], costs[-1])))
+        trend = " -> ".join(
+            f"{mean:.1f}" for mean, _, _ in (costs if len(costs) <= 2 else (costs[0], costs[-1]))
+        )
         note = "  ALL INFEASIBLE" if feasible == 0 else ""
-        lines.append(f"  {where:<28} {METHOD_NAMES.get(algorithm, algorithm):<5} cost {trend:<22} "
-                     f"feasible {feasible}/{len(runs)}{note}")
+        lines.append(
+            f"  {where:<28} {METHOD_NAMES.get(algorithm, algorithm):<5} cost {trend:<22} "
+            f"feasible {feasible}/{len(runs)}{note}"
+        )
     lines += [f"  wrote {path}" for path in files]
     return "\n".join(lines)
 
@@ -144,9 +168,9 @@ def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWor
     """:func:`run` after the checks, with the figures' worker (None without figures)."""
     import jax
 
+    from ..problem.terrain import default_cache_dir, heights_sha256
     from .results_file import SCHEMA, environment, write_results
     from .tables import render_tables
-    from ..terrain import default_cache_dir, heights_sha256
 
     program_cache = None
     if config.compilation_cache:
@@ -158,20 +182,33 @@ def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWor
     algorithms = experiment_algorithms(config)
     say = (lambda line: print(line, flush=True)) if config.progress else None
     records, timing, examples = run_experiment(
-        scenario, tests, algorithms, seed=int(config.seed),
+        scenario,
+        tests,
+        algorithms,
+        seed=int(config.seed),
         motion_seed=None if config.motion_seed is None else int(config.motion_seed),
-        n_nodes=int(config.n_nodes), n_waypoints=int(config.n_waypoints), motion_model=str(config.motion_model),
-        prediction_window=int(config.prediction_window), motion_at_start=bool(config.motion_at_start),
-        warm_start=bool(config.warm_start), progress=say, checkpoint_progress=bool(config.checkpoint_progress),
-        compile_threads=usable_cores(), program_cache=program_cache,
+        n_nodes=int(config.n_nodes),
+        n_waypoints=int(config.n_waypoints),
+        motion_model=str(config.motion_model),
+        prediction_window=int(config.prediction_window),
+        motion_at_start=bool(config.motion_at_start),
+        warm_start=bool(config.warm_start),
+        progress=say,
+        checkpoint_progress=bool(config.checkpoint_progress),
+        compile_threads=usable_cores(),
+        program_cache=program_cache,
     )
     sha256 = heights_sha256(terrain)
     document = dict(
         schema=SCHEMA,
         experiment=str(config.experiment.name),
         config=OmegaConf.to_container(config, resolve=True),
-        terrain=dict(source=str(config.terrain.source), path=terrain_path, shape=list(terrain.heights.shape),
-                     sha256=sha256),
+        terrain=dict(
+            source=str(config.terrain.source),
+            path=terrain_path,
+            shape=list(terrain.heights.shape),
+            sha256=sha256,
+        ),
         environment=environment(),
         algorithms=algorithms,  # each optimiser's settings as flown, defaults resolved
         timing=dict(timing.as_dict(), wall_s=round(time.perf_counter() - started, 3)),
@@ -179,15 +216,23 @@ def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWor
     )
     output_dir.mkdir(parents=True, exist_ok=True)
     files = [write_results(output_dir / "results.json", document)]
-    header = (f"Experiment `{document['experiment']}` on the {config.terrain.source} terrain "
-              f"{tuple(terrain.heights.shape)}; {config.population} x {config.iterations} per plan.")
+    header = (
+        f"Experiment `{document['experiment']}` on the {config.terrain.source} terrain "
+        f"{tuple(terrain.heights.shape)}; {config.population} x {config.iterations} per plan."
+    )
     from ..files import write_atomic
 
-    files.append(write_atomic(output_dir / "tables.md", render_tables(records, terrain_sha256=sha256, header=header)))
+    files.append(
+        write_atomic(
+            output_dir / "tables.md", render_tables(records, terrain_sha256=sha256, header=header)
+        )
+    )
     if config.plots:
         from .figures import experiment_figures
 
-        logging.getLogger("matplotlib").setLevel(logging.WARNING)  # Hydra's logging would show its INFO lines
+        logging.getLogger("matplotlib").setLevel(
+            logging.WARNING
+        )  # Hydra's logging would show its INFO lines
         say and say("drawing figures ...")
         files += experiment_figures(records, examples, scenario, output_dir, worker=worker)
     return summary(document, files)
@@ -217,7 +262,9 @@ def use_every_core() -> None:
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_force_host_platform_device_count" in flags:
         return
-    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={usable_cores()}".strip()
+    os.environ["XLA_FLAGS"] = (
+        f"{flags} --xla_force_host_platform_device_count={usable_cores()}".strip()
+    )
 
 
 def short_message(error: BaseException, limit: int = 8) -> str:
@@ -228,7 +275,9 @@ def short_message(error: BaseException, limit: int = 8) -> str:
         listing = False  # Hydra lists a group's options one a line: they go on one
         for line in str(error).splitlines():
             text = line.strip()
-            if text.startswith(("Config search path", "full_key:", "object_type", "reference_type")):
+            if text.startswith(
+                ("Config search path", "full_key:", "object_type", "reference_type")
+            ):
                 break
             if listing and text:
                 lines[-1] += (" " if lines[-1].endswith(":") else ", ") + text
@@ -244,7 +293,9 @@ def main() -> None:
 
     ``SPSO_JAX_DEBUG=1`` shows the full traceback instead.
     """
-    os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # Hydra raises instead of printing, so errors land here
+    os.environ.setdefault(
+        "HYDRA_FULL_ERROR", "1"
+    )  # Hydra raises instead of printing, so errors land here
     use_every_core()
     with _reported_errors():
         _hydra_main()

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
-import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, get_args, get_origin, get_type_hints
+from typing import Any, get_args, get_origin, get_type_hints
 
 from hydra.core.config_store import ConfigStore
 
@@ -18,45 +18,45 @@ TERRAIN_SOURCES = ("synthetic", "christmas", "file")
 @dataclass
 class TerrainConf:
     source: str = "christmas"
-    seed: Optional[int] = 0
-    path: Optional[str] = None
+    seed: int | None = 0
+    path: str | None = None
 
 
 @dataclass
 class CaseConf:
     name: str = "base"
-    weights: List[float] = field(default_factory=lambda: [1.0, 5.0, 10.0, 1.0])
+    weights: list[float] = field(default_factory=lambda: [1.0, 5.0, 10.0, 1.0])
 
 
 @dataclass
 class AlgorithmConf:
     name: str = "spso"
-    settings: Dict[str, Any] = field(default_factory=dict)
+    settings: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
 class TestConf:
     kind: str = "dynamic"
-    cases: Optional[List[str]] = None
-    motion_radius: Optional[List[float]] = None
+    cases: list[str] | None = None
+    motion_radius: list[float] | None = None
     runs: int = 1
     planner: str = "reactive"
-    motion_model: Optional[str] = None  # null: the top-level motion_model
+    motion_model: str | None = None  # null: the top-level motion_model
 
 
 @dataclass
 class ExperimentConf:
     name: str = "paper"
-    algorithms: Optional[List[str]] = None
-    tests: Dict[str, TestConf] = field(default_factory=dict)
+    algorithms: list[str] | None = None
+    tests: dict[str, TestConf] = field(default_factory=dict)
     step_floor: float = 0.0  # SPSO's, where algorithm.settings.step_floor is null
 
 
 @dataclass
 class ScenarioConf:
-    start: Optional[List[float]] = None
-    goal: Optional[List[float]] = None
-    threats: Optional[List[Any]] = None  # [[x, y, z, R], ...]
+    start: list[float] | None = None
+    goal: list[float] | None = None
+    threats: list[Any] | None = None  # [[x, y, z, R], ...]
 
 
 @dataclass
@@ -66,13 +66,13 @@ class Config:
     algorithm: AlgorithmConf = field(default_factory=AlgorithmConf)
     experiment: ExperimentConf = field(default_factory=ExperimentConf)
     seed: int = 0
-    motion_seed: Optional[int] = None
+    motion_seed: int | None = None
     runs: int = 10
     population: int = 500
     iterations: int = 200
     n_nodes: int = 10
     n_waypoints: int = 10
-    motion_radius: List[float] = field(default_factory=lambda: [50.0])
+    motion_radius: list[float] = field(default_factory=lambda: [50.0])
     motion_model: str = "random_walk"
     prediction_window: int = 2
     motion_at_start: bool = True
@@ -107,9 +107,13 @@ def _unknown_keys(node, schema, where: str = "") -> list[str]:
         kind, value = kinds[key], node[key]
         if dataclasses.is_dataclass(kind) and isinstance(value, DictConfig):
             unknown += _unknown_keys(value, kind, f"{name}.")
-        elif get_origin(kind) in (dict, Dict) and dataclasses.is_dataclass(get_args(kind)[1]):
-            unknown += [item for test, entry in value.items() if isinstance(entry, DictConfig)
-                        for item in _unknown_keys(entry, get_args(kind)[1], f"{name}.{test}.")]
+        elif get_origin(kind) in (dict, dict) and dataclasses.is_dataclass(get_args(kind)[1]):
+            unknown += [
+                item
+                for test, entry in value.items()
+                if isinstance(entry, DictConfig)
+                for item in _unknown_keys(entry, get_args(kind)[1], f"{name}.{test}.")
+            ]
     return unknown
 
 
@@ -124,12 +128,14 @@ def check_config(config) -> None:
     Raises:
       ValueError: naming the setting, its value and the allowed range or choices.
     """
-    from ..optimizers import OPTIMIZERS, get_optimizer
-    from ..scenario import WEIGHT_CASES
+    from ..optimizers.registry import OPTIMIZERS, get_optimizer
+    from ..problem.scenario import WEIGHT_CASES
 
     unknown = _unknown_keys(config, Config)
     if unknown:
-        raise ValueError(f"unknown setting {', '.join(unknown)}: not a key of the config (see spso-jax --help)")
+        raise ValueError(
+            f"unknown setting {', '.join(unknown)}: not a key of the config (see spso-jax --help)"
+        )
     check_choice("terrain.source", config.terrain.source, TERRAIN_SOURCES)
     if config.terrain.source == "file" and not config.terrain.path:
         raise ValueError("terrain.path must name a GeoTIFF file with terrain=file")
@@ -152,7 +158,7 @@ def check_config(config) -> None:
         check_choice("experiment.algorithms", name, list(OPTIMIZERS))
     if not config.experiment.tests:
         raise ValueError("experiment.tests must define at least one test")
-    from ..dynamic import MOTION_MODELS, PLANNERS
+    from ..flight.dynamic import MOTION_MODELS, PLANNERS
     from .experiment import KINDS
 
     for name, test in config.experiment.tests.items():
@@ -178,11 +184,15 @@ def check_config(config) -> None:
 
 def _check_settings(algorithm: str, settings) -> None:
     """Every ``algorithm.settings`` key must be a keyword of the optimiser; shapes come from the top level."""
-    from ..optimizers import OPTIMIZERS
+    from ..optimizers.registry import OPTIMIZERS
 
     parameters = inspect.signature(OPTIMIZERS[algorithm]).parameters
     reserved = {"key", "scenario", "n_nodes", "population", "iterations", "initial_path"}
-    allowed = sorted(name for name in parameters if name not in reserved and name != "inertia_schedule")
+    allowed = sorted(
+        name for name in parameters if name not in reserved and name != "inertia_schedule"
+    )
     for name in settings:
         if name not in allowed:
-            raise ValueError(f"algorithm.settings.{name} is not a setting of {algorithm}; valid: {', '.join(allowed)}")
+            raise ValueError(
+                f"algorithm.settings.{name} is not a setting of {algorithm}; valid: {', '.join(allowed)}"
+            )

@@ -30,8 +30,12 @@ def plot_convergence(histories: Mapping[str, object]) -> Figure:
     """
     if not histories:
         raise ValueError("histories must name at least one method")
-    arrays = {name: checked_array(np.atleast_2d(np.asarray(h, np.float64)), f"histories[{name!r}]", (None, None))
-              for name, h in histories.items()}
+    arrays = {
+        name: checked_array(
+            np.atleast_2d(np.asarray(h, np.float64)), f"histories[{name!r}]", (None, None)
+        )
+        for name, h in histories.items()
+    }
     fig = Figure(figsize=(4.2 * len(arrays), 3.6))
     axes = fig.subplots(1, len(arrays), squeeze=False)[0]
     fixed_margins(fig, **PANEL_MARGINS)
@@ -49,7 +53,10 @@ def plot_convergence(histories: Mapping[str, object]) -> Figure:
 
 
 def plot_mean_costs(
-    costs: Mapping[str, object], group_labels: Sequence, *, title_prefix: str = "case",
+    costs: Mapping[str, object],
+    group_labels: Sequence,
+    *,
+    title_prefix: str = "case",
     published: Mapping[str, object] | None = None,
 ) -> Figure:
     """Mean cost per checkpoint, with a band of one standard deviation: one panel per group.
@@ -88,17 +95,36 @@ def plot_mean_costs(
             checkpoints = np.arange(1, mean.shape[1] + 1)[valid]
             low, high = mean[g, valid] - std[g, valid], mean[g, valid] + std[g, valid]
             ax.fill_between(checkpoints, low, high, color=colors[name], alpha=0.2, lw=0)
-            ax.plot(checkpoints, mean[g, valid], color=colors[name], marker="o", ms=3, label=str(name))
+            ax.plot(
+                checkpoints, mean[g, valid], color=colors[name], marker="o", ms=3, label=str(name)
+            )
             if published is not None and name in published:
-                paper = checked_array(published[name], f"published[{name!r}]", (groups, mean.shape[1]))[g]
-                ax.plot(np.arange(1, paper.size + 1), paper, color=colors[name], ls="--", marker="s", ms=3,
-                        label=f"{name} (paper)", gid="published")
+                paper = checked_array(
+                    published[name], f"published[{name!r}]", (groups, mean.shape[1])
+                )[g]
+                ax.plot(
+                    np.arange(1, paper.size + 1),
+                    paper,
+                    color=colors[name],
+                    ls="--",
+                    marker="s",
+                    ms=3,
+                    label=f"{name} (paper)",
+                    gid="published",
+                )
             infinite = arrays[name][g].size - int(count[g].sum())
             if infinite:
                 excluded.append(f"{name} {infinite}/{arrays[name][g].size}")
         if excluded:
-            ax.text(0.02, 0.02, "infeasible excluded: " + ", ".join(excluded), transform=ax.transAxes,
-                    fontsize="x-small", va="bottom", gid="excluded-note")
+            ax.text(
+                0.02,
+                0.02,
+                "infeasible excluded: " + ", ".join(excluded),
+                transform=ax.transAxes,
+                fontsize="x-small",
+                va="bottom",
+                gid="excluded-note",
+            )
         title = f"{title_prefix} {group_labels[g]}".strip()
         ax.set_title(title, y=TITLE_Y)
         ax.set(xlabel="checkpoint", ylabel="mean cost")
@@ -116,7 +142,9 @@ def _finite_stats(costs: np.ndarray):
     Returns:
       mean, std (G, C), NaN where no run is finite; count (G, C) ints.
     """
-    summary = np.asarray([summarize_costs(group) for group in costs], float).reshape(costs.shape[0], -1, 3)
+    summary = np.asarray([summarize_costs(group) for group in costs], float).reshape(
+        costs.shape[0], -1, 3
+    )
     count = costs.shape[1] - summary[..., 2].astype(int)
     mean = np.where(count > 0, summary[..., 0], np.nan)
     return mean, np.where(count > 0, summary[..., 1], np.nan), count

@@ -9,16 +9,17 @@ from __future__ import annotations
 import itertools
 import os
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..scenario import Scenario
-from ..study import LoweredBatch, lower_flights, lower_plans
+from ..batching.study import LoweredBatch, lower_flights, lower_plans
+from ..problem.scenario import Scenario
 from .progress import CheckpointProgress, Timing
 from .run_records import flight_records, plan_records
 
@@ -136,19 +137,32 @@ def _run_entries(test: ExperimentTest, seed: int, motion_seed: int):
     for case, weights in test.cases:
         for radius in radii:
             for run in range(test.runs):
-                yield RunEntry(test.name, case, tuple(weights), radius, run, seed + run,
-                               None if radius is None else motion_seed + run)
+                yield RunEntry(
+                    test.name,
+                    case,
+                    tuple(weights),
+                    radius,
+                    run,
+                    seed + run,
+                    None if radius is None else motion_seed + run,
+                )
 
 
-def experiment_phases(tests, algorithms, *, seed: int, motion_seed: int, motion_model: str) -> list[Phase]:
+def experiment_phases(
+    tests, algorithms, *, seed: int, motion_seed: int, motion_model: str
+) -> list[Phase]:
     """The experiment's programs: one per algorithm and variant, plans first, runs deduplicated."""
     ordered = sorted(tests, key=lambda test: KINDS.index(test.kind))
     variants = list(dict.fromkeys(_test_variant(test, motion_model) for test in ordered))
     several_flight_variants = sum(variant.kind == "dynamic" for variant in variants) > 1
     phases = []
     for algorithm, variant in itertools.product(algorithms, variants):
-        entries = tuple(entry for test in tests if _test_variant(test, motion_model) == variant
-                        for entry in _run_entries(test, seed, motion_seed))
+        entries = tuple(
+            entry
+            for test in tests
+            if _test_variant(test, motion_model) == variant
+            for entry in _run_entries(test, seed, motion_seed)
+        )
         index = {}
         for entry in entries:
             index.setdefault(entry.job, len(index))
@@ -158,20 +172,48 @@ def experiment_phases(tests, algorithms, *, seed: int, motion_seed: int, motion_
     return phases
 
 
-def _lower(phase: Phase, scenario, settings: dict, say, *, progress: bool, n_nodes: int, n_waypoints: int,
-           program_cache, **protocol) -> Lowered:
+def _lower(
+    phase: Phase,
+    scenario,
+    settings: dict,
+    say,
+    *,
+    progress: bool,
+    n_nodes: int,
+    n_waypoints: int,
+    program_cache,
+    **protocol,
+) -> Lowered:
     """Traces and lowers a phase's batch (keys, radii and weights of its jobs), or reads it from ``program_cache``."""
     weights, radii, seeds, motion_seeds = (list(column) for column in zip(*phase.jobs))
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds))
     if phase.variant.kind == "plan":
-        batch = lower_plans(keys, np.asarray(weights), scenario, optimizer=phase.algorithm, n_nodes=n_nodes,
-                            program_cache=program_cache, **settings)
+        batch = lower_plans(
+            keys,
+            np.asarray(weights),
+            scenario,
+            optimizer=phase.algorithm,
+            n_nodes=n_nodes,
+            program_cache=program_cache,
+            **settings,
+        )
         return Lowered(phase, batch, None)
     report = CheckpointProgress(say, phase.label, n_waypoints - 2) if progress else None
-    batch = lower_flights(keys, jax.vmap(jax.random.key)(jnp.asarray(motion_seeds)), np.asarray(radii),
-                          np.asarray(weights), scenario, optimizer=phase.algorithm, n_waypoints=n_waypoints,
-                          motion_model=phase.variant.model, planner=phase.variant.planner, on_checkpoint=report,
-                          program_cache=program_cache, **protocol, **settings)
+    batch = lower_flights(
+        keys,
+        jax.vmap(jax.random.key)(jnp.asarray(motion_seeds)),
+        np.asarray(radii),
+        np.asarray(weights),
+        scenario,
+        optimizer=phase.algorithm,
+        n_waypoints=n_waypoints,
+        motion_model=phase.variant.model,
+        planner=phase.variant.planner,
+        on_checkpoint=report,
+        program_cache=program_cache,
+        **protocol,
+        **settings,
+    )
     return Lowered(phase, batch, report)
 
 
@@ -187,10 +229,21 @@ def _records(phase: Phase, outcome, scenario) -> tuple[list[dict], dict]:
         if (entry.test, phase.algorithm) not in examples:
             one = jax.tree_util.tree_map(lambda leaf: leaf[index], outcome)
             examples[(entry.test, phase.algorithm)] = (np.asarray(entry.weights), one)
-        records.append(dict(test=entry.test, algorithm=phase.algorithm, case=entry.case, weights=list(entry.weights),
-                            motion_radius=entry.radius, motion_model=phase.variant.model,
-                            planner=phase.variant.planner, run=entry.run, seed=entry.seed,
-                            motion_seed=entry.motion_seed, **result))
+        records.append(
+            dict(
+                test=entry.test,
+                algorithm=phase.algorithm,
+                case=entry.case,
+                weights=list(entry.weights),
+                motion_radius=entry.radius,
+                motion_model=phase.variant.model,
+                planner=phase.variant.planner,
+                run=entry.run,
+                seed=entry.seed,
+                motion_seed=entry.motion_seed,
+                **result,
+            )
+        )
     return records, examples
 
 
@@ -217,7 +270,7 @@ def run_experiment(
     Runs that several tests share (same kind, planner, motion model, seeds, radius and weights)
     are computed once. For each algorithm there is one program for the static plans and one for
     the dynamic flights of each planner and motion model (:func:`experiment_phases`); SPSO's and
-    PSO's batches of the same sizes are one program (:mod:`~spso_jax.shared_swarm`), compiled
+    PSO's batches of the same sizes are one program (:mod:`~spso_jax.optimizers.shared_swarm`), compiled
     once. Each program starts compiling in a thread as soon as it is traced, while the next one
     is traced; once all are traced, they run one after another, each as soon as it is compiled,
     while the later ones compile (the last compile alone leaves a core idle). The timing's
@@ -243,7 +296,7 @@ def run_experiment(
       compile_threads: programs compiled at once (XLA releases Python's lock while it
         compiles); default one a CPU.
       program_cache: None, or a folder that keeps each phase's traced program
-        (:mod:`spso_jax.program_cache`): a later run with the same shapes and settings skips
+        (:mod:`spso_jax.batching.program_cache`): a later run with the same shapes and settings skips
         tracing. Programs with checkpoint reports are traced every time.
 
     Returns:
@@ -253,8 +306,12 @@ def run_experiment(
     """
     say = progress or (lambda line: None)
     motion_seed = seed + MOTION_SEED_OFFSET if motion_seed is None else motion_seed
-    phases = experiment_phases(tests, algorithms, seed=seed, motion_seed=motion_seed, motion_model=motion_model)
-    protocol = dict(prediction_window=prediction_window, motion_at_start=motion_at_start, warm_start=warm_start)
+    phases = experiment_phases(
+        tests, algorithms, seed=seed, motion_seed=motion_seed, motion_model=motion_model
+    )
+    protocol = dict(
+        prediction_window=prediction_window, motion_at_start=motion_at_start, warm_start=warm_start
+    )
     timing = Timing()
     started = time.perf_counter()
 
@@ -267,16 +324,32 @@ def run_experiment(
         return compiled
 
     report_checkpoints = checkpoint_progress and progress is not None
-    lowered, compiling, programs = [], [], {}  # programs: a batch's program -> (its first phase, its compile)
+    lowered, compiling, programs = (
+        [],
+        [],
+        {},
+    )  # programs: a batch's program -> (its first phase, its compile)
     records, examples = [], {}
     with ThreadPoolExecutor(max_workers=compile_threads or os.cpu_count() or 1) as pool:
         for phase in phases:
             say(f"{phase.label}: tracing {phase.what} ...")
-            lowered.append(_lower(phase, scenario, algorithms[phase.algorithm], say, progress=report_checkpoints,
-                                  n_nodes=n_nodes, n_waypoints=n_waypoints, program_cache=program_cache,
-                                  **protocol))
+            lowered.append(
+                _lower(
+                    phase,
+                    scenario,
+                    algorithms[phase.algorithm],
+                    say,
+                    progress=report_checkpoints,
+                    n_nodes=n_nodes,
+                    n_waypoints=n_waypoints,
+                    program_cache=program_cache,
+                    **protocol,
+                )
+            )
             program = lowered[-1].batch.program
-            if program in programs:  # SPSO's and PSO's flights, for example (spso_jax.shared_swarm)
+            if (
+                program in programs
+            ):  # SPSO's and PSO's flights, for example (spso_jax.optimizers.shared_swarm)
                 say(f"{phase.label}: the program of {programs[program][0].label}")
             else:
                 say(f"{phase.label}: compiling ...")
@@ -293,11 +366,18 @@ def run_experiment(
             evaluations = int(np.sum(np.asarray(outcome.evaluations, np.int64)))
             timing.run_s += seconds
             timing.evaluations += evaluations
-            say(f"{phase.label}: {phase.what} in {seconds:.1f} s "
-                f"({evaluations / max(seconds, 1e-9) / 1e6:.2f}M evaluations/s)")
-            phase_records, phase_examples = _records(phase, jax.tree_util.tree_map(np.asarray, outcome), scenario)
+            say(
+                f"{phase.label}: {phase.what} in {seconds:.1f} s "
+                f"({evaluations / max(seconds, 1e-9) / 1e6:.2f}M evaluations/s)"
+            )
+            phase_records, phase_examples = _records(
+                phase, jax.tree_util.tree_map(np.asarray, outcome), scenario
+            )
             records += phase_records
-            for test_algorithm, example in phase_examples.items():  # the first phase's stays: figures follow its order
+            for (
+                test_algorithm,
+                example,
+            ) in phase_examples.items():  # the first phase's stays: figures follow its order
                 examples.setdefault(test_algorithm, example)
     timing.compile_s = max(compiled_at, default=0.0)
     return ExperimentOutcome(records, timing, examples)

@@ -30,7 +30,9 @@ class FigureWorker:
     """
 
     def __init__(self):
-        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        self._pool = ProcessPoolExecutor(
+            max_workers=1, mp_context=multiprocessing.get_context("spawn")
+        )
         self._ready: Future = self._pool.submit(_ready)
 
     def draw(self, jobs, directory: Path) -> list[Path]:
@@ -56,7 +58,9 @@ class FigureWorker:
     def close(self, *, stop: bool = False) -> None:
         """Lets the worker exit once idle; ``stop``: at once, whatever it is doing (a failed run
         would otherwise wait at exit for its imports)."""
-        processes = list((getattr(self._pool, "_processes", None) or {}).values())  # before shutdown forgets them
+        processes = list(
+            (getattr(self._pool, "_processes", None) or {}).values()
+        )  # before shutdown forgets them
         self._pool.shutdown(wait=False, cancel_futures=True)
         if stop:
             for process in processes:

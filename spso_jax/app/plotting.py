@@ -23,8 +23,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Annulus, Circle, Patch
 
 from ..files import write_atomic_with
-from ..scenario import Scenario
-from ..terrain import Terrain, ground_height
+from ..problem.scenario import Scenario
+from ..problem.terrain import Terrain, ground_height
 
 # One colour per method, the same in every figure; other names take the next tab10 colours.
 METHOD_COLORS = {"spso": "#1f77b4", "pso": "#ff7f0e", "ga": "#2ca02c"}
@@ -61,8 +61,12 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: int = DPI) -> Path
       The path written.
     """
     # zlib level 3: 2.5 times as fast as PIL's default 6 on a map figure, 4% larger
-    return write_atomic_with(path, lambda temporary: fig.savefig(temporary, dpi=dpi, format="png",
-                                                                 pil_kwargs={"compress_level": 3}))
+    return write_atomic_with(
+        path,
+        lambda temporary: fig.savefig(
+            temporary, dpi=dpi, format="png", pil_kwargs={"compress_level": 3}
+        ),
+    )
 
 
 def plot_checkpoints(result, scenario: Scenario) -> Figure:
@@ -100,12 +104,15 @@ def plot_checkpoints(result, scenario: Scenario) -> Figure:
     for k, ax in enumerate(axes[:count]):
         _draw_map(ax, relief, scenario)
         _draw_checkpoint(ax, k, plans[k], layouts[k], costs[k], scenario)
-    fig.legend(handles=legend, loc="lower center", ncol=legend_columns, fontsize="small", borderaxespad=0.2)
+    fig.legend(
+        handles=legend, loc="lower center", ncol=legend_columns, fontsize="small", borderaxespad=0.2
+    )
     return fig
 
 
-def animate_flight(result, scenario: Scenario, path: str | os.PathLike, *, fps: float = 1.0,
-                   dpi: int = 80) -> Path:
+def animate_flight(
+    result, scenario: Scenario, path: str | os.PathLike, *, fps: float = 1.0, dpi: int = 80
+) -> Path:
     """Saves one dynamic flight as a GIF, one frame per checkpoint (same drawing as a panel of
     :func:`plot_checkpoints`: threats moving, path re-planned), written atomically.
 
@@ -124,7 +131,9 @@ def animate_flight(result, scenario: Scenario, path: str | os.PathLike, *, fps: 
     ax = fig.add_subplot()
     fixed_margins(fig, left=0.42, right=0.08, bottom=0.64, top=0.28)
     _draw_map(ax, _relief(scenario), scenario)
-    fig.legend(handles=_legend_handles(), loc="lower center", ncol=4, fontsize="x-small", borderaxespad=0.2)
+    fig.legend(
+        handles=_legend_handles(), loc="lower center", ncol=4, fontsize="x-small", borderaxespad=0.2
+    )
     drawn: list = []
 
     def frame(k):
@@ -133,10 +142,13 @@ def animate_flight(result, scenario: Scenario, path: str | os.PathLike, *, fps: 
         drawn.extend(_draw_checkpoint(ax, k, plans[k], layouts[k], costs[k], scenario))
         return drawn
 
-    animation = FuncAnimation(fig, frame, frames=plans.shape[0], init_func=lambda: [], blit=False,
-                              cache_frame_data=False)
+    animation = FuncAnimation(
+        fig, frame, frames=plans.shape[0], init_func=lambda: [], blit=False, cache_frame_data=False
+    )
     writer = PillowWriter(fps=fps)
-    return write_atomic_with(path, lambda temporary: animation.save(temporary, writer=writer, dpi=dpi))
+    return write_atomic_with(
+        path, lambda temporary: animation.save(temporary, writer=writer, dpi=dpi)
+    )
 
 
 def plot_flight_3d(flight, scenario: Scenario, *, threats=None, max_cells: int = 100) -> Figure:
@@ -167,22 +179,60 @@ def plot_flight_3d(flight, scenario: Scenario, *, threats=None, max_cells: int =
     fig = Figure(figsize=(7.0, 5.5), layout="constrained")
     ax = fig.add_subplot(projection="3d", computed_zorder=False)
     x, y = np.meshgrid(cols + 1.0, rows + 1.0)
-    ax.plot_surface(x, y, heights[np.ix_(rows, cols)], cmap=TERRAIN_CMAP, rstride=1, cstride=1,
-                    linewidth=0, antialiased=False, zorder=0, gid="terrain")
+    ax.plot_surface(
+        x,
+        y,
+        heights[np.ix_(rows, cols)],
+        cmap=TERRAIN_CMAP,
+        rstride=1,
+        cstride=1,
+        linewidth=0,
+        antialiased=False,
+        zorder=0,
+        gid="terrain",
+    )
     bottom, top = heights.min(), heights.max() + float(scenario.upper[2])
     theta = np.linspace(0.0, 2.0 * np.pi, 33)
     for cx, cy, _, radius in threats:
         ring_x, ring_y = cx + radius * np.cos(theta), cy + radius * np.sin(theta)
-        ax.plot_surface(np.stack([ring_x, ring_x]), np.stack([ring_y, ring_y]),
-                        np.stack([np.full_like(theta, bottom), np.full_like(theta, top)]),
-                        color=THREAT_COLOR, alpha=0.3, linewidth=0, zorder=2, gid="threat")
-    altitude = points[:, 2] + np.asarray(ground_height(Terrain(jnp.asarray(heights)), points[:, 0], points[:, 1]))
-    ax.plot(points[:, 0], points[:, 1], altitude, color=PATH_COLOR, lw=2.0, marker="o", ms=3,
-            zorder=4, label="path")
-    ax.plot(*points[0, :2], altitude[0], "o", color="white", mec="black", ms=7, zorder=5, label="start")
-    ax.plot(*points[-1, :2], altitude[-1], "*", color="gold", mec="black", ms=12, zorder=5, label="goal")
-    ax.set(xlim=(0.5, width + 0.5), ylim=(0.5, height + 0.5), zlim=(bottom, top),
-           xlabel="x (column)", ylabel="y (row)", zlabel="altitude (m)")
+        ax.plot_surface(
+            np.stack([ring_x, ring_x]),
+            np.stack([ring_y, ring_y]),
+            np.stack([np.full_like(theta, bottom), np.full_like(theta, top)]),
+            color=THREAT_COLOR,
+            alpha=0.3,
+            linewidth=0,
+            zorder=2,
+            gid="threat",
+        )
+    altitude = points[:, 2] + np.asarray(
+        ground_height(Terrain(jnp.asarray(heights)), points[:, 0], points[:, 1])
+    )
+    ax.plot(
+        points[:, 0],
+        points[:, 1],
+        altitude,
+        color=PATH_COLOR,
+        lw=2.0,
+        marker="o",
+        ms=3,
+        zorder=4,
+        label="path",
+    )
+    ax.plot(
+        *points[0, :2], altitude[0], "o", color="white", mec="black", ms=7, zorder=5, label="start"
+    )
+    ax.plot(
+        *points[-1, :2], altitude[-1], "*", color="gold", mec="black", ms=12, zorder=5, label="goal"
+    )
+    ax.set(
+        xlim=(0.5, width + 0.5),
+        ylim=(0.5, height + 0.5),
+        zlim=(bottom, top),
+        xlabel="x (column)",
+        ylabel="y (row)",
+        zlabel="altitude (m)",
+    )
     ax.set_box_aspect((width, height, 0.35 * max(width, height)))
     ax.legend(loc="upper left", fontsize="small")
     return fig
@@ -194,7 +244,9 @@ def plot_flight_3d(flight, scenario: Scenario, *, threats=None, max_cells: int =
 def checked_array(values, name: str, shape: tuple) -> np.ndarray:
     """``values`` as float64, checked against ``shape`` (None: any size)."""
     array = np.asarray(values, np.float64)
-    if array.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, array.shape)):
+    if array.ndim != len(shape) or any(
+        s is not None and s != a for s, a in zip(shape, array.shape)
+    ):
         wanted = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
         raise ValueError(f"{name} must have shape {wanted}, got {array.shape}")
     return array
@@ -212,7 +264,9 @@ def _one_flight(result):
     costs = np.asarray(result.checkpoint_costs, np.float64)
     count = plans.shape[0]
     if layouts.ndim != 3 or layouts.shape[0] != count + 1 or costs.shape != (count,):
-        raise ValueError(f"threat_layouts (C + 1, K, 4) and checkpoint_costs (C,) must match C = {count}")
+        raise ValueError(
+            f"threat_layouts (C + 1, K, 4) and checkpoint_costs (C,) must match C = {count}"
+        )
     return plans, layouts, costs
 
 
@@ -232,8 +286,15 @@ def _flight_points(flight):
     return points, threats
 
 
-def fixed_margins(fig: Figure, *, left: float, right: float, bottom: float, top: float,
-                   between: tuple[float, float] = (0.0, 0.0)) -> None:
+def fixed_margins(
+    fig: Figure,
+    *,
+    left: float,
+    right: float,
+    bottom: float,
+    top: float,
+    between: tuple[float, float] = (0.0, 0.0),
+) -> None:
     """Places the figure's subplot grid with margins and gaps (width, height) given in inches.
 
     The figures are laid out once, by hand: a layout engine measures every tick label again at
@@ -244,8 +305,14 @@ def fixed_margins(fig: Figure, *, left: float, right: float, bottom: float, top:
     rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
     cell_width = (width - left - right - (cols - 1) * between[0]) / cols
     cell_height = (height - bottom - top - (rows - 1) * between[1]) / rows
-    fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height, top=1 - top / height,
-                        wspace=between[0] / cell_width, hspace=between[1] / cell_height)
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=between[0] / cell_width,
+        hspace=between[1] / cell_height,
+    )
 
 
 def _map_ratio(scenario: Scenario) -> float:
@@ -262,7 +329,9 @@ def _relief(scenario: Scenario) -> np.ndarray:
     heights = np.asarray(scenario.terrain.heights, np.float64)
     key = hashlib.sha256(heights.tobytes()).hexdigest()
     if key not in _RELIEFS:
-        shaded = LightSource(azdeg=315, altdeg=45).shade(heights, cmap=colormaps[TERRAIN_CMAP], blend_mode="soft")
+        shaded = LightSource(azdeg=315, altdeg=45).shade(
+            heights, cmap=colormaps[TERRAIN_CMAP], blend_mode="soft"
+        )
         _RELIEFS.clear()  # one map at a time: an experiment has one
         _RELIEFS[key] = np.round(np.clip(shaded, 0.0, 1.0) * 255).astype(np.uint8)
     return _RELIEFS[key]
@@ -274,7 +343,9 @@ _RELIEFS: dict[str, np.ndarray] = {}
 def _draw_map(ax, relief: np.ndarray, scenario: Scenario) -> None:
     height, width = relief.shape[:2]
     extent = (0.5, width + 0.5, 0.5, height + 0.5)
-    ax.imshow(relief, origin="lower", extent=extent, interpolation="bilinear", zorder=0, gid="terrain")
+    ax.imshow(
+        relief, origin="lower", extent=extent, interpolation="bilinear", zorder=0, gid="terrain"
+    )
     start, goal = np.asarray(scenario.start), np.asarray(scenario.goal)
     ax.plot(*start[:2], "o", color="white", mec="black", ms=6, zorder=5, label="start")
     ax.plot(*goal[:2], "*", color="gold", mec="black", ms=11, zorder=5, label="goal")
@@ -290,11 +361,28 @@ def _draw_checkpoint(ax, k: int, plan, threats, cost, scenario: Scenario) -> lis
     artists = []
     for x, y, _, radius in threats:
         if danger > 0:
-            band = Annulus((x, y), radius + drone + danger, danger, facecolor=THREAT_COLOR,
-                           edgecolor=THREAT_COLOR, alpha=0.3, lw=0.6, zorder=2, gid="danger")
+            band = Annulus(
+                (x, y),
+                radius + drone + danger,
+                danger,
+                facecolor=THREAT_COLOR,
+                edgecolor=THREAT_COLOR,
+                alpha=0.3,
+                lw=0.6,
+                zorder=2,
+                gid="danger",
+            )
             artists.append(ax.add_artist(band))
-        threat = Circle((x, y), radius, facecolor=THREAT_COLOR, edgecolor="black", alpha=0.75, lw=0.6,
-                        zorder=2, gid="threat")
+        threat = Circle(
+            (x, y),
+            radius,
+            facecolor=THREAT_COLOR,
+            edgecolor="black",
+            alpha=0.75,
+            lw=0.6,
+            zorder=2,
+            gid="threat",
+        )
         artists.append(ax.add_artist(threat))
     parts = (
         ("flown", "-.", plan[: k + 1]),
@@ -302,8 +390,17 @@ def _draw_checkpoint(ax, k: int, plan, threats, cost, scenario: Scenario) -> lis
         ("planned", "--", plan[k + 1 :]),
     )
     for label, style, points in parts:
-        artists += ax.plot(points[:, 0], points[:, 1], style, color=PATH_COLOR,
-                           lw=2.0 if style == "-" else 1.3, marker=".", ms=4, zorder=4, label=label)
+        artists += ax.plot(
+            points[:, 0],
+            points[:, 1],
+            style,
+            color=PATH_COLOR,
+            lw=2.0 if style == "-" else 1.3,
+            marker=".",
+            ms=4,
+            zorder=4,
+            label=label,
+        )
     text = f"{cost:.1f}" if np.isfinite(cost) else "inf (infeasible)"
     ax.set_title(f"Checkpoint {k + 1}: cost {text}", fontsize="small", y=TITLE_Y)
     return artists

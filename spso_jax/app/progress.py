@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 
 @dataclass
@@ -18,8 +18,12 @@ class Timing:
 
     def as_dict(self) -> dict:
         rate = self.evaluations / self.run_s if self.run_s > 0 else 0.0
-        return dict(compile_s=round(self.compile_s, 3), run_s=round(self.run_s, 3), evaluations=self.evaluations,
-                    evaluations_per_s=round(rate, 1))
+        return dict(
+            compile_s=round(self.compile_s, 3),
+            run_s=round(self.run_s, 3),
+            evaluations=self.evaluations,
+            evaluations_per_s=round(rate, 1),
+        )
 
 
 class CheckpointProgress:
@@ -37,5 +41,7 @@ class CheckpointProgress:
             if checkpoint in self.reported:  # a batch sharded over devices calls once per device
                 return
             self.reported.add(checkpoint)
-            self.say(f"{self.label}: planning checkpoint {checkpoint}/{self.checkpoints} "
-                     f"({time.perf_counter() - self.started:.1f} s)")
+            self.say(
+                f"{self.label}: planning checkpoint {checkpoint}/{self.checkpoints} "
+                f"({time.perf_counter() - self.started:.1f} s)"
+            )

@@ -43,7 +43,10 @@ def sweep_jobs(sweep: Path) -> list[SweepJob]:
             choices.append([f"{key}={value}" for value in override.sweep_string_iterator()])
         else:
             choices.append([override.input_line])
-    return [SweepJob(sweep, number, tuple(job)) for number, job in enumerate(itertools.product(*choices))]
+    return [
+        SweepJob(sweep, number, tuple(job))
+        for number, job in enumerate(itertools.product(*choices))
+    ]
 
 
 def _job_number(folder: Path) -> int | None:
@@ -110,7 +113,9 @@ def merge(directory: str | Path) -> Merged:
         raise ValueError(f"no complete results.json under {directory}")
     terrains = {document["terrain"]["sha256"] for document in documents}
     if len(terrains) > 1:
-        raise ValueError(f"the results under {directory} come from {len(terrains)} different terrains")
+        raise ValueError(
+            f"the results under {directory} come from {len(terrains)} different terrains"
+        )
     records = [record for document in documents for record in document["runs"]]
     jobs = ", ".join(
         f"`{path.parent.relative_to(directory)}` ({document['experiment']}, "
@@ -123,17 +128,27 @@ def merge(directory: str | Path) -> Merged:
     unfinished = unfinished_jobs(directory, merged)
     if unfinished:
         header += " Not finished, so not in these tables: " + "; ".join(map(str, unfinished)) + "."
-    return Merged(render_tables(records, terrain_sha256=terrains.pop(), header=header), records, merged, skipped,
-                  unfinished)
+    return Merged(
+        render_tables(records, terrain_sha256=terrains.pop(), header=header),
+        records,
+        merged,
+        skipped,
+        unfinished,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``spso-jax-report``; returns the exit code (2 for bad input)."""
     parser = argparse.ArgumentParser(prog="spso-jax-report", description=__doc__.split(": ", 1)[1])
-    parser.add_argument("directory", help="a multirun (or run) directory holding results.json files")
+    parser.add_argument(
+        "directory", help="a multirun (or run) directory holding results.json files"
+    )
     parser.add_argument("--no-plots", action="store_true", help="write tables.md only")
-    parser.add_argument("--partial", action="store_true",
-                        help="exit 0 even when some jobs of the multirun did not finish")
+    parser.add_argument(
+        "--partial",
+        action="store_true",
+        help="exit 0 even when some jobs of the multirun did not finish",
+    )
     arguments = parser.parse_args(argv)
     try:
         markdown, records, merged, skipped, unfinished = merge(arguments.directory)
@@ -151,8 +166,11 @@ def main(argv: list[str] | None = None) -> int:
     for job in unfinished:
         print(f"spso-jax-report: {job} did not finish", file=sys.stderr)
     if unfinished and not arguments.partial:
-        print(f"spso-jax-report: {len(unfinished)} of the multirun's jobs did not finish; their results are "
-              "missing from the tables (--partial accepts that)", file=sys.stderr)
+        print(
+            f"spso-jax-report: {len(unfinished)} of the multirun's jobs did not finish; their results are "
+            "missing from the tables (--partial accepts that)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

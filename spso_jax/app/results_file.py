@@ -15,15 +15,38 @@ TOP_LEVEL = ("schema", "experiment", "config", "terrain", "environment", "timing
 TERRAIN_KEYS = ("source", "path", "shape", "sha256")
 ENVIRONMENT_KEYS = ("jax", "backend", "devices", "x64")
 TIMING_KEYS = ("compile_s", "run_s", "evaluations", "evaluations_per_s")
-RUN_KEYS = ("algorithm", "case", "weights", "motion_radius", "motion_model", "planner", "run", "seed", "motion_seed",
-            "checkpoint_costs", "checkpoint_terms", "waypoints", "feasible", "min_clearance", "collided", "collisions",
-            "flown_length", "flown_cost", "fallbacks", "step_lengths")
+RUN_KEYS = (
+    "algorithm",
+    "case",
+    "weights",
+    "motion_radius",
+    "motion_model",
+    "planner",
+    "run",
+    "seed",
+    "motion_seed",
+    "checkpoint_costs",
+    "checkpoint_terms",
+    "waypoints",
+    "feasible",
+    "min_clearance",
+    "collided",
+    "collisions",
+    "flown_length",
+    "flown_cost",
+    "fallbacks",
+    "step_lengths",
+)
 
 
 def environment() -> dict:
     """The JAX version, default backend, devices and x64 flag of this process."""
-    return dict(jax=jax.__version__, backend=jax.default_backend(), devices=[str(d) for d in jax.devices()],
-                x64=bool(jax.config.jax_enable_x64))
+    return dict(
+        jax=jax.__version__,
+        backend=jax.default_backend(),
+        devices=[str(d) for d in jax.devices()],
+        x64=bool(jax.config.jax_enable_x64),
+    )
 
 
 def _numbers(value):
@@ -45,13 +68,21 @@ def check_results(document: dict) -> None:
       ValueError: naming the first missing key, wrong type or NaN found.
     """
     if not isinstance(document, dict) or document.get("schema") != SCHEMA:
-        raise ValueError(f"not a {SCHEMA} document (schema: {document.get('schema') if isinstance(document, dict) else None!r})")
-    for section, keys in (("", TOP_LEVEL), ("terrain", TERRAIN_KEYS), ("environment", ENVIRONMENT_KEYS),
-                          ("timing", TIMING_KEYS)):
+        raise ValueError(
+            f"not a {SCHEMA} document (schema: {document.get('schema') if isinstance(document, dict) else None!r})"
+        )
+    for section, keys in (
+        ("", TOP_LEVEL),
+        ("terrain", TERRAIN_KEYS),
+        ("environment", ENVIRONMENT_KEYS),
+        ("timing", TIMING_KEYS),
+    ):
         block = document[section] if section else document
         missing = [key for key in keys if key not in block]
         if missing:
-            raise ValueError(f"results{'.' + section if section else ''} lacks {', '.join(missing)}")
+            raise ValueError(
+                f"results{'.' + section if section else ''} lacks {', '.join(missing)}"
+            )
     if not isinstance(document["runs"], list):
         raise ValueError("results.runs must be a list")
     for index, record in enumerate(document["runs"]):
@@ -60,7 +91,9 @@ def check_results(document: dict) -> None:
             raise ValueError(f"results.runs[{index}] lacks {', '.join(missing)}")
         costs, terms = record["checkpoint_costs"], record["checkpoint_terms"]
         if not costs or len(terms) != len(costs) or any(len(row) != 4 for row in terms):
-            raise ValueError(f"results.runs[{index}]: checkpoint_costs and checkpoint_terms (C, 4) disagree")
+            raise ValueError(
+                f"results.runs[{index}]: checkpoint_costs and checkpoint_terms (C, 4) disagree"
+            )
         for flag in ("feasible", "collided"):
             if not isinstance(record[flag], bool):
                 raise ValueError(f"results.runs[{index}].{flag} must be true or false")

@@ -8,8 +8,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..geometry import segment_clearance
-from ..scenario import Scenario
+from ..problem.geometry import segment_clearance
+from ..problem.scenario import Scenario
 
 
 def _float(value) -> float:
@@ -32,20 +32,22 @@ def flight_records(flights, indices) -> list[dict]:
     records = []
     steps = _step_lengths(flights.waypoints)
     for index in indices:
-        records.append(dict(
-            checkpoint_costs=_floats(flights.checkpoint_costs[index]),
-            checkpoint_terms=_floats(flights.checkpoint_terms[index]),
-            waypoints=_floats(flights.waypoints[index]),
-            feasible=bool(flights.feasible[index]),
-            min_clearance=_float(flights.min_clearance[index]),
-            flown_length=_float(flights.flown_length[index]),
-            collided=bool(flights.collisions[index] > 0),
-            collisions=int(flights.collisions[index]),
-            flown_cost=_float(flights.flown_cost[index]),
-            flown_terms=_floats(flights.flown_terms[index]),
-            fallbacks=[int(code) for code in flights.fallbacks[index]],
-            step_lengths=_floats(steps[index]),
-        ))
+        records.append(
+            dict(
+                checkpoint_costs=_floats(flights.checkpoint_costs[index]),
+                checkpoint_terms=_floats(flights.checkpoint_terms[index]),
+                waypoints=_floats(flights.waypoints[index]),
+                feasible=bool(flights.feasible[index]),
+                min_clearance=_float(flights.min_clearance[index]),
+                flown_length=_float(flights.flown_length[index]),
+                collided=bool(flights.collisions[index] > 0),
+                collisions=int(flights.collisions[index]),
+                flown_cost=_float(flights.flown_cost[index]),
+                flown_terms=_floats(flights.flown_terms[index]),
+                fallbacks=[int(code) for code in flights.fallbacks[index]],
+                step_lengths=_floats(steps[index]),
+            )
+        )
     return records
 
 
@@ -53,26 +55,31 @@ def plan_records(plans, scenario: Scenario, indices) -> list[dict]:
     """Records of members ``indices`` of a batch of static plans (a :class:`~spso_jax.PlanResult`), as one-checkpoint flights."""
     points = plans.best_points  # (F, M, 3)
     layouts = jnp.broadcast_to(scenario.threats, (points.shape[1] - 1,) + scenario.threats.shape)
-    clearances = np.asarray(jax.vmap(lambda path: segment_clearance(path, layouts, scenario.drone_size))(
-        jnp.asarray(points)))  # (F, M - 1, K), once for every distinct plan
+    clearances = np.asarray(
+        jax.vmap(lambda path: segment_clearance(path, layouts, scenario.drone_size))(
+            jnp.asarray(points)
+        )
+    )  # (F, M - 1, K), once for every distinct plan
     records = []
     steps = _step_lengths(points)
     for index in indices:
         min_clearance = _float(clearances[index].min()) if clearances[index].size else math.inf
         collisions = int(np.any(clearances[index] < 0, axis=-1).sum())
         cost = _float(plans.best_cost[index])
-        records.append(dict(
-            checkpoint_costs=[cost],
-            checkpoint_terms=[_floats(plans.best_terms[index])],
-            waypoints=_floats(points[index]),
-            feasible=math.isfinite(cost) and min_clearance >= 0,
-            min_clearance=min_clearance,
-            flown_length=_float(plans.best_terms[index][0]),
-            collided=collisions > 0,
-            collisions=collisions,
-            flown_cost=cost,
-            flown_terms=_floats(plans.best_terms[index]),
-            fallbacks=[0],
-            step_lengths=_floats(steps[index]),
-        ))
+        records.append(
+            dict(
+                checkpoint_costs=[cost],
+                checkpoint_terms=[_floats(plans.best_terms[index])],
+                waypoints=_floats(points[index]),
+                feasible=math.isfinite(cost) and min_clearance >= 0,
+                min_clearance=min_clearance,
+                flown_length=_float(plans.best_terms[index][0]),
+                collided=collisions > 0,
+                collisions=collisions,
+                flown_cost=cost,
+                flown_terms=_floats(plans.best_terms[index]),
+                fallbacks=[0],
+                step_lengths=_floats(steps[index]),
+            )
+        )
     return records

@@ -7,7 +7,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from ..terrain import CHRISTMAS_HEIGHTS_SHA256
+from ..problem.terrain import CHRISTMAS_HEIGHTS_SHA256
 
 METHOD_NAMES = {"spso": "SPSO", "pso": "PSO", "ga": "GA"}
 # The seed paper's published costs 1..8 (Christmas map, 500 x 200 per plan).
@@ -93,21 +93,36 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
     lines = ["# spso_jax results", ""]
     if header:
         lines += [header, ""]
-    for test in sorted(groups, key=lambda name: _order(name, ["fixed_motion", "averaged", "radius_sweep", "dynamic",
-                                                               "plan"])):
+    for test in sorted(
+        groups,
+        key=lambda name: _order(
+            name, ["fixed_motion", "averaged", "radius_sweep", "dynamic", "plan"]
+        ),
+    ):
         rows = defaultdict(list)
         for record in groups[test]:
             rows[(record["case"], record["motion_radius"], record["algorithm"])].append(record)
         width = max(len(record["checkpoint_costs"]) for record in groups[test])
-        lines += [f"## {test}", "",
-                  "Cost k: the cost of the plan made at way-point k, from there to the goal; mean ± standard "
-                  "error over the runs, infeasible runs (inf) left out of the mean. On the paper's map the "
-                  "published row follows ours, then ours as a percentage of it.", "",
-                  "| case | R | method | runs | feasible | min clearance | " +
-                  " | ".join(str(k) for k in range(1, width + 1)) + " |",
-                  "|---|---|---|---|---|---|" + "---|" * width]
-        order = sorted(rows, key=lambda row: (_order(row[0], ["base", "safer", "shorter", "safest", "reference"]),
-                                              -1 if row[1] is None else row[1], _order(row[2], list(METHOD_NAMES))))
+        lines += [
+            f"## {test}",
+            "",
+            "Cost k: the cost of the plan made at way-point k, from there to the goal; mean ± standard "
+            "error over the runs, infeasible runs (inf) left out of the mean. On the paper's map the "
+            "published row follows ours, then ours as a percentage of it.",
+            "",
+            "| case | R | method | runs | feasible | min clearance | "
+            + " | ".join(str(k) for k in range(1, width + 1))
+            + " |",
+            "|---|---|---|---|---|---|" + "---|" * width,
+        ]
+        order = sorted(
+            rows,
+            key=lambda row: (
+                _order(row[0], ["base", "safer", "shorter", "safest", "reference"]),
+                -1 if row[1] is None else row[1],
+                _order(row[2], list(METHOD_NAMES)),
+            ),
+        )
         for case, radius, algorithm in order:
             runs = rows[(case, radius, algorithm)]
             costs = np.asarray([record["checkpoint_costs"] for record in runs], float)
@@ -116,16 +131,27 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
             clearance = min(record["min_clearance"] for record in runs)
             radius_text = "-" if radius is None else f"{radius:g}"
             method = METHOD_NAMES.get(algorithm, algorithm)
-            lines.append(f"| {case} | {radius_text} | {method} | {len(runs)} | {feasible}/{len(runs)} | "
-                         f"{clearance:.1f} | " + " | ".join(cells) + " |")
+            lines.append(
+                f"| {case} | {radius_text} | {method} | {len(runs)} | {feasible}/{len(runs)} | "
+                f"{clearance:.1f} | " + " | ".join(cells) + " |"
+            )
             published = paper_costs(test, case, radius, algorithm) if on_paper_map else None
             if published is not None:
-                lines.append(f"| {case} | {radius_text} | {method} (paper) | | | | " +
-                             " | ".join(f"{value:g}" for value in published) + " |")
-                ratios = [mean / value for (mean, _, _), value in zip(summarize_costs(costs), published)]
-                lines.append(f"| {case} | {radius_text} | {method} (ours / paper) | | | | " +
-                             " | ".join(f"{ratio:.0%}" if math.isfinite(ratio) else "inf" for ratio in ratios)
-                             + " |")
+                lines.append(
+                    f"| {case} | {radius_text} | {method} (paper) | | | | "
+                    + " | ".join(f"{value:g}" for value in published)
+                    + " |"
+                )
+                ratios = [
+                    mean / value for (mean, _, _), value in zip(summarize_costs(costs), published)
+                ]
+                lines.append(
+                    f"| {case} | {radius_text} | {method} (ours / paper) | | | | "
+                    + " | ".join(
+                        f"{ratio:.0%}" if math.isfinite(ratio) else "inf" for ratio in ratios
+                    )
+                    + " |"
+                )
         lines.append("")
     return "\n".join(lines + claims_table(records) + flown_table(records) + steps_table(records))
 
@@ -148,14 +174,18 @@ def flown_table(records: list[dict]) -> list[str]:
     rows = _dynamic_groups(records)
     if not rows:
         return []
-    lines = ["## Flown paths", "",
-             "Collision rate: flown segments inside a threat's collision zone (R + D) while they were flown. "
-             "Clearance: each flight's smallest horizontal distance to a collision zone, averaged. Flown cost: "
-             "the flown path's cost, each segment against the threats of its flight, over the flights without "
-             "a collision.", "",
-             "| test | case | R | motion | planner | method | flights | collided | collision rate | mean min clearance "
-             "| mean flown length | mean flown cost |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "## Flown paths",
+        "",
+        "Collision rate: flown segments inside a threat's collision zone (R + D) while they were flown. "
+        "Clearance: each flight's smallest horizontal distance to a collision zone, averaged. Flown cost: "
+        "the flown path's cost, each segment against the threats of its flight, over the flights without "
+        "a collision.",
+        "",
+        "| test | case | R | motion | planner | method | flights | collided | collision rate | mean min clearance "
+        "| mean flown length | mean flown cost |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for (test, case, radius, algorithm), runs in rows.items():
         segments = sum(len(record["waypoints"]) - 1 for record in runs)
         collisions = sum(record["collisions"] for record in runs)
@@ -163,9 +193,11 @@ def flown_table(records: list[dict]) -> list[str]:
         clearance = _mean(record["min_clearance"] for record in runs)
         length = _mean(record["flown_length"] for record in runs)
         cost = _mean(record["flown_cost"] for record in runs if not record["collided"])
-        lines.append(f"| {test} | {case} | {radius:g} | {runs[0]['motion_model']} | {runs[0]['planner']} | "
-                     f"{METHOD_NAMES.get(algorithm, algorithm)} | {len(runs)} | {collided} | "
-                     f"{collisions / segments:.1%} | {clearance:.1f} | {length:.1f} | {cost:.1f} |")
+        lines.append(
+            f"| {test} | {case} | {radius:g} | {runs[0]['motion_model']} | {runs[0]['planner']} | "
+            f"{METHOD_NAMES.get(algorithm, algorithm)} | {len(runs)} | {collided} | "
+            f"{collisions / segments:.1%} | {clearance:.1f} | {length:.1f} | {cost:.1f} |"
+        )
     return lines + [""]
 
 
@@ -178,7 +210,14 @@ def _dynamic_groups(records: list[dict]) -> dict:
     rows = defaultdict(list)
     for record in records:
         if record.get("planner") is not None:
-            rows[(record.get("test", "runs"), record["case"], record["motion_radius"], record["algorithm"])].append(record)
+            rows[
+                (
+                    record.get("test", "runs"),
+                    record["case"],
+                    record["motion_radius"],
+                    record["algorithm"],
+                )
+            ].append(record)
     return rows
 
 
@@ -190,8 +229,15 @@ def claims_table(records: list[dict]) -> list[str]:
     one checkpoint to the next (the checkpoints where it does are listed).
     """
     groups = _dynamic_groups(records)
-    means = {key: [mean for mean, _, _ in summarize_costs(np.asarray([r["checkpoint_costs"] for r in runs], float))]
-             for key, runs in groups.items()}
+    means = {
+        key: [
+            mean
+            for mean, _, _ in summarize_costs(
+                np.asarray([r["checkpoint_costs"] for r in runs], float)
+            )
+        ]
+        for key, runs in groups.items()
+    }
     lines = []
     for (test, case, radius, algorithm), spso in means.items():
         if algorithm != "spso":
@@ -205,15 +251,23 @@ def claims_table(records: list[dict]) -> list[str]:
             else:
                 below.append("-")
         rises = [str(k + 2) for k, (a, b) in enumerate(zip(spso, spso[1:])) if b > a]
-        lines.append(f"| {test} | {case} | {radius:g} | {below[0]} | {below[1]} | "
-                     f"{'yes' if not rises else 'no: rises at ' + ', '.join(rises)} |")
+        lines.append(
+            f"| {test} | {case} | {radius:g} | {below[0]} | {below[1]} | "
+            f"{'yes' if not rises else 'no: rises at ' + ', '.join(rises)} |"
+        )
     if not lines:
         return []
-    return ["## The paper's claims on these runs", "",
-            "Checkpoints where SPSO's mean cost is below PSO's and GA's, and whether SPSO's mean cost never "
-            "rises from one checkpoint to the next.", "",
-            "| test | case | R | SPSO < PSO | SPSO < GA | SPSO non-increasing |",
-            "|---|---|---|---|---|---|", *lines, ""]
+    return [
+        "## The paper's claims on these runs",
+        "",
+        "Checkpoints where SPSO's mean cost is below PSO's and GA's, and whether SPSO's mean cost never "
+        "rises from one checkpoint to the next.",
+        "",
+        "| test | case | R | SPSO < PSO | SPSO < GA | SPSO non-increasing |",
+        "|---|---|---|---|---|---|",
+        *lines,
+        "",
+    ]
 
 
 def steps_table(records: list[dict]) -> list[str]:
@@ -224,26 +278,36 @@ def steps_table(records: list[dict]) -> list[str]:
     the longest final segment (flown to the goal without a plan), and how many plans needed a
     fresh search with a wider window ("wide", "full") or found no finite plan and held position.
     """
-    from ..dynamic import FALLBACKS
+    from ..flight.dynamic import FALLBACKS
 
     groups = _dynamic_groups(records)
     if not groups:
         return []
-    lines = ["## Flown steps and fallbacks", "",
-             f"Hovering: planned steps shorter than {HOVER_LENGTH:g} grid unit, per flight (the final segment "
-             "excluded). Final segment: the one flown to the goal without a plan. Fallbacks: plans that needed "
-             "a fresh search (SPSO: azimuth window +-90 degrees, then +-180) or, with no finite plan, held "
-             "position for one segment.", "",
-             "| test | case | R | method | flights | hovering steps | mean final segment | longest final segment | "
-             + " | ".join(f"{name} fallbacks" for name in FALLBACKS[1:]) + " |",
-             "|---|---|---|---|---|---|---|---|" + "---|" * (len(FALLBACKS) - 1)]
+    lines = [
+        "## Flown steps and fallbacks",
+        "",
+        f"Hovering: planned steps shorter than {HOVER_LENGTH:g} grid unit, per flight (the final segment "
+        "excluded). Final segment: the one flown to the goal without a plan. Fallbacks: plans that needed "
+        "a fresh search (SPSO: azimuth window +-90 degrees, then +-180) or, with no finite plan, held "
+        "position for one segment.",
+        "",
+        "| test | case | R | method | flights | hovering steps | mean final segment | longest final segment | "
+        + " | ".join(f"{name} fallbacks" for name in FALLBACKS[1:])
+        + " |",
+        "|---|---|---|---|---|---|---|---|" + "---|" * (len(FALLBACKS) - 1),
+    ]
     for (test, case, radius, algorithm), runs in groups.items():
         steps = [np.asarray(record["step_lengths"], float) for record in runs]
         hovering = np.mean([np.sum(step[:-1] < HOVER_LENGTH) for step in steps])
         final = [step[-1] for step in steps]
-        counts = [sum(code == index for record in runs for code in record["fallbacks"])
-                  for index in range(1, len(FALLBACKS))]
-        lines.append(f"| {test} | {case} | {radius:g} | {METHOD_NAMES.get(algorithm, algorithm)} | {len(runs)} | "
-                     f"{hovering:.2f} | {np.mean(final):.1f} | {np.max(final):.1f} | "
-                     + " | ".join(str(count) for count in counts) + " |")
+        counts = [
+            sum(code == index for record in runs for code in record["fallbacks"])
+            for index in range(1, len(FALLBACKS))
+        ]
+        lines.append(
+            f"| {test} | {case} | {radius:g} | {METHOD_NAMES.get(algorithm, algorithm)} | {len(runs)} | "
+            f"{hovering:.2f} | {np.mean(final):.1f} | {np.max(final):.1f} | "
+            + " | ".join(str(count) for count in counts)
+            + " |"
+        )
     return lines + [""]

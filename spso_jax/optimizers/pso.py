@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 
-from .plan_result import PlanResult
-from .scenario import Scenario
+from ..problem.scenario import Scenario
+from .result import PlanResult
 from .swarm_plan import plan_with_swarm
 
 

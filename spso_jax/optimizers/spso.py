@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 
-from .plan_result import PlanResult
-from .scenario import Scenario
+from ..problem.scenario import Scenario
+from .result import PlanResult
 from .swarm_plan import plan_with_swarm
 
 
@@ -70,7 +70,7 @@ def spso(
         reference's update in plan quality while the evaluations stay batched (measured in the
         README).
       polish_steps: Adam steps on the best particle through a smooth twin of the cost after the
-        swarm (:func:`spso_jax.polish.polish`), kept only if the true cost drops; 0 (default)
+        swarm (:func:`spso_jax.optimizers.polish.polish`), kept only if the true cost drops; 0 (default)
         skips it. The polished candidate costs one more evaluation.
       polish_learning_rate: Adam's step size, in units of each variable's search-box width.
       step_floor: smallest step magnitude r as a fraction of the even spacing |start - goal| / N,
@@ -81,7 +81,7 @@ def spso(
         ``angle_range``. Dynamic planning widens it when no feasible plan is found.
       initial_path: (N + 2, 3) a known path from the start to the goal (a warm start, e.g. the
         previous plan's remainder), or None. Its free nodes, re-encoded as steps inside the box
-        (:func:`~spso_jax.paths.steps_in_box`), become one particle of the initial swarm, and
+        (:func:`~spso_jax.problem.paths.steps_in_box`), become one particle of the initial swarm, and
         the result is never worse than the path itself: if the search ends above its cost, the
         path is returned. Ignored where its cost is not finite. Costs one more evaluation.
 

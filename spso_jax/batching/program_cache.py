@@ -5,47 +5,55 @@ from __future__ import annotations
 import functools
 import hashlib
 import logging
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import jax
 import numpy as np
 
-from .dynamic import DynamicResult
-from .files import write_atomic
-from .plan_result import PlanResult
-from .scenario import Scenario
-from .terrain import Terrain
+from ..files import write_atomic
 
 _LOG = logging.getLogger(__name__)
-# the pytrees that cross a cached program's boundary: its arguments and its results
-_PYTREES = (Terrain, Scenario, DynamicResult, PlanResult)
 _PLAIN = (str, int, float, bool, type(None))
 # JAX's settings that change what a traced program computes
-_TRACING_FLAGS = ("jax_enable_x64", "jax_default_prng_impl", "jax_threefry_partitionable",
-                  "jax_default_matmul_precision")
+_TRACING_FLAGS = (
+    "jax_enable_x64",
+    "jax_default_prng_impl",
+    "jax_threefry_partitionable",
+    "jax_default_matmul_precision",
+)
 
 
 @functools.cache
-def _serializable() -> bool:
-    """Registers the package's pytrees with ``jax.export`` once; False where serialization is unavailable."""
+def _serializable(pytrees: tuple[type, ...]) -> bool:
+    """Registers ``pytrees`` (NamedTuple types) with ``jax.export`` once; False where serialization
+    is unavailable."""
     try:
         import flatbuffers  # noqa: F401  (jax.export's serialization needs it)
 
-        for pytree in _PYTREES:
-            jax.export.register_namedtuple_serialization(pytree, serialized_name=f"spso_jax.{pytree.__name__}")
+        for pytree in pytrees:
+            jax.export.register_namedtuple_serialization(
+                pytree, serialized_name=f"spso_jax.{pytree.__name__}"
+            )
     except (ImportError, AttributeError) as missing:
         _LOG.info("traced programs are not cached: %s", missing)
         return False
     return True
 
 
+LIBRARY = Path(__file__).resolve().parents[1]
+
+
 @functools.cache
-def _package_digest() -> str:
-    """sha256 of the package's Python sources: any change to them is a new program."""
+def library_digest(root: Path = LIBRARY) -> str:
+    """sha256 of the library's Python sources under ``root`` (the application, ``app/``, left out):
+    any change to them is a new program."""
     digest = hashlib.sha256()
-    for source in sorted(Path(__file__).parent.rglob("*.py")):
-        digest.update(source.relative_to(Path(__file__).parent).as_posix().encode())
+    for source in sorted(root.rglob("*.py")):
+        relative = source.relative_to(root)
+        if relative.parts[0] == "app":
+            continue
+        digest.update(relative.as_posix().encode())
         digest.update(source.read_bytes())
     return digest.hexdigest()
 
@@ -60,7 +68,7 @@ def _plain(value) -> bool:
 def program_key(name: str, static: dict, arguments: tuple) -> str | None:
     """The cache key of ``name`` traced with ``static`` settings on ``arguments``; None if uncacheable.
 
-    The key holds the package's sources, JAX's version and configuration, the devices, the
+    The key holds the library's sources (not ``app/``), JAX's version and configuration, the devices, the
     static settings, and each argument's tree structure, shape, dtype and sharding (not its
     values: a traced program does not depend on them). A static setting that is not plain data
     (a callable, an array) makes the program uncacheable.
@@ -68,9 +76,16 @@ def program_key(name: str, static: dict, arguments: tuple) -> str | None:
     if not _plain(tuple(static.values())):
         return None
     structure, leaves = argument_signature(arguments)
-    parts = [name, _package_digest(), jax.__version__, np.__version__, repr(sorted(static.items())), str(structure),
-             repr([getattr(jax.config, flag, None) for flag in _TRACING_FLAGS]),
-             repr([(device.platform, device.id) for device in jax.devices()])]
+    parts = [
+        name,
+        library_digest(),
+        jax.__version__,
+        np.__version__,
+        repr(sorted(static.items())),
+        str(structure),
+        repr([getattr(jax.config, flag, None) for flag in _TRACING_FLAGS]),
+        repr([(device.platform, device.id) for device in jax.devices()]),
+    ]
     parts += [f"{kind} {sharding}" for kind, sharding in leaves]
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
@@ -82,7 +97,13 @@ def argument_signature(arguments: tuple) -> tuple:
     return structure, tuple((jax.typeof(leaf), getattr(leaf, "sharding", None)) for leaf in leaves)
 
 
-def lower_cached(function: Callable, static: dict, arguments: tuple, directory: Path | None):
+def lower_cached(
+    function: Callable,
+    static: dict,
+    arguments: tuple,
+    directory: Path | None,
+    pytrees: tuple[type, ...] = (),
+):
     """``function.lower(*arguments, **static)``, through a traced program kept in ``directory``.
 
     The first call traces ``function`` with ``jax.export``, writes the serialized program to
@@ -98,12 +119,18 @@ def lower_cached(function: Callable, static: dict, arguments: tuple, directory: 
       static: its static keyword arguments.
       arguments: its array arguments (pytrees of the package's types).
       directory: the cache folder, or None.
+      pytrees: the NamedTuple types in the arguments and results, registered for serialization
+        under ``spso_jax.NAME``.
 
     Returns:
       A ``jax.stages.Lowered``.
     """
     name = function.__name__
-    key = program_key(name, static, arguments) if directory is not None and _serializable() else None
+    key = (
+        program_key(name, static, arguments)
+        if directory is not None and _serializable(tuple(pytrees))
+        else None
+    )
     if key is None:
         return function.lower(*arguments, **static)
     path = Path(directory) / f"{name}-{key[:32]}.jaxexport"

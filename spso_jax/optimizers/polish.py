@@ -6,12 +6,11 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from .cost import CLIMB_MAX_DEG, TURNING_MAX_DEG, path_cost
-from .geometry import point_segment_distance
-from .paths import SearchBox, decode_spherical
-from .scenario import Scenario
-from .scenario_checks import moving_threats
-
+from ..problem.checks import moving_threats
+from ..problem.cost import CLIMB_MAX_DEG, TURNING_MAX_DEG, path_cost
+from ..problem.geometry import point_segment_distance
+from ..problem.paths import SearchBox, decode_spherical
+from ..problem.scenario import Scenario
 
 
 def bilinear_ground(heights: jax.Array, x: jax.Array, y: jax.Array) -> jax.Array:
@@ -35,8 +34,9 @@ def _safe_norm(vector, axis=-1):
     return jnp.sqrt(jnp.sum(vector * vector, axis=axis) + 1e-12)
 
 
-def smooth_cost(points: jax.Array, scenario: Scenario, *, sharpness: float = 1.0,
-                collision_penalty: float = 1e3) -> jax.Array:
+def smooth_cost(
+    points: jax.Array, scenario: Scenario, *, sharpness: float = 1.0, collision_penalty: float = 1e3
+) -> jax.Array:
     """A differentiable stand-in for :func:`~spso_jax.path_cost` of one path.
 
     The same four terms, smoothed: ground heights interpolated bilinearly; the danger band's
@@ -90,14 +90,23 @@ def smooth_cost(points: jax.Array, scenario: Scenario, *, sharpness: float = 1.0
     climb_change = jnp.sqrt((climb[1:] - climb[:-1]) ** 2 + 1e-12)
     joint_live = segment_live[:-1] * segment_live[1:]
     gate = lambda angle, limit: angle * jax.nn.sigmoid((angle - limit) * sharpness)  # noqa: E731
-    smoothness = jnp.sum(joint_live * (gate(turn, TURNING_MAX_DEG) + gate(climb_change, CLIMB_MAX_DEG)))
+    smoothness = jnp.sum(
+        joint_live * (gate(turn, TURNING_MAX_DEG) + gate(climb_change, CLIMB_MAX_DEG))
+    )
 
     terms = jnp.stack([length, threats, altitude, smoothness])
     return jnp.dot(scenario.weights.astype(dtype), terms)
 
 
-def polish(omega: jax.Array, cost: jax.Array, scenario: Scenario, box: SearchBox, *, steps: int = 50,
-           learning_rate: float = 0.01) -> tuple[jax.Array, jax.Array]:
+def polish(
+    omega: jax.Array,
+    cost: jax.Array,
+    scenario: Scenario,
+    box: SearchBox,
+    *,
+    steps: int = 50,
+    learning_rate: float = 0.01,
+) -> tuple[jax.Array, jax.Array]:
     """Adam steps on spherical steps through :func:`smooth_cost`; keeps them only if the true cost drops.
 
     The steps are optimised in box-normalised coordinates (each variable in [0, 1] over its

@@ -9,8 +9,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..validation import check_choice
 from .scenario import Scenario
-from .validation import check_choice
 
 AZIMUTH_WINDOWS = ("bearing", "reference")
 
@@ -24,7 +24,9 @@ def _sin_cos_coefficients(degree: int) -> tuple[tuple[float, ...], tuple[float, 
     root = np.sqrt(nodes)
     sine = np.polynomial.Polynomial.fit(nodes, (np.sin(root) / root - 1) / nodes, degree)
     cosine = np.polynomial.Polynomial.fit(nodes, (np.cos(root) - 1 + nodes / 2) / nodes**2, degree)
-    return tuple(float(c) for c in sine.convert().coef), tuple(float(c) for c in cosine.convert().coef)
+    return tuple(float(c) for c in sine.convert().coef), tuple(
+        float(c) for c in cosine.convert().coef
+    )
 
 
 # Degree 2 is within float32 rounding on [0, pi/4] (about 2e-9 from sin and cos).
@@ -66,8 +68,12 @@ def sin_cos(angle: jax.Array) -> tuple[jax.Array, jax.Array]:
     sine = reduced + reduced * z * horner(z, _SIN_COEFFICIENTS)
     cosine = 1.0 - 0.5 * z + z * z * horner(z, _COS_COEFFICIENTS)
     turn = quadrant.astype(jnp.int32) & 3  # angle = turn x pi/2 + reduced
-    sin = jnp.where(turn == 0, sine, jnp.where(turn == 1, cosine, jnp.where(turn == 2, -sine, -cosine)))
-    cos = jnp.where(turn == 0, cosine, jnp.where(turn == 1, -sine, jnp.where(turn == 2, -cosine, sine)))
+    sin = jnp.where(
+        turn == 0, sine, jnp.where(turn == 1, cosine, jnp.where(turn == 2, -sine, -cosine))
+    )
+    cos = jnp.where(
+        turn == 0, cosine, jnp.where(turn == 1, -sine, jnp.where(turn == 2, -cosine, sine))
+    )
     return sin, cos
 
 
@@ -127,7 +133,9 @@ def spherical_search_box(
     azimuth_range = angle_range if azimuth_range is None else azimuth_range
     lower = jnp.stack([r_min, -angle_range + jnp.zeros_like(r_max), phi0 - azimuth_range])
     upper = jnp.stack([r_max, angle_range + jnp.zeros_like(r_max), phi0 + azimuth_range])
-    pinned_step = jnp.stack([jnp.zeros_like(r_max), jnp.zeros_like(r_max), phi0])  # r = 0: stays put
+    pinned_step = jnp.stack(
+        [jnp.zeros_like(r_max), jnp.zeros_like(r_max), phi0]
+    )  # r = 0: stays put
     return _pin(lower, upper, pinned_step, scenario.pinned_nodes, n_nodes)
 
 
@@ -176,7 +184,9 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
     # straight into the chain of clamps, the trigonometry would be recomputed for every node of
     # the output (XLA's concatenation fusion evaluates its operands row by row): 14 times the
     # flops, measured.
-    steps = jnp.moveaxis(jnp.stack(_steps(omega[..., 0], omega[..., 1], omega[..., 2])), -1, 1)  # (3, N, ...)
+    steps = jnp.moveaxis(
+        jnp.stack(_steps(omega[..., 0], omega[..., 1], omega[..., 2])), -1, 1
+    )  # (3, N, ...)
     path = path_arrays(_clamped_nodes(tuple(steps), scenario), scenario)
     return jnp.stack([jnp.moveaxis(c, 0, -1) for c in path], axis=-1)
 
@@ -185,8 +195,8 @@ def decode_by_axis(omega, scenario: Scenario) -> list[list[jax.Array]]:
     """:func:`decode_spherical` by axis and node, without the ends: steps r, psi, phi (3 arrays
     (N, ...)) to the x, y and z rows of the N free nodes, each row (...).
 
-    The swarm's layout: :func:`path_rows` makes the rows that :func:`~spso_jax.cost.terms_of_rows`
-    takes, :func:`path_arrays` the arrays of :func:`~spso_jax.cost.terms_by_axis`.
+    The swarm's layout: :func:`path_rows` makes the rows that :func:`~spso_jax.problem.cost.terms_of_rows`
+    takes, :func:`path_arrays` the arrays of :func:`~spso_jax.problem.cost.terms_by_axis`.
     """
     return _clamped_nodes(_steps(*omega), scenario)
 
@@ -220,13 +230,18 @@ def spherical_rows(omega: jax.Array, scenario: Scenario) -> tuple[list[jax.Array
 
     Each node's steps are read straight from ``omega``'s layout, so that in a jitted program the
     decoder runs inside the loop of whatever consumes the rows (see
-    :func:`~spso_jax.cost.spherical_path_cost`), with no (..., N + 2, 3) array in between.
+    :func:`~spso_jax.problem.cost.spherical_path_cost`), with no (..., N + 2, 3) array in between.
 
     Args:
       omega: (..., N, 3) steps (r, psi, phi), see :func:`decode_spherical`.
       scenario: the problem (start, goal and bounds are used).
     """
-    steps = zip(*(_steps(omega[..., i, 0], omega[..., i, 1], omega[..., i, 2]) for i in range(omega.shape[-2])))
+    steps = zip(
+        *(
+            _steps(omega[..., i, 0], omega[..., i, 1], omega[..., i, 2])
+            for i in range(omega.shape[-2])
+        )
+    )
     return path_rows(_clamped_nodes([list(axis) for axis in steps], scenario), scenario)
 
 
@@ -238,7 +253,7 @@ def _stack_rows(rows):
     """
     if len(rows) <= 8:
         return jnp.stack(rows)
-    return jnp.concatenate([jnp.stack(rows[i:i + 8]) for i in range(0, len(rows), 8)])
+    return jnp.concatenate([jnp.stack(rows[i : i + 8]) for i in range(0, len(rows), 8)])
 
 
 def path_arrays(nodes_by_axis, scenario: Scenario) -> tuple[jax.Array, ...]:
@@ -251,8 +266,10 @@ def path_arrays(nodes_by_axis, scenario: Scenario) -> tuple[jax.Array, ...]:
     path = []
     for axis, nodes in enumerate(nodes_by_axis):
         nodes = _stack_rows(list(nodes))
-        start, goal = (jnp.broadcast_to(end[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
-                       for end in (scenario.start, scenario.goal))
+        start, goal = (
+            jnp.broadcast_to(end[axis].astype(nodes.dtype), (1,) + nodes.shape[1:])
+            for end in (scenario.start, scenario.goal)
+        )
         path.append(jnp.concatenate([start, nodes, goal]))
     return tuple(path)
 
@@ -262,8 +279,10 @@ def path_rows(nodes_by_axis, scenario: Scenario) -> tuple[list[jax.Array], ...]:
     path = []
     for axis, nodes in enumerate(nodes_by_axis):
         nodes = list(nodes)
-        start, goal = (jnp.broadcast_to(end[axis].astype(nodes[0].dtype), nodes[0].shape)
-                       for end in (scenario.start, scenario.goal))
+        start, goal = (
+            jnp.broadcast_to(end[axis].astype(nodes[0].dtype), nodes[0].shape)
+            for end in (scenario.start, scenario.goal)
+        )
         path.append([start, *nodes, goal])
     return tuple(path)
 

@@ -150,7 +150,9 @@ def synthetic_terrain(seed: int = 0, shape: tuple[int, int] = CHRISTMAS_SHAPE) -
     for _ in range(24):
         cy, cx = rng.uniform(0, height), rng.uniform(0, width)
         sy, sx = rng.uniform(0.03, 0.12, size=2) * scale
-        surface += rng.uniform(0.3, 1.0) * np.exp(-0.5 * (((rows - cy) / sy) ** 2 + ((cols - cx) / sx) ** 2))
+        surface += rng.uniform(0.3, 1.0) * np.exp(
+            -0.5 * (((rows - cy) / sy) ** 2 + ((cols - cx) / sx) ** 2)
+        )
     # gentle ridges so that the map is not a set of isolated bumps
     surface += 0.15 * np.sin(cols / width * 5.0 + rng.uniform(0, 6.3)) * np.cos(rows / height * 4.0)
     low, high = CHRISTMAS_HEIGHT_RANGE
@@ -167,10 +169,16 @@ def default_cache_dir() -> Path:
     """
     if os.environ.get("SPSO_JAX_CACHE"):
         return Path(os.environ["SPSO_JAX_CACHE"]).expanduser().absolute()
-    return (Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "spso_jax").expanduser().absolute()
+    return (
+        (Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "spso_jax")
+        .expanduser()
+        .absolute()
+    )
 
 
-_HEIGHTS_MAGIC = b"SPSOHGT1"  # format tag of encode_heights, followed by H and W as little-endian uint32
+_HEIGHTS_MAGIC = (
+    b"SPSOHGT1"  # format tag of encode_heights, followed by H and W as little-endian uint32
+)
 
 
 def encode_heights(heights) -> bytes:
@@ -214,7 +222,9 @@ def decode_heights(data: bytes) -> np.ndarray:
     height, width = (int(n) for n in np.frombuffer(raw, "<u4", count=2, offset=tag))
     planes = np.frombuffer(raw, np.uint8, offset=tag + 8)
     if planes.size != 4 * height * width:
-        raise ValueError(f"height data holds {planes.size} bytes, expected {4 * height * width} for {height} x {width}")
+        raise ValueError(
+            f"height data holds {planes.size} bytes, expected {4 * height * width} for {height} x {width}"
+        )
     delta = np.ascontiguousarray(planes.reshape(4, -1).T).view("<u4").reshape(height, width)
     bits = np.cumsum(delta, axis=0, dtype=np.uint32)  # wraps modulo 2**32, undoing the differences
     return bits.astype("<u4", copy=False).view("<f4").astype(np.float32, copy=False)
@@ -243,10 +253,14 @@ def christmas_terrain() -> Terrain:
     try:
         heights = decode_heights(path.read_bytes())
     except (OSError, ValueError) as error:
-        raise OSError(f"the packaged Christmas map {path} is unreadable ({error}); reinstall spso_jax") from None
+        raise OSError(
+            f"the packaged Christmas map {path} is unreadable ({error}); reinstall spso_jax"
+        ) from None
     digest = hashlib.sha256(heights.tobytes()).hexdigest()
     if heights.shape != CHRISTMAS_SHAPE or digest != CHRISTMAS_HEIGHTS_SHA256:
-        raise OSError(f"the packaged Christmas map {path} does not match its checksum; reinstall spso_jax")
+        raise OSError(
+            f"the packaged Christmas map {path} does not match its checksum; reinstall spso_jax"
+        )
     return Terrain(heights=jnp.asarray(heights))
 
 

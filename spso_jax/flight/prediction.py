@@ -6,7 +6,9 @@ import jax
 import jax.numpy as jnp
 
 
-def observe(observed: jax.Array, count: jax.Array, centres: jax.Array) -> tuple[jax.Array, jax.Array]:
+def observe(
+    observed: jax.Array, count: jax.Array, centres: jax.Array
+) -> tuple[jax.Array, jax.Array]:
     """Appends the threats' current centres to a window of past observations.
 
     Args:

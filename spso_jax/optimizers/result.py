@@ -7,7 +7,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .paths import encode_spherical
+from ..problem.paths import encode_spherical
 
 
 class PlanResult(NamedTuple):
@@ -31,7 +31,9 @@ class PlanResult(NamedTuple):
     evaluations: jax.Array
 
 
-def prefer_known_path(result: PlanResult, path: jax.Array, cost: jax.Array, terms: jax.Array) -> PlanResult:
+def prefer_known_path(
+    result: PlanResult, path: jax.Array, cost: jax.Array, terms: jax.Array
+) -> PlanResult:
     """``result``, or a known path where that path costs less (a warm start never ends worse).
 
     Args:
@@ -43,7 +45,9 @@ def prefer_known_path(result: PlanResult, path: jax.Array, cost: jax.Array, term
     better = cost < result.best_cost  # False for NaN
     known_cost = jnp.where(jnp.isfinite(cost), cost, jnp.inf)
     return PlanResult(
-        best_omega=jnp.where(better, encode_spherical(path).astype(result.best_omega.dtype), result.best_omega),
+        best_omega=jnp.where(
+            better, encode_spherical(path).astype(result.best_omega.dtype), result.best_omega
+        ),
         best_points=jnp.where(better, path.astype(result.best_points.dtype), result.best_points),
         best_cost=jnp.where(better, cost, result.best_cost),
         best_terms=jnp.where(better, terms, result.best_terms),
@@ -62,5 +66,7 @@ def known_path(path, n_nodes: int):
         return None
     path = jnp.asarray(path)
     if path.shape != (n_nodes + 2, 3):
-        raise ValueError(f"initial_path must have shape (n_nodes + 2, 3) = ({n_nodes + 2}, 3), got {path.shape}")
+        raise ValueError(
+            f"initial_path must have shape (n_nodes + 2, 3) = ({n_nodes + 2}, 3), got {path.shape}"
+        )
     return path

@@ -7,16 +7,17 @@ About 300 lines: the state, its parameters and settings, and the two functions t
 from __future__ import annotations
 
 import functools
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from .carries import batched_like
-from .compact_cost import compact_cost_terms
-from .cost import cost_by_axis, cost_of_rows
-from .layout import cartesian_costs, rows_unless_vmapped
-from .paths import (
+from .._xla import batched_like
+from ..problem.compact_cost import compact_cost_terms
+from ..problem.cost import cost_by_axis, cost_of_rows
+from ..problem.layout import cartesian_costs, rows_unless_vmapped
+from ..problem.paths import (
     SearchBox,
     cartesian_search_box,
     decode_by_axis,
@@ -29,9 +30,17 @@ from .paths import (
     steps_in_box,
     with_endpoints,
 )
-from .population import Rows, by_kind, finite_or_inf, initial_population, stream_seed, uniforms_by_kind, warm_start
-from .plan_result import PlanResult
-from .scenario import Scenario
+from ..problem.scenario import Scenario
+from .population import (
+    Rows,
+    by_kind,
+    finite_or_inf,
+    initial_population,
+    stream_seed,
+    uniforms_by_kind,
+    warm_start,
+)
+from .result import PlanResult
 
 ENCODINGS = ("spherical", "cartesian")
 # The encoding chosen at run time by SwarmParams.spherical: one program serves SPSO and PSO.
@@ -124,14 +133,21 @@ def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
     return cost_by_axis(*path_arrays(decode_by_axis(steps, scenario), scenario), scenario)
 
 
-_EVALUATE = {"spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays), "cartesian": cartesian_costs}
+_EVALUATE = {
+    "spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays),
+    "cartesian": cartesian_costs,
+}
 
 
 def _switched_paths(paths: Callable, position: Rows, spherical: jax.Array, scenario: Scenario):
     """``paths`` (:func:`path_rows` or :func:`path_arrays`) of B positions' nodes, the positions
     decoded under a conditional where ``spherical``: each branch is one encoding's own program."""
-    return jax.lax.cond(spherical, lambda rows: paths(decode_by_axis(rows, scenario), scenario),
-                        lambda rows: paths(rows, scenario), position)
+    return jax.lax.cond(
+        spherical,
+        lambda rows: paths(decode_by_axis(rows, scenario), scenario),
+        lambda rows: paths(rows, scenario),
+        position,
+    )
 
 
 def _switched_rows(position_and_encoding, scenario: Scenario) -> jax.Array:
@@ -157,12 +173,23 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
         return kernel(position, scenario)
 
     if settings.encoding == "spherical":
-        box = spherical_search_box(scenario, settings.n_nodes, angle_range=params.angle_range,
-                                   azimuth_window=settings.azimuth_window, step_floor=params.step_floor,
-                                   azimuth_range=params.azimuth_range)
-        return _Problem(box, evaluate, lambda omega: decode_spherical(omega, scenario), steps_in_box)
-    return _Problem(cartesian_search_box(scenario, settings.n_nodes), evaluate,
-                    lambda nodes: with_endpoints(nodes, scenario), nodes_in_box)
+        box = spherical_search_box(
+            scenario,
+            settings.n_nodes,
+            angle_range=params.angle_range,
+            azimuth_window=settings.azimuth_window,
+            step_floor=params.step_floor,
+            azimuth_range=params.azimuth_range,
+        )
+        return _Problem(
+            box, evaluate, lambda omega: decode_spherical(omega, scenario), steps_in_box
+        )
+    return _Problem(
+        cartesian_search_box(scenario, settings.n_nodes),
+        evaluate,
+        lambda nodes: with_endpoints(nodes, scenario),
+        nodes_in_box,
+    )
 
 
 def _switched_problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
@@ -173,7 +200,9 @@ def _switched_problem(scenario: Scenario, params: SwarmParams, settings: SwarmSe
     computed and selected.
     """
     spherical = jnp.asarray(params.spherical, bool)
-    steps, nodes = (_problem(scenario, params, settings._replace(encoding=encoding)) for encoding in ENCODINGS)
+    steps, nodes = (
+        _problem(scenario, params, settings._replace(encoding=encoding)) for encoding in ENCODINGS
+    )
 
     def evaluate(position: Rows) -> jax.Array:
         return _SWITCHED_EVALUATE((position, spherical), scenario)
@@ -181,13 +210,22 @@ def _switched_problem(scenario: Scenario, params: SwarmParams, settings: SwarmSe
     def pick(from_steps, from_nodes):
         return jax.tree.map(lambda a, b: jnp.where(spherical, a, b), from_steps, from_nodes)
 
-    return _Problem(pick(steps.box, nodes.box), evaluate,
-                    lambda position: pick(steps.decode(position), nodes.decode(position)),
-                    lambda path, box: pick(steps.into_box(path, box), nodes.into_box(path, box)))
+    return _Problem(
+        pick(steps.box, nodes.box),
+        evaluate,
+        lambda position: pick(steps.decode(position), nodes.decode(position)),
+        lambda path, box: pick(steps.into_box(path, box), nodes.into_box(path, box)),
+    )
 
 
-def swarm_init(key: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings, *,
-               known: tuple[jax.Array, jax.Array] | None = None) -> SwarmState:
+def swarm_init(
+    key: jax.Array,
+    scenario: Scenario,
+    params: SwarmParams,
+    settings: SwarmSettings,
+    *,
+    known: tuple[jax.Array, jax.Array] | None = None,
+) -> SwarmState:
     """A swarm's first state: positions uniform in the box, redrawn while every one is infeasible.
 
     Pure and jittable (``settings`` static). Velocities start at zero. Costs are evaluated, so
@@ -207,19 +245,37 @@ def swarm_init(key: jax.Array, scenario: Scenario, params: SwarmParams, settings
     problem = _problem(scenario, params, settings)
     box, population, groups = problem.box, settings.population, settings.update_groups
     init_key, loop_key = jax.random.split(key)
-    position, costs, draws = initial_population(init_key, box, population,
-                                                lambda drawn: problem.evaluate(by_kind(drawn)),
-                                                settings.max_init_draws, known)
+    position, costs, draws = initial_population(
+        init_key,
+        box,
+        population,
+        lambda drawn: problem.evaluate(by_kind(drawn)),
+        settings.max_init_draws,
+        known,
+    )
     best = jnp.argmin(costs)
     grouped_shape = (groups, population // groups) + position.shape[1:]  # (G, P / G, N, 3)
     position_by_kind = by_kind(position.reshape(grouped_shape))
-    velocity = batched_like(jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind)  # see carries
-    return SwarmState(position_by_kind, velocity, position_by_kind,
-                      costs.reshape(groups, population // groups), tuple(position[best].T), costs[best], box,
-                      stream_seed(loop_key), jnp.int32(0), (draws * population).astype(jnp.int32))
+    velocity = batched_like(
+        jax.tree.map(jnp.zeros_like, position_by_kind), position_by_kind
+    )  # see carries
+    return SwarmState(
+        position_by_kind,
+        velocity,
+        position_by_kind,
+        costs.reshape(groups, population // groups),
+        tuple(position[best].T),
+        costs[best],
+        box,
+        stream_seed(loop_key),
+        jnp.int32(0),
+        (draws * population).astype(jnp.int32),
+    )
 
 
-def known_particle(path: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings):
+def known_particle(
+    path: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings
+):
     """A known path as the ``known`` argument of :func:`swarm_init`, with its cost.
 
     Args:
@@ -235,12 +291,21 @@ def known_particle(path: jax.Array, scenario: Scenario, params: SwarmParams, set
 
 def inertia_weight(params: SwarmParams, iteration: jax.Array) -> jax.Array:
     """w of 0-based ``iteration``: ``inertia * inertia_damping ** iteration`` (optax's exponential decay)."""
-    power = jnp.power(params.inertia_damping, jnp.asarray(iteration).astype(jnp.result_type(params.inertia_damping)))
+    power = jnp.power(
+        params.inertia_damping,
+        jnp.asarray(iteration).astype(jnp.result_type(params.inertia_damping)),
+    )
     return jnp.where(iteration <= 0, params.inertia, params.inertia * power)
 
 
-def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, settings: SwarmSettings, *,
-               inertia: jax.Array | None = None) -> SwarmState:
+def swarm_step(
+    state: SwarmState,
+    scenario: Scenario,
+    params: SwarmParams,
+    settings: SwarmSettings,
+    *,
+    inertia: jax.Array | None = None,
+) -> SwarmState:
     """One iteration of the reference PSO loop (SPSO_MAIN.m), the global best updated group by group.
 
     Pure and jittable (``settings`` static). A variable's velocity is limited to
@@ -264,7 +329,9 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
     evaluate = _problem(scenario, params, settings).evaluate
     dtype = state.box.lower.dtype
     kinds = state.box.lower.shape[-1]
-    lower, upper = (tuple(bound[:, k, None] for k in range(kinds)) for bound in state.box)  # 3 x (N, 1)
+    lower, upper = (
+        tuple(bound[:, k, None] for k in range(kinds)) for bound in state.box
+    )  # 3 x (N, 1)
     fraction = jnp.asarray(params.velocity_fraction, dtype)
     velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper))
     groups, nodes, group_size = state.position[0].shape
@@ -277,8 +344,17 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
 
         Element (i, b) of a kind's rows is that kind of node i of particle g x P / G + b.
         """
-        return tuple(uniforms_by_kind(state.seed, iteration, (group_size, nodes, kinds), dtype, first=g * group_size,
-                                      start=draw * size) for draw in range(2))
+        return tuple(
+            uniforms_by_kind(
+                state.seed,
+                iteration,
+                (group_size, nodes, kinds),
+                dtype,
+                first=g * group_size,
+                start=draw * size,
+            )
+            for draw in range(2)
+        )
 
     # Each group step reads its group from the state's arrays and writes the moved group into new
     # arrays, whatever axes a vmap puts in front of them: scanned over as the loop's inputs and
@@ -288,7 +364,9 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
         return tuple(jax.lax.dynamic_index_in_dim(x, g, keepdims=False) for x in rows)
 
     def put(rows, g, values):
-        return tuple(jax.lax.dynamic_update_index_in_dim(x, value, g, 0) for x, value in zip(rows, values))
+        return tuple(
+            jax.lax.dynamic_update_index_in_dim(x, value, g, 0) for x, value in zip(rows, values)
+        )
 
     # Each group step moves and evaluates one group and takes the previous group's costs into the
     # bests, so that the costs cross the loop boundary before they are used. Used in the step that
@@ -310,8 +388,12 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
         global_best = tuple(jnp.where(better, x[:, best], old) for x, old in zip(kept, global_best))
         global_best_cost = jnp.where(better, kept_cost[best], global_best_cost)
         moved_position, moved_velocity, personal_best, personal_best_cost = outputs
-        outputs = (moved_position, moved_velocity, put(personal_best, g, kept),
-                   jax.lax.dynamic_update_index_in_dim(personal_best_cost, kept_cost, g, 0))
+        outputs = (
+            moved_position,
+            moved_velocity,
+            put(personal_best, g, kept),
+            jax.lax.dynamic_update_index_in_dim(personal_best_cost, kept_cost, g, 0),
+        )
         return (global_best, global_best_cost), outputs
 
     def move(inertia, x, v, personal, best, r1, r2, low, high, limit):
@@ -330,13 +412,28 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
         best, pending, outputs = carry
         best, outputs = absorb(best, outputs, pending)
         r1, r2 = draws(g)
-        moved = [move(inertia, *kind) for kind in zip(take(state.position, g), take(state.velocity, g),
-                                                       take(state.personal_best, g), best[0], r1, r2, lower, upper,
-                                                       velocity_limit)]
+        moved = [
+            move(inertia, *kind)
+            for kind in zip(
+                take(state.position, g),
+                take(state.velocity, g),
+                take(state.personal_best, g),
+                best[0],
+                r1,
+                r2,
+                lower,
+                upper,
+                velocity_limit,
+            )
+        ]
         position, velocity = tuple(x for x, _ in moved), tuple(v for _, v in moved)
         moved_position, moved_velocity, personal_best, personal_best_cost = outputs
-        outputs = (put(moved_position, g, position), put(moved_velocity, g, velocity), personal_best,
-                   personal_best_cost)
+        outputs = (
+            put(moved_position, g, position),
+            put(moved_velocity, g, velocity),
+            personal_best,
+            personal_best_cost,
+        )
         return best, (evaluate_apart(position), position, g), outputs
 
     def evaluate_apart(position):
@@ -345,25 +442,47 @@ def swarm_step(state: SwarmState, scenario: Scenario, params: SwarmParams, setti
             return finite_or_inf(evaluate(position))
         # One group's loop is inlined by XLA, and the costs would meet their consumers in one
         # computation: a conditional XLA cannot decide keeps them in a loop of their own.
-        return jax.lax.cond(iteration >= 0, lambda p: finite_or_inf(evaluate(p)),
-                            lambda p: jnp.full(p[0].shape[-1:], jnp.inf, dtype), position)
+        return jax.lax.cond(
+            iteration >= 0,
+            lambda p: finite_or_inf(evaluate(p)),
+            lambda p: jnp.full(p[0].shape[-1:], jnp.inf, dtype),
+            position,
+        )
 
     inertia = jnp.asarray(inertia_weight(params, iteration) if inertia is None else inertia, dtype)
     one = jnp.where(iteration >= 0, 1.0, 2.0).astype(dtype)  # 1, from a test XLA cannot decide
     # Nothing is pending before the first group: +inf costs change no best (group 0's personal
     # bests are written out unchanged, then again after group 0 moved).
-    nothing = (batched_like(jnp.full((group_size,), jnp.inf, dtype), state.personal_best_cost),
-               take(state.position, 0), jnp.int32(0))
+    nothing = (
+        batched_like(jnp.full((group_size,), jnp.inf, dtype), state.personal_best_cost),
+        take(state.position, 0),
+        jnp.int32(0),
+    )
     outputs = batched_like(jax.tree.map(jnp.zeros_like, tuple(state[:4])), state.personal_best_cost)
     best = (state.global_best, state.global_best_cost)
-    best, pending, outputs = jax.lax.fori_loop(jnp.int32(0), jnp.int32(groups), functools.partial(group_step, inertia),
-                                               (best, nothing, outputs))  # int32 indices under x64 too
+    best, pending, outputs = jax.lax.fori_loop(
+        jnp.int32(0),
+        jnp.int32(groups),
+        functools.partial(group_step, inertia),
+        (best, nothing, outputs),
+    )  # int32 indices under x64 too
     best, (position, velocity, personal_best, personal_best_cost) = absorb(best, outputs, pending)
-    return SwarmState(position, velocity, personal_best, personal_best_cost, *best, state.box, state.seed,
-                      iteration + 1, state.evaluations + groups * group_size)
+    return SwarmState(
+        position,
+        velocity,
+        personal_best,
+        personal_best_cost,
+        *best,
+        state.box,
+        state.seed,
+        iteration + 1,
+        state.evaluations + groups * group_size,
+    )
 
 
-def _steps_of(position: jax.Array, points: jax.Array, params: SwarmParams, settings: SwarmSettings) -> jax.Array:
+def _steps_of(
+    position: jax.Array, points: jax.Array, params: SwarmParams, settings: SwarmSettings
+) -> jax.Array:
     """(N, 3) the spherical steps of a best position (N, 3) whose decoded path is ``points``."""
     if settings.encoding == "spherical":
         return position
@@ -372,8 +491,13 @@ def _steps_of(position: jax.Array, points: jax.Array, params: SwarmParams, setti
     return encode_spherical(points)
 
 
-def swarm_result(state: SwarmState, scenario: Scenario, params: SwarmParams, settings: SwarmSettings,
-                 history: jax.Array) -> PlanResult:
+def swarm_result(
+    state: SwarmState,
+    scenario: Scenario,
+    params: SwarmParams,
+    settings: SwarmSettings,
+    history: jax.Array,
+) -> PlanResult:
     """The swarm's global best as a :class:`~spso_jax.PlanResult`.
 
     Args:

@@ -7,20 +7,25 @@ share one argument check.
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from .dynamic import DynamicResult, plan_dynamic
-from .optimizers import OPTIMIZERS, get_optimizer
-from .plan_result import PlanResult
+from ..flight.dynamic import DynamicResult, plan_dynamic
+from ..optimizers.registry import OPTIMIZERS, get_optimizer
+from ..optimizers.result import PlanResult
+from ..optimizers.shared_swarm import program_optimizer, shared_program
+from ..problem.checks import validate_scenario
+from ..problem.scenario import WEIGHT_CASES, Scenario
+from ..problem.terrain import Terrain
+from ..validation import check_choice, check_int, check_range
 from .program_cache import argument_signature, lower_cached
-from .scenario import WEIGHT_CASES, Scenario
-from .scenario_checks import validate_scenario
 from .sharding import drop_padding, per_device, replicated, spread_over_devices
-from .shared_swarm import program_optimizer, shared_program
-from .validation import check_choice, check_int, check_range
+
+# the pytrees that cross a cached program's boundary: its arguments and its results
+PYTREES = (Terrain, Scenario, DynamicResult, PlanResult)
 
 
 def _check_optimizer(optimizer: str) -> None:
@@ -60,9 +65,9 @@ def run_flights(
     Flight f uses optimiser key ``keys[f]``, motion key ``motion_keys[f]``, motion radius
     ``motion_radii[f]`` and weights ``weights[f]``. The computation is compiled once per
     optimiser, settings and F; new keys, radii, weights or threat layouts reuse it, and SPSO and
-    PSO with the same sizes share it (:mod:`~spso_jax.shared_swarm`: their encoding and numeric
+    PSO with the same sizes share it (:mod:`~spso_jax.optimizers.shared_swarm`: their encoding and numeric
     coefficients are its arguments). With several
-    local devices the flights are split across them (:func:`~spso_jax.sharding.spread_over_devices`) and each
+    local devices the flights are split across them (:func:`~spso_jax.batching.sharding.spread_over_devices`) and each
     device flies its own share, with no communication (``jax.shard_map``).
 
     Args:
@@ -77,8 +82,16 @@ def run_flights(
     Returns:
       A :class:`~spso_jax.DynamicResult` whose fields lead with (F,).
     """
-    arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
-                                                 n_waypoints, optimizer_settings)
+    arguments, static, count = _flight_arguments(
+        keys,
+        motion_keys,
+        motion_radii,
+        weights,
+        scenario,
+        optimizer,
+        n_waypoints,
+        optimizer_settings,
+    )
     return drop_padding(_flights(*arguments, **static), count)
 
 
@@ -87,7 +100,7 @@ class LoweredBatch(NamedTuple):
 
     XLA releases Python's lock while it compiles, so several batches compile in parallel in
     threads (one a core): :func:`~spso_jax.run_experiment` does that. Batches with the same
-    ``program`` (SPSO's and PSO's of the same sizes, :mod:`~spso_jax.shared_swarm`) need one compile.
+    ``program`` (SPSO's and PSO's of the same sizes, :mod:`~spso_jax.optimizers.shared_swarm`) need one compile.
 
     Attributes:
       lowered: the lowered program.
@@ -112,48 +125,93 @@ class LoweredBatch(NamedTuple):
         return lambda *batch: drop_padding(compiled(*batch), self.count)
 
 
-def _lowered_batch(function, static: dict, arguments: tuple, count: int, program_cache) -> LoweredBatch:
+def _lowered_batch(
+    function, static: dict, arguments: tuple, count: int, program_cache
+) -> LoweredBatch:
     """``function`` lowered on ``arguments`` (through ``program_cache``), with its program's identity."""
     program = (function.__name__, tuple(sorted(static.items())), argument_signature(arguments))
-    return LoweredBatch(lower_cached(function, static, arguments, program_cache), arguments, count, program)
+    return LoweredBatch(
+        lower_cached(function, static, arguments, program_cache, PYTREES), arguments, count, program
+    )
 
 
-def lower_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
-                  program_cache=None, **optimizer_settings) -> LoweredBatch:
+def lower_flights(
+    keys,
+    motion_keys,
+    motion_radii,
+    weights,
+    scenario,
+    *,
+    optimizer="spso",
+    n_waypoints=10,
+    program_cache=None,
+    **optimizer_settings,
+) -> LoweredBatch:
     """Checks the inputs of :func:`run_flights` and lowers its program, to compile later.
 
     ``program_cache``: None, or a folder where the traced program is kept
-    (:func:`~spso_jax.program_cache.lower_cached`): the same batch shapes and settings in a later
+    (:func:`~spso_jax.batching.program_cache.lower_cached`): the same batch shapes and settings in a later
     run are lowered without tracing.
     """
-    arguments, static, count = _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer,
-                                                 n_waypoints, optimizer_settings)
+    arguments, static, count = _flight_arguments(
+        keys,
+        motion_keys,
+        motion_radii,
+        weights,
+        scenario,
+        optimizer,
+        n_waypoints,
+        optimizer_settings,
+    )
     return _lowered_batch(_flights, static, arguments, count, program_cache)
 
 
-def compile_flights(keys, motion_keys, motion_radii, weights, scenario, *, optimizer="spso", n_waypoints=10,
-                    **optimizer_settings):
+def compile_flights(
+    keys,
+    motion_keys,
+    motion_radii,
+    weights,
+    scenario,
+    *,
+    optimizer="spso",
+    n_waypoints=10,
+    **optimizer_settings,
+):
     """Checks the inputs of :func:`run_flights` and compiles its program ahead of time.
 
     Returns:
       ``(run, arguments)``: ``run(*arguments)`` flies the flights (the result of
       :func:`run_flights`), so that compiling and running can be timed apart.
     """
-    batch = lower_flights(keys, motion_keys, motion_radii, weights, scenario, optimizer=optimizer,
-                          n_waypoints=n_waypoints, **optimizer_settings)
+    batch = lower_flights(
+        keys,
+        motion_keys,
+        motion_radii,
+        weights,
+        scenario,
+        optimizer=optimizer,
+        n_waypoints=n_waypoints,
+        **optimizer_settings,
+    )
     return batch.compile(), batch.arguments
 
 
-def _flight_arguments(keys, motion_keys, motion_radii, weights, scenario, optimizer, n_waypoints, settings):
+def _flight_arguments(
+    keys, motion_keys, motion_radii, weights, scenario, optimizer, n_waypoints, settings
+):
     _check_optimizer(optimizer)
     check_int("n_waypoints", n_waypoints, 3)
     for radius in motion_radii:
         check_range("motion_radius", radius, 0.0, float("inf"))
     _check_weights(scenario, weights)
     dtype = scenario.start.dtype
-    batch, count = spread_over_devices((keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype)))
+    batch, count = spread_over_devices(
+        (keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype))
+    )
     program, settings, coefficients = shared_program(optimizer, settings)
-    static = dict(optimizer=program, n_waypoints=int(n_waypoints), settings=tuple(sorted(settings.items())))
+    static = dict(
+        optimizer=program, n_waypoints=int(n_waypoints), settings=tuple(sorted(settings.items()))
+    )
     return (*batch, replicated(scenario), replicated(coefficients)), static, count
 
 
@@ -161,7 +219,7 @@ def _vmapped_flights(program: str, n_waypoints: int, settings: tuple) -> Callabl
     """``(keys, motion_keys, radii, weights, scenario, coefficients) -> DynamicResult``: the batch's
     flights, vmapped.
 
-    ``program`` and ``coefficients`` are :func:`~spso_jax.shared_swarm.shared_program`'s;
+    ``program`` and ``coefficients`` are :func:`~spso_jax.optimizers.shared_swarm.shared_program`'s;
     ``settings`` holds the static settings as ``(name, value)`` pairs.
     """
 
@@ -169,9 +227,16 @@ def _vmapped_flights(program: str, n_waypoints: int, settings: tuple) -> Callabl
         optimizer, traced = program_optimizer(program, coefficients)
 
         def flight(key, motion_key, radius, flight_weights):
-            return plan_dynamic(key, scenario._replace(weights=flight_weights), optimizer=optimizer,
-                                motion_radius=radius, motion_key=motion_key, n_waypoints=n_waypoints,
-                                **dict(settings), **traced)
+            return plan_dynamic(
+                key,
+                scenario._replace(weights=flight_weights),
+                optimizer=optimizer,
+                motion_radius=radius,
+                motion_key=motion_key,
+                n_waypoints=n_waypoints,
+                **dict(settings),
+                **traced,
+            )
 
         return jax.vmap(flight)(keys, motion_keys, radii, weights)
 
@@ -179,7 +244,9 @@ def _vmapped_flights(program: str, n_waypoints: int, settings: tuple) -> Callabl
 
 
 @functools.partial(jax.jit, static_argnames=("optimizer", "n_waypoints", "settings"))
-def _flights(keys, motion_keys, radii, weights, scenario, coefficients, *, optimizer, n_waypoints, settings):
+def _flights(
+    keys, motion_keys, radii, weights, scenario, coefficients, *, optimizer, n_waypoints, settings
+):
     flights = _vmapped_flights(optimizer, n_waypoints, settings)
     return per_device(flights, 4)(keys, motion_keys, radii, weights, scenario, coefficients)
 
@@ -204,15 +271,20 @@ def run_plans(
     Returns:
       A :class:`~spso_jax.PlanResult` whose fields lead with (F,).
     """
-    arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
+    arguments, static, count = _plan_arguments(
+        keys, weights, scenario, optimizer, optimizer_settings
+    )
     return drop_padding(_plans(*arguments, **static), count)
 
 
-def lower_plans(keys, weights, scenario, *, optimizer="spso", program_cache=None,
-                **optimizer_settings) -> LoweredBatch:
+def lower_plans(
+    keys, weights, scenario, *, optimizer="spso", program_cache=None, **optimizer_settings
+) -> LoweredBatch:
     """Checks the inputs of :func:`run_plans` and lowers its program, to compile later
     (``program_cache``: see :func:`lower_flights`)."""
-    arguments, static, count = _plan_arguments(keys, weights, scenario, optimizer, optimizer_settings)
+    arguments, static, count = _plan_arguments(
+        keys, weights, scenario, optimizer, optimizer_settings
+    )
     return _lowered_batch(_plans, static, arguments, count, program_cache)
 
 

@@ -13,10 +13,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .checks import moving_threats
 from .geometry import distance_sq_from_parts
 from .paths import horner, spherical_rows
 from .scenario import Scenario
-from .scenario_checks import moving_threats
 from .terrain import ground_height
 
 TURNING_MAX_DEG = 45.0
@@ -39,7 +39,7 @@ def _sum_rows(values):
     """
     values = list(values)
     while len(values) > 1:
-        values = [a + b for a, b in zip(values[::2], values[1::2])] + values[len(values) & ~1:]
+        values = [a + b for a, b in zip(values[::2], values[1::2])] + values[len(values) & ~1 :]
     return values[0]
 
 
@@ -202,7 +202,9 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
     """
     z_abs = z + ground_height(scenario.terrain, x, y).astype(z.dtype)
     m = x.shape[0]
-    return jnp.stack(_terms_of_rows(*([a[i] for i in range(m)] for a in (x, y, z, z_abs)), scenario))
+    return jnp.stack(
+        _terms_of_rows(*([a[i] for i in range(m)] for a in (x, y, z, z_abs)), scenario)
+    )
 
 
 def terms_of_rows(xs, ys, zs, scenario: Scenario) -> tuple[jax.Array, ...]:
@@ -230,7 +232,7 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
     # slices, broadcasts and reductions over the small leading axes would each cut the loop and
     # materialise (rows, batch) intermediates. From terms_by_axis's arrays the terrain gather
     # stays a loop of its own; fused into the main loop (as terms_of_rows's rows are) it stops
-    # the loop's vectorisation, which only many paths a call pay for (see spso_jax.layout).
+    # the loop's vectorisation, which only many paths a call pay for (see spso_jax.problem.layout).
     dtype = xs[0].dtype
     m = len(xs)
     # Pinned nodes (points 1..p, on the start) are skipped: segment j and point i count when
@@ -256,13 +258,20 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
             velocities = scenario.threat_velocities.astype(dtype)
             per_threat += (velocities[:, 0], velocities[:, 1])
             ahead = [jnp.maximum(j - pinned, 0).astype(dtype) for j in range(m - 1)]
-        j2 = _sum_blocks(_threat_cost, per_threat, (xs, ys, dx, dy, length_sq, costed_segment, ahead))
+        j2 = _sum_blocks(
+            _threat_cost, per_threat, (xs, ys, dx, dy, length_sq, costed_segment, ahead)
+        )
     else:
         j2 = jnp.zeros_like(j1)
 
     # J3: deviation of the free nodes from mid-altitude; below ground is infinite.
     mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
-    free = [jnp.where(i > pinned, jnp.where(above_ground[i] < 0, jnp.inf, jnp.abs(above_ground[i] - mid)), 0.0) for i in range(1, m - 1)]
+    free = [
+        jnp.where(
+            i > pinned, jnp.where(above_ground[i] < 0, jnp.inf, jnp.abs(above_ground[i] - mid)), 0.0
+        )
+        for i in range(1, m - 1)
+    ]
     j3 = _sum_rows(free) if free else jnp.zeros_like(j1)
 
     # J4: turning and climb angles above 45 degrees at the interior points, skipping segments
@@ -276,7 +285,10 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
         # a pinned point gets straight, level neighbours: no turn, no climb change, no cost
         neutral = (1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0)
         points = [
-            tuple(jnp.where(i + 1 > pinned, value, fill) for value, fill in zip((*b, b_dz, *a, a_dz), neutral))
+            tuple(
+                jnp.where(i + 1 > pinned, value, fill)
+                for value, fill in zip((*b, b_dz, *a, a_dz), neutral)
+            )
             for i, (b, a, b_dz, a_dz) in enumerate(zip(before, after, dz[:-1], dz[1:]))
         ]
         j4 = _sum_blocks(_point_smoothness, tuple(jnp.stack(rows) for rows in zip(*points)), ())
@@ -289,7 +301,9 @@ def _checked_triples(values, name: str = "points", count: str = "M", minimum: in
     """(..., count, 3) ``values`` (``count >= minimum``) as a float array, or a clear error for any other shape."""
     values = jnp.asarray(values)
     if values.ndim < 2 or values.shape[-1] != 3 or values.shape[-2] < minimum:
-        raise ValueError(f"{name} must have shape (..., {count}, 3) with {count} >= {minimum}, got {values.shape}")
+        raise ValueError(
+            f"{name} must have shape (..., {count}, 3) with {count} >= {minimum}, got {values.shape}"
+        )
     if not jnp.issubdtype(values.dtype, jnp.floating):
         values = values.astype(jnp.result_type(float))
     return values
@@ -310,7 +324,10 @@ def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, 
     """
     points = _checked_triples(points)
     if math.prod(points.shape[:-2]) >= ROWS_FROM_PATHS:
-        return terms_of_rows(*([points[..., i, axis] for i in range(points.shape[-2])] for axis in range(3)), scenario)
+        return terms_of_rows(
+            *([points[..., i, axis] for i in range(points.shape[-2])] for axis in range(3)),
+            scenario,
+        )
     by_axis = jnp.moveaxis(points, (-2, -1), (1, 0))  # (3, M, ...)
     return tuple(terms_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario))
 
@@ -340,7 +357,9 @@ def _weighted_rows(terms, weights: jax.Array) -> jax.Array:
     finite = [jnp.isfinite(term) for term in terms]
     total = _sum_rows([jnp.where(f, t, 0.0) * w for f, t, w in zip(finite, terms, weights)])
     # a non-finite weight (possible only unchecked, under a caller's jit) gives +inf, never NaN
-    return jnp.where(finite[0] & finite[1] & finite[2] & finite[3] & jnp.isfinite(total), total, jnp.inf)
+    return jnp.where(
+        finite[0] & finite[1] & finite[2] & finite[3] & jnp.isfinite(total), total, jnp.inf
+    )
 
 
 def weighted_cost(terms: jax.Array, weights: jax.Array) -> jax.Array:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from .carries import batched_like
-from .compact_cost import compact_path_cost
-from .paths import SearchBox, with_endpoints
+from .._xla import batched_like
+from ..problem.compact_cost import compact_path_cost
+from ..problem.paths import SearchBox, with_endpoints
 
 
 def finite_or_inf(costs: jax.Array) -> jax.Array:
@@ -52,9 +52,13 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
     shape = (population,) + box.lower.shape
 
     def draw(draw_key):
-        position = jax.random.uniform(draw_key, shape, box.lower.dtype, box.lower[None], box.upper[None])
+        position = jax.random.uniform(
+            draw_key, shape, box.lower.dtype, box.lower[None], box.upper[None]
+        )
         if known is not None:
-            position = position.at[0].set(jnp.where(known[1], known[0].astype(position.dtype), position[0]))
+            position = position.at[0].set(
+                jnp.where(known[1], known[0].astype(position.dtype), position[0])
+            )
         return position, finite_or_inf(evaluate(position))
 
     def needs_redraw(carry):
@@ -88,7 +92,9 @@ def _mix(x: jax.Array) -> jax.Array:
     return x ^ (x >> 16)
 
 
-Rows = tuple[jax.Array, ...]  # one (..., N, B) array per variable kind, the batch (particles, genomes) last
+Rows = tuple[
+    jax.Array, ...
+]  # one (..., N, B) array per variable kind, the batch (particles, genomes) last
 
 
 def by_kind(members: jax.Array) -> Rows:
@@ -100,8 +106,15 @@ def by_kind(members: jax.Array) -> Rows:
     return tuple(jnp.swapaxes(members[..., k], -1, -2) for k in range(members.shape[-1]))
 
 
-def uniforms_by_kind(seed: jax.Array, counter: jax.Array, shape: tuple[int, int, int], dtype=jnp.float32, *,
-                     first=0, start: int = 0) -> Rows:
+def uniforms_by_kind(
+    seed: jax.Array,
+    counter: jax.Array,
+    shape: tuple[int, int, int],
+    dtype=jnp.float32,
+    *,
+    first=0,
+    start: int = 0,
+) -> Rows:
     """``by_kind(hashed_uniform(seed, counter, shape))`` for a (B, N, K) ``shape``, drawn in place (no transpose).
 
     Args:
@@ -113,12 +126,16 @@ def uniforms_by_kind(seed: jax.Array, counter: jax.Array, shape: tuple[int, int,
       the counter's stream.
     """
     members, nodes, kinds = shape
-    node, member = (jax.lax.broadcasted_iota(jnp.uint32, (nodes, members), axis) for axis in range(2))
+    node, member = (
+        jax.lax.broadcasted_iota(jnp.uint32, (nodes, members), axis) for axis in range(2)
+    )
     numbered = ((jnp.asarray(first).astype(jnp.uint32) + member) * nodes + node) * kinds + start
     return tuple(uniform_at(seed, counter, numbered + k, dtype) for k in range(kinds))
 
 
-def hashed_uniform(seed: jax.Array, counter: jax.Array, shape: tuple[int, ...], dtype=jnp.float32) -> jax.Array:
+def hashed_uniform(
+    seed: jax.Array, counter: jax.Array, shape: tuple[int, ...], dtype=jnp.float32
+) -> jax.Array:
     """Uniforms in [0, 1) from a counter-based hash of (seed, counter, element index).
 
     The swarm draws 2 x P x N x 3 uniforms every iteration: threefry, JAX's default, costs about
@@ -138,7 +155,9 @@ def hashed_uniform(seed: jax.Array, counter: jax.Array, shape: tuple[int, ...], 
     return uniform_at(seed, counter, jnp.arange(size, dtype=jnp.uint32).reshape(shape), dtype)
 
 
-def uniform_at(seed: jax.Array, counter: jax.Array, index: jax.Array, dtype=jnp.float32) -> jax.Array:
+def uniform_at(
+    seed: jax.Array, counter: jax.Array, index: jax.Array, dtype=jnp.float32
+) -> jax.Array:
     """The uniforms of :func:`hashed_uniform` at given element indices, in the shape of ``index``.
 
     ``hashed_uniform(seed, c, shape)`` is ``uniform_at(seed, c, arange(size).reshape(shape))``;

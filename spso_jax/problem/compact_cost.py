@@ -1,6 +1,6 @@
 """The reference's cost terms of a single path as whole-array operations: a small program.
 
-:func:`~spso_jax.cost.cost_terms` unrolls its kernel over every threat-segment pair and every
+:func:`~spso_jax.problem.cost.cost_terms` unrolls its kernel over every threat-segment pair and every
 point, so that XLA fuses the whole cost of a batch of paths into one loop: right for the swarms'
 thousands of paths, but each unrolled copy is thousands of instructions to trace and compile. A
 plan's or a flight's single paths (a warm start's known path, the best path's terms, the flown
@@ -15,17 +15,17 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from .checks import moving_threats
 from .cost import _point_smoothness, _safe_sqrt, weighted_cost
 from .geometry import distance_sq_from_parts
 from .scenario import Scenario
-from .scenario_checks import moving_threats
 from .terrain import ground_height
 
 
 def _pairwise_sum(values: jax.Array) -> jax.Array:
     """Sum over the last axis in the kernel's order: neighbours paired, an odd last one carried.
 
-    The same additions as :func:`spso_jax.cost._sum_rows` of the rows along that axis.
+    The same additions as :func:`spso_jax.problem.cost._sum_rows` of the rows along that axis.
     """
     while values.shape[-1] > 1:
         even = values.shape[-1] & ~1
@@ -76,19 +76,29 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
         if moving_threats(scenario):  # segment j against the centres j - p checkpoints on
             velocities = scenario.threat_velocities.astype(dtype)
             ahead = jnp.maximum(segment - pinned, 0).astype(dtype)[None]
-            cx, cy = tx + velocities[:, 0, None] * ahead, ty + velocities[:, 1, None] * ahead  # (K, S)
+            cx, cy = (
+                tx + velocities[:, 0, None] * ahead,
+                ty + velocities[:, 1, None] * ahead,
+            )  # (K, S)
             ex, ey = cx - x[None, :-1], cy - y[None, :-1]
             bx, by = cx - x[None, 1:], cy - y[None, 1:]
             start_sq, end_sq = ex * ex + ey * ey, bx * bx + by * by
         else:
             to_x, to_y = tx - x[None], ty - y[None]  # (K, M): threat - each point
             to_point_sq = to_x * to_x + to_y * to_y
-            ex, ey, start_sq, end_sq = to_x[:, :-1], to_y[:, :-1], to_point_sq[:, :-1], to_point_sq[:, 1:]
+            ex, ey, start_sq, end_sq = (
+                to_x[:, :-1],
+                to_y[:, :-1],
+                to_point_sq[:, :-1],
+                to_point_sq[:, 1:],
+            )
         along = dx[None] * ex + dy[None] * ey
         cross = dx[None] * ey - dy[None] * ex
         distance_sq = distance_sq_from_parts(along, cross, length_sq[None], start_sq, end_sq)
         distance = jnp.sqrt(jnp.maximum(distance_sq, jnp.finfo(dtype).tiny))
-        band = jnp.where(distance < inner[:, None], jnp.inf, jnp.maximum(outer[:, None] - distance, 0.0))
+        band = jnp.where(
+            distance < inner[:, None], jnp.inf, jnp.maximum(outer[:, None] - distance, 0.0)
+        )
         j2 = _pairwise_sum(_pairwise_sum(jnp.where((segment >= pinned)[None], band, 0.0)))
     else:
         j2 = jnp.zeros_like(j1)
@@ -97,14 +107,18 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
         counted = jnp.arange(1, m - 1) > pinned  # the interior points that are not pinned
         mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
         inside = above_ground[1:-1]
-        j3 = _pairwise_sum(jnp.where(counted, jnp.where(inside < 0, jnp.inf, jnp.abs(inside - mid)), 0.0))
+        j3 = _pairwise_sum(
+            jnp.where(counted, jnp.where(inside < 0, jnp.inf, jnp.abs(inside - mid)), 0.0)
+        )
         nonzero = (dx != 0) | (dy != 0)
         horizontal = (dx, dy, _safe_sqrt(length_sq))
         earlier, later = _filled_from(nonzero, True)[:-1], _filled_from(nonzero, False)[1:]
         before, after = (tuple(row[fill] for row in horizontal) for fill in (earlier, later))
         neutral = (1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0)
-        point = tuple(jnp.where(counted, value, fill)
-                      for value, fill in zip((*before, dz[:-1], *after, dz[1:]), neutral))
+        point = tuple(
+            jnp.where(counted, value, fill)
+            for value, fill in zip((*before, dz[:-1], *after, dz[1:]), neutral)
+        )
         j4 = _pairwise_sum(_point_smoothness(point, ()))
     else:
         j3 = j4 = jnp.zeros_like(j1)

@@ -7,12 +7,12 @@ from typing import Protocol
 
 import jax
 
+from ..problem.scenario import Scenario
+from ..validation import check_choice
 from .ga import ga
-from .plan_result import PlanResult
 from .pso import pso
-from .scenario import Scenario
+from .result import PlanResult
 from .spso import spso
-from .validation import check_choice
 
 
 class Optimizer(Protocol):
@@ -23,15 +23,26 @@ class Optimizer(Protocol):
     defaults, which the Hydra configs under ``configs/algorithm/`` repeat (a test checks they agree).
     """
 
-    def __call__(self, key: jax.Array, scenario: Scenario, *, n_nodes: int = ..., population: int = ...,
-                 iterations: int = ..., initial_path: jax.Array | None = ..., **settings) -> PlanResult: ...
+    def __call__(
+        self,
+        key: jax.Array,
+        scenario: Scenario,
+        *,
+        n_nodes: int = ...,
+        population: int = ...,
+        iterations: int = ...,
+        initial_path: jax.Array | None = ...,
+        **settings,
+    ) -> PlanResult: ...
 
 
 OPTIMIZERS: dict[str, Optimizer] = {"spso": spso, "pso": pso, "ga": ga}
 # The seed paper's three, which its experiment compares.
 PAPER_OPTIMIZERS = ("spso", "pso", "ga")
 
-if importlib.util.find_spec("evosax") is not None:  # the optional extra: any evosax strategy as a planner
+if (
+    importlib.util.find_spec("evosax") is not None
+):  # the optional extra: any evosax strategy as a planner
     from .evosax_planner import evosax_plan
 
     OPTIMIZERS["evosax"] = evosax_plan

@@ -6,8 +6,9 @@ import jax
 import jax.numpy as jnp
 
 
-def distance_sq_from_parts(along: jax.Array, cross: jax.Array, length_sq: jax.Array, start_sq: jax.Array,
-                           end_sq: jax.Array) -> jax.Array:
+def distance_sq_from_parts(
+    along: jax.Array, cross: jax.Array, length_sq: jax.Array, start_sq: jax.Array, end_sq: jax.Array
+) -> jax.Array:
     """Squared distance from a point x to the segment from a to b, as the reference's DistP2S decides it.
 
     The perpendicular distance when its foot falls inside the segment (the reference's
@@ -46,8 +47,13 @@ def point_segment_distance(point: jax.Array, a: jax.Array, b: jax.Array) -> jax.
     dx, dy = (b - a)[..., 0], (b - a)[..., 1]
     ex, ey = (point - a)[..., 0], (point - a)[..., 1]  # from a
     fx, fy = (point - b)[..., 0], (point - b)[..., 1]  # from b
-    distance_sq = distance_sq_from_parts(dx * ex + dy * ey, dx * ey - dy * ex, dx * dx + dy * dy,
-                                         ex * ex + ey * ey, fx * fx + fy * fy)
+    distance_sq = distance_sq_from_parts(
+        dx * ex + dy * ey,
+        dx * ey - dy * ex,
+        dx * dx + dy * dy,
+        ex * ex + ey * ey,
+        fx * fx + fy * fy,
+    )
     return jnp.sqrt(jnp.maximum(distance_sq, jnp.finfo(distance_sq.dtype).tiny))
 
 

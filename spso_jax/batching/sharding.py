@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -10,7 +10,9 @@ import jax.numpy as jnp
 
 def _mesh():
     devices = jax.local_devices()
-    return jax.make_mesh((len(devices),), ("batch",), axis_types=(jax.sharding.AxisType.Auto,), devices=devices)
+    return jax.make_mesh(
+        (len(devices),), ("batch",), axis_types=(jax.sharding.AxisType.Auto,), devices=devices
+    )
 
 
 def spread_over_devices(batch):
@@ -30,8 +32,9 @@ def spread_over_devices(batch):
     if devices == 1:
         return batch, count
     padding = (-count) % devices
-    padded = jax.tree_util.tree_map(lambda leaf: jnp.concatenate([leaf, jnp.repeat(leaf[:1], padding, axis=0)]),
-                                    batch)
+    padded = jax.tree_util.tree_map(
+        lambda leaf: jnp.concatenate([leaf, jnp.repeat(leaf[:1], padding, axis=0)]), batch
+    )
     sharding = jax.sharding.NamedSharding(_mesh(), jax.sharding.PartitionSpec("batch"))
     return jax.device_put(padded, sharding), count
 
@@ -65,6 +68,8 @@ def per_device(batched: Callable, batch_arguments: int) -> Callable:
     def sharded(*arguments):
         specs = (batch,) * batch_arguments + (whole,) * (len(arguments) - batch_arguments)
         # no collectives inside, so no need to track which values vary across devices
-        return jax.shard_map(batched, mesh=_mesh(), in_specs=specs, out_specs=batch, check_vma=False)(*arguments)
+        return jax.shard_map(
+            batched, mesh=_mesh(), in_specs=specs, out_specs=batch, check_vma=False
+        )(*arguments)
 
     return sharded

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 
@@ -36,7 +36,9 @@ def rows_unless_vmapped(rows_kernel: Callable, arrays_kernel: Callable) -> Calla
         del axis_size
         leaves, tree = jax.tree.flatten((rows, scenario))
         axes = tuple(0 if batched else None for batched in jax.tree.leaves(in_batched))
-        costs = jax.vmap(lambda *args: arrays_kernel(*jax.tree.unflatten(tree, args)), in_axes=axes)(*leaves)
+        costs = jax.vmap(
+            lambda *args: arrays_kernel(*jax.tree.unflatten(tree, args)), in_axes=axes
+        )(*leaves)
         return costs, True
 
     return evaluate

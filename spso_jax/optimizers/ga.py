@@ -13,16 +13,30 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .compact_cost import compact_cost_terms
+from ..problem.checks import validate_scenario
+from ..problem.compact_cost import compact_cost_terms
+from ..problem.layout import cartesian_costs
+from ..problem.paths import (
+    SearchBox,
+    cartesian_search_box,
+    encode_spherical,
+    nodes_in_box,
+    with_endpoints,
+)
+from ..problem.scenario import Scenario
+from ..validation import check_int, check_plan_sizes, check_range
 from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
-from .layout import cartesian_costs
-from .paths import SearchBox, cartesian_search_box, encode_spherical, nodes_in_box, with_endpoints
-from .plan_result import PlanResult, known_path, prefer_known_path
-from .population import (Rows, by_kind, finite_or_inf, hashed_uniform, initial_population, stream_seed,
-                         uniforms_by_kind, warm_start)
-from .scenario import Scenario
-from .scenario_checks import validate_scenario
-from .validation import check_int, check_plan_sizes, check_range
+from .population import (
+    Rows,
+    by_kind,
+    finite_or_inf,
+    hashed_uniform,
+    initial_population,
+    stream_seed,
+    uniforms_by_kind,
+    warm_start,
+)
+from .result import PlanResult, known_path, prefer_known_path
 
 
 class GAParams(NamedTuple):
@@ -92,8 +106,13 @@ class GAState(NamedTuple):
     evaluations: jax.Array
 
 
-def ga_params(*, crossover_rate: float = 0.9, crossover_eta: float = 15.0, mutation_rate: float,
-              mutation_eta: float = 20.0) -> GAParams:
+def ga_params(
+    *,
+    crossover_rate: float = 0.9,
+    crossover_eta: float = 15.0,
+    mutation_rate: float,
+    mutation_eta: float = 20.0,
+) -> GAParams:
     """Checked :class:`GAParams`, float leaves of the default dtype (``mutation_rate`` has no default:
     :func:`ga` uses 1 / (3 N)).
 
@@ -105,11 +124,22 @@ def ga_params(*, crossover_rate: float = 0.9, crossover_eta: float = 15.0, mutat
     check_range("crossover_eta", crossover_eta, 0.0, math.inf)
     check_range("mutation_eta", mutation_eta, 0.0, math.inf)
     dtype = jnp.result_type(float)
-    return GAParams(*(jnp.asarray(v, dtype) for v in (crossover_rate, crossover_eta, mutation_rate, mutation_eta)))
+    return GAParams(
+        *(
+            jnp.asarray(v, dtype)
+            for v in (crossover_rate, crossover_eta, mutation_rate, mutation_eta)
+        )
+    )
 
 
-def ga_settings(*, n_nodes: int, population: int, tournament_size: int = 2, elites: int = 2,
-                max_init_draws: int = 20) -> GASettings:
+def ga_settings(
+    *,
+    n_nodes: int,
+    population: int,
+    tournament_size: int = 2,
+    elites: int = 2,
+    max_init_draws: int = 20,
+) -> GASettings:
     """Checked :class:`GASettings`.
 
     Raises:
@@ -118,11 +148,15 @@ def ga_settings(*, n_nodes: int, population: int, tournament_size: int = 2, elit
     check_plan_sizes(n_nodes, population, 1, max_init_draws)
     check_int("tournament_size", tournament_size, 1)
     if tournament_size > population:
-        raise ValueError(f"tournament_size must be in [1, population={population}], got {tournament_size}")
+        raise ValueError(
+            f"tournament_size must be in [1, population={population}], got {tournament_size}"
+        )
     check_int("elites", elites, 0)
     if elites >= population:
         raise ValueError(f"elites must be in [0, population - 1 = {population - 1}], got {elites}")
-    return GASettings(int(n_nodes), int(population), int(tournament_size), int(elites), int(max_init_draws))
+    return GASettings(
+        int(n_nodes), int(population), int(tournament_size), int(elites), int(max_init_draws)
+    )
 
 
 def ga(
@@ -177,15 +211,29 @@ def ga(
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
       best path's nodes; ``history`` the best cost after each generation.
     """
-    settings = ga_settings(n_nodes=n_nodes, population=population, tournament_size=tournament_size, elites=elites,
-                           max_init_draws=max_init_draws)
+    settings = ga_settings(
+        n_nodes=n_nodes,
+        population=population,
+        tournament_size=tournament_size,
+        elites=elites,
+        max_init_draws=max_init_draws,
+    )
     check_int("iterations", iterations, 1)
-    params = ga_params(crossover_rate=crossover_rate, crossover_eta=crossover_eta,
-                       mutation_rate=1.0 / (3 * n_nodes) if mutation_rate is None else mutation_rate,
-                       mutation_eta=mutation_eta)
+    params = ga_params(
+        crossover_rate=crossover_rate,
+        crossover_eta=crossover_eta,
+        mutation_rate=1.0 / (3 * n_nodes) if mutation_rate is None else mutation_rate,
+        mutation_eta=mutation_eta,
+    )
     validate_scenario(scenario)
-    return ga_run(key, scenario, params, settings, iterations=int(iterations),
-                  initial_path=known_path(initial_path, n_nodes))
+    return ga_run(
+        key,
+        scenario,
+        params,
+        settings,
+        iterations=int(iterations),
+        initial_path=known_path(initial_path, n_nodes),
+    )
 
 
 def _evaluate(genomes: Rows, scenario: Scenario) -> jax.Array:
@@ -204,29 +252,46 @@ def _draws(seed: jax.Array, generation: jax.Array, settings: GASettings, dtype) 
         return generation * GA_STREAMS + stream
 
     by_pair, by_member = (pairs, nodes, 3), (settings.population, nodes, 3)
-    return (uniforms_by_kind(seed, counter(0), by_pair, dtype), hashed_uniform(seed, counter(1), (pairs,), dtype),
-            uniforms_by_kind(seed, counter(2), by_pair, dtype), uniforms_by_kind(seed, counter(3), by_member, dtype),
-            uniforms_by_kind(seed, counter(4), by_member, dtype),
-            hashed_uniform(seed, counter(5), (2 * pairs, settings.tournament_size), dtype))
+    return (
+        uniforms_by_kind(seed, counter(0), by_pair, dtype),
+        hashed_uniform(seed, counter(1), (pairs,), dtype),
+        uniforms_by_kind(seed, counter(2), by_pair, dtype),
+        uniforms_by_kind(seed, counter(3), by_member, dtype),
+        uniforms_by_kind(seed, counter(4), by_member, dtype),
+        hashed_uniform(seed, counter(5), (2 * pairs, settings.tournament_size), dtype),
+    )
 
 
-def _breed(draws, genomes: Rows, costs, box: SearchBox, params: GAParams, settings: GASettings) -> Rows:
+def _breed(
+    draws, genomes: Rows, costs, box: SearchBox, params: GAParams, settings: GASettings
+) -> Rows:
     """Tournament selection, SBX and polynomial mutation: 3 x (N, P) children by kind, clamped."""
     population, pairs = settings.population, (settings.population + 1) // 2
     u_beta, u_pair, u_variable, u_spread, u_mutate, u_tournament = draws
     picks = jnp.floor(u_tournament * population).astype(jnp.int32)
     entrants = jnp.minimum(picks, population - 1)  # u * P may round up to P
-    winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[:, 0]
+    winners = jnp.take_along_axis(entrants, jnp.argmin(costs[entrants], axis=1)[:, None], axis=1)[
+        :, 0
+    ]
     pair_crossed = (u_pair < params.crossover_rate)[None]
     children = []
     for k, x in enumerate(genomes):
         parents = x[:, winners]  # (N, 2 pairs): first parents, then second parents
-        low, high = sbx(u_beta[k], pair_crossed, u_variable[k], parents[:, :pairs], parents[:, pairs:],
-                        params.crossover_eta)
-        child = jnp.concatenate([low, high], axis=-1)[:, :population]  # pair j's children at j and pairs + j
+        low, high = sbx(
+            u_beta[k],
+            pair_crossed,
+            u_variable[k],
+            parents[:, :pairs],
+            parents[:, pairs:],
+            params.crossover_eta,
+        )
+        child = jnp.concatenate([low, high], axis=-1)[
+            :, :population
+        ]  # pair j's children at j and pairs + j
         lower, upper = box.lower[:, k, None], box.upper[:, k, None]
-        child = polynomial_mutation(u_spread[k], u_mutate[k], child, lower, upper, params.mutation_rate,
-                                    params.mutation_eta)
+        child = polynomial_mutation(
+            u_spread[k], u_mutate[k], child, lower, upper, params.mutation_rate, params.mutation_eta
+        )
         children.append(jnp.clip(child, lower, upper))
     return tuple(children)
 
@@ -236,17 +301,27 @@ def _survive(state: GAState, elites: int):
     children, child_costs = state.children, state.child_costs
     if elites:
         elite, worst = elites_and_worst(state.costs, child_costs, elites)
-        children = tuple(x.at[:, worst].set(kept[:, elite]) for x, kept in zip(children, state.genomes))
+        children = tuple(
+            x.at[:, worst].set(kept[:, elite]) for x, kept in zip(children, state.genomes)
+        )
         child_costs = child_costs.at[worst].set(state.costs[elite])
     champion = jnp.argmin(child_costs)
     better = child_costs[champion] < state.best_cost  # the best ever, kept even without elites
-    best_genome = jnp.where(better, jnp.stack([x[:, champion] for x in children], axis=-1), state.best_genome)
+    best_genome = jnp.where(
+        better, jnp.stack([x[:, champion] for x in children], axis=-1), state.best_genome
+    )
     best_cost = jnp.where(better, child_costs[champion], state.best_cost)
     return children, child_costs, best_genome, best_cost
 
 
-def ga_init(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASettings, *,
-            known: tuple[jax.Array, jax.Array] | None = None) -> GAState:
+def ga_init(
+    key: jax.Array,
+    scenario: Scenario,
+    params: GAParams,
+    settings: GASettings,
+    *,
+    known: tuple[jax.Array, jax.Array] | None = None,
+) -> GAState:
     """A GA's first state: a population uniform in the bounds (redrawn while wholly infeasible, like
     the swarms) and its first children, evaluated. Pure and jittable (``settings`` static).
 
@@ -259,17 +334,32 @@ def ga_init(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASe
     """
     box = cartesian_search_box(scenario, settings.n_nodes)
     init_key, loop_key = jax.random.split(key)
-    genomes, costs, init_draws = initial_population(init_key, box, settings.population,
-                                                    lambda nodes: _evaluate(by_kind(nodes), scenario),
-                                                    settings.max_init_draws, known)
+    genomes, costs, init_draws = initial_population(
+        init_key,
+        box,
+        settings.population,
+        lambda nodes: _evaluate(by_kind(nodes), scenario),
+        settings.max_init_draws,
+        known,
+    )
     seed, dtype = stream_seed(loop_key), box.lower.dtype
     first = jnp.argmin(costs)
     best_genome, genomes = genomes[first], by_kind(genomes)
     # generation 0 starts from the initial population as if it had just survived
     children = _breed(_draws(seed, 0, settings, dtype), genomes, costs, box, params, settings)
-    return GAState(genomes, costs, children, _evaluate(children, scenario), best_genome, costs[first],
-                   _draws(seed, 1, settings, dtype), box, seed, jnp.int32(1),
-                   ((init_draws + 1) * settings.population).astype(jnp.int32))
+    return GAState(
+        genomes,
+        costs,
+        children,
+        _evaluate(children, scenario),
+        best_genome,
+        costs[first],
+        _draws(seed, 1, settings, dtype),
+        box,
+        seed,
+        jnp.int32(1),
+        ((init_draws + 1) * settings.population).astype(jnp.int32),
+    )
 
 
 def known_genome(path: jax.Array, scenario: Scenario, settings: GASettings):
@@ -285,26 +375,50 @@ def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASe
     """
     genomes, costs, best_genome, best_cost = _survive(state, settings.elites)
     children = _breed(state.draws, genomes, costs, state.box, params, settings)
-    return GAState(genomes, costs, children, _evaluate(children, scenario), best_genome, best_cost,
-                   _draws(state.seed, state.generation + 1, settings, state.box.lower.dtype), state.box,
-                   state.seed, state.generation + 1, state.evaluations + settings.population)
+    return GAState(
+        genomes,
+        costs,
+        children,
+        _evaluate(children, scenario),
+        best_genome,
+        best_cost,
+        _draws(state.seed, state.generation + 1, settings, state.box.lower.dtype),
+        state.box,
+        state.seed,
+        state.generation + 1,
+        state.evaluations + settings.population,
+    )
 
 
-def ga_result(state: GAState, scenario: Scenario, settings: GASettings, history: jax.Array) -> PlanResult:
+def ga_result(
+    state: GAState, scenario: Scenario, settings: GASettings, history: jax.Array
+) -> PlanResult:
     """The plan of a state: its pending children survive, and the best genome becomes the result.
 
     ``history`` holds the best cost after each earlier generation; the last one is appended.
     """
     _, _, best_genome, best_cost = _survive(state, settings.elites)
     points = with_endpoints(best_genome, scenario)
-    return PlanResult(best_omega=encode_spherical(points), best_points=points, best_cost=best_cost,
-                      best_terms=compact_cost_terms(points, scenario), history=jnp.concatenate([history, best_cost[None]]),
-                      evaluations=state.evaluations)
+    return PlanResult(
+        best_omega=encode_spherical(points),
+        best_points=points,
+        best_cost=best_cost,
+        best_terms=compact_cost_terms(points, scenario),
+        history=jnp.concatenate([history, best_cost[None]]),
+        evaluations=state.evaluations,
+    )
 
 
 @functools.partial(jax.jit, static_argnames=("settings", "iterations"))
-def ga_run(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASettings, *, iterations: int,
-           initial_path: jax.Array | None = None) -> PlanResult:
+def ga_run(
+    key: jax.Array,
+    scenario: Scenario,
+    params: GAParams,
+    settings: GASettings,
+    *,
+    iterations: int,
+    initial_path: jax.Array | None = None,
+) -> PlanResult:
     """A whole GA plan, jitted: :func:`ga_init`, ``iterations - 1`` x :func:`ga_step` in a scan, the result.
 
     :func:`ga` checks its settings and calls this. Every leaf of ``params`` is traced; ``settings``
@@ -330,4 +444,6 @@ def ga_run(key: jax.Array, scenario: Scenario, params: GAParams, settings: GASet
     result = ga_result(state, scenario, settings, history)
     if initial_path is None:
         return result
-    return prefer_known_path(result, initial_path, known_cost, compact_cost_terms(initial_path, scenario))
+    return prefer_known_path(
+        result, initial_path, known_cost, compact_cost_terms(initial_path, scenario)
+    )

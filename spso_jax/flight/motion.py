@@ -5,8 +5,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from .geometry import point_segment_distance
-from .scenario import Scenario
+from ..problem.geometry import point_segment_distance
+from ..problem.scenario import Scenario
 
 # Extra distance, grid units, by which a moved threat's collision zone clears the UAV's segment:
 # the cost kernel computes the same distance with other roundings, and must see it clear too.
@@ -81,7 +81,10 @@ def _valid_centres(layout, k, x, y, scenario, uav, segment_end):
     apart = jnp.all((gaps >= size + layout[None, :, 3]) | ~others[None, :], axis=1)
     end = uav if segment_end is None else segment_end
     segment = (jnp.asarray(uav[:2], dtype)[None], jnp.asarray(end[:2], dtype)[None])  # (1, 2) each
-    clear_segment = point_segment_distance(jnp.stack([x, y], axis=-1), *segment) > size + drone + CLEARANCE_MARGIN
+    clear_segment = (
+        point_segment_distance(jnp.stack([x, y], axis=-1), *segment)
+        > size + drone + CLEARANCE_MARGIN
+    )
     clear_goal = jnp.hypot(x - scenario.goal[0], y - scenario.goal[1]) > size + drone
     return inside & apart & clear_segment & clear_goal
 
@@ -154,5 +157,7 @@ def drift_threats(
         return (layout.at[k, :2].set(centre), headings.at[k].set(heading)), None
 
     keys = jax.random.split(key, count)
-    (moved, headings), _ = jax.lax.scan(move_one, (threats, headings.astype(dtype)), (jnp.arange(count), keys))
+    (moved, headings), _ = jax.lax.scan(
+        move_one, (threats, headings.astype(dtype)), (jnp.arange(count), keys)
+    )
     return moved, headings

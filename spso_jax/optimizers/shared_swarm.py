@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import functools
 import inspect
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 
-from .plan_result import PlanResult
+from ..problem.scenario import Scenario
 from .pso import pso
-from .scenario import Scenario
+from .result import PlanResult
 from .spso import spso
 from .swarm import SwarmParams
 from .swarm_plan import plan_with_swarm, swarm_params
@@ -63,10 +63,16 @@ def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
     Raises:
       ValueError: a coefficient out of range, naming it and the allowed range.
     """
-    if optimizer not in ENCODING_OF or settings.get("polish_steps") or settings.get("inertia_schedule") is not None:
+    if (
+        optimizer not in ENCODING_OF
+        or settings.get("polish_steps")
+        or settings.get("inertia_schedule") is not None
+    ):
         return optimizer, settings, {}
     parameters = inspect.signature(spso).parameters
-    if (set(parameters) - set(inspect.signature(_OPTIMIZERS[optimizer]).parameters)) & set(settings):
+    if (set(parameters) - set(inspect.signature(_OPTIMIZERS[optimizer]).parameters)) & set(
+        settings
+    ):
         return optimizer, settings, {}
     coefficients = {name: settings.get(name, parameters[name].default) for name in COEFFICIENTS}
     if coefficients["azimuth_range"] is None:
@@ -75,9 +81,18 @@ def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
     traced = {name: getattr(params, name) for name in COEFFICIENTS}
     traced["spherical"] = jnp.asarray(ENCODING_OF[optimizer])
     # the static rest, a setting at SPSO's default dropped: the same program whether it is given or not
-    at_default = {name for name, value in settings.items() if name in parameters
-                  and isinstance(value, (int, float, str)) and value == parameters[name].default}
-    dropped = set(COEFFICIENTS) | {"polish_steps", "polish_learning_rate", "inertia_schedule"} | at_default
+    at_default = {
+        name
+        for name, value in settings.items()
+        if name in parameters
+        and isinstance(value, (int, float, str))
+        and value == parameters[name].default
+    }
+    dropped = (
+        set(COEFFICIENTS)
+        | {"polish_steps", "polish_learning_rate", "inertia_schedule"}
+        | at_default
+    )
     static = {name: value for name, value in settings.items() if name not in dropped}
     return SHARED, static, traced
 
@@ -93,4 +108,3 @@ def program_optimizer(name: str, coefficients: dict) -> tuple[str | Callable, di
         return name, {}
     coefficients = dict(coefficients)
     return spso_or_pso(coefficients.pop("spherical")), coefficients
-

@@ -8,22 +8,22 @@ from __future__ import annotations
 
 import inspect
 import math
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from .carries import batched_like
-from .compact_cost import compact_cost_terms
-from .cost import weighted_cost
-from .geometry import segment_clearance
+from .._xla import batched_like
+from ..optimizers.registry import get_optimizer
+from ..problem.checks import validate_scenario
+from ..problem.compact_cost import compact_cost_terms
+from ..problem.cost import weighted_cost
+from ..problem.geometry import segment_clearance
+from ..problem.scenario import Scenario
+from ..validation import check_choice, check_int, check_range
 from .motion import drift_threats, initial_headings, move_threats
-from .optimizers import get_optimizer
 from .prediction import estimate_velocities, observe
-from .scenario import Scenario
-from .scenario_checks import validate_scenario
-from .validation import check_choice, check_int, check_range
-
 
 MOTION_MODELS = ("random_walk", "drifting")
 PLANNERS = ("reactive", "predictive")
@@ -83,7 +83,9 @@ class DynamicResult(NamedTuple):
     fallbacks: jax.Array
 
 
-def flown_path_terms(waypoints: jax.Array, layouts: jax.Array, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+def flown_path_terms(
+    waypoints: jax.Array, layouts: jax.Array, scenario: Scenario
+) -> tuple[jax.Array, jax.Array]:
     """J1..J4 of a flown path, each segment's threat cost against the threats of its own flight.
 
     Args:
@@ -96,10 +98,14 @@ def flown_path_terms(waypoints: jax.Array, layouts: jax.Array, scenario: Scenari
       altitude, J4 smoothness (+inf marks a collision or a node below ground), and the (W - 1,)
       J2 of each segment, +inf where it crossed a collision zone: the test every plan passes.
     """
-    still = scenario._replace(threats=layouts[0], pinned_nodes=0, threat_velocities=None)  # standing
+    still = scenario._replace(
+        threats=layouts[0], pinned_nodes=0, threat_velocities=None
+    )  # standing
     terms = compact_cost_terms(waypoints, still)
     segments = jnp.stack([waypoints[:-1], waypoints[1:]], axis=1)  # (W - 1, 2, 3)
-    per_segment = jax.vmap(lambda segment, layout: compact_cost_terms(segment, still._replace(threats=layout))[1])
+    per_segment = jax.vmap(
+        lambda segment, layout: compact_cost_terms(segment, still._replace(threats=layout))[1]
+    )
     segment_threat_costs = per_segment(segments, layouts)
     return terms.at[1].set(jnp.sum(segment_threat_costs)), segment_threat_costs
 
@@ -166,7 +172,7 @@ def plan_dynamic(
       planner: ``"reactive"`` (the paper's: each plan sees the threats where they stand) or
         ``"predictive"``: at each checkpoint every threat's velocity is estimated from its
         centres observed at the last ``prediction_window`` checkpoints
-        (:func:`~spso_jax.prediction.estimate_velocities`; the scenario's own layout counts as
+        (:func:`~spso_jax.flight.prediction.estimate_velocities`; the scenario's own layout counts as
         an observation when the threats move before the first plan), and each planned
         segment's threat cost is taken against the centres predicted for when the UAV flies
         it, the segment's index ahead times one velocity (``Scenario.threat_velocities``).
@@ -205,17 +211,33 @@ def plan_dynamic(
         motion_key = jax.random.fold_in(key, MOTION_STREAM)
     checkpoints = n_waypoints - 2
     dtype = scenario.start.dtype
-    waypoints = jnp.zeros((n_waypoints, 3), dtype).at[0].set(scenario.start).at[-1].set(scenario.goal)
+    waypoints = (
+        jnp.zeros((n_waypoints, 3), dtype).at[0].set(scenario.start).at[-1].set(scenario.goal)
+    )
     index = jnp.arange(n_waypoints)[:, None]
     plan_with_fallbacks = _fallback_ladder(optimizer, checkpoints, optimizer_settings)
 
     def move(move_key, here, uav, segment_end, headings):
         """The threats after one move, and the drifting model's headings."""
         if motion_model == "drifting":
-            return drift_threats(move_key, here, uav, headings, motion_radius, segment_end=segment_end,
-                                 turn_noise=turn_noise, candidates=motion_candidates)
-        return move_threats(move_key, here, uav, motion_radius, segment_end=segment_end,
-                            candidates=motion_candidates), headings
+            return drift_threats(
+                move_key,
+                here,
+                uav,
+                headings,
+                motion_radius,
+                segment_end=segment_end,
+                turn_noise=turn_noise,
+                candidates=motion_candidates,
+            )
+        return move_threats(
+            move_key,
+            here,
+            uav,
+            motion_radius,
+            segment_end=segment_end,
+            candidates=motion_candidates,
+        ), headings
 
     def checkpoint(carry, inputs):
         waypoints, threats, headings, observed, observations, planned, previous = carry
@@ -229,7 +251,11 @@ def plan_dynamic(
             observed, observations = observe(observed, observations, threats[:, :2])
             here = here._replace(threat_velocities=estimate_velocities(observed, observations))
         # the previous plan's remainder from here (none before the first plan: NaN is ignored)
-        remainder = jnp.where(k > 0, jnp.where(index <= k, waypoints[k], previous), jnp.nan) if warm_start else None
+        remainder = (
+            jnp.where(k > 0, jnp.where(index <= k, waypoints[k], previous), jnp.nan)
+            if warm_start
+            else None
+        )
         result, fallback = plan_with_fallbacks(plan_key, here, remainder)
         hold = fallback == HOLD
         plan = jnp.where(index <= k, waypoints, result.best_points.astype(dtype))
@@ -239,23 +265,44 @@ def plan_dynamic(
         # the goal); after a hold, no plan says where it goes, so only its position
         segment_end = jnp.where(hold & (k < checkpoints - 1), plan[k + 1], plan[k + 2])
         moved, headings = move(move_key, here, plan[k + 1], segment_end, headings)
-        outputs = (result.best_cost, result.best_terms, plan, threats, result.history, result.evaluations, fallback)
+        outputs = (
+            result.best_cost,
+            result.best_terms,
+            plan,
+            threats,
+            result.history,
+            result.evaluations,
+            fallback,
+        )
         return (waypoints, moved, headings, observed, observations, planned + 1, plan), outputs
 
     # the headings' own stream, leaving the random walk's draws from motion_key as they are
-    headings = initial_headings(jax.random.fold_in(motion_key, HEADING_STREAM), scenario.threats.shape[0], dtype)
+    headings = initial_headings(
+        jax.random.fold_in(motion_key, HEADING_STREAM), scenario.threats.shape[0], dtype
+    )
     observed = jnp.zeros((prediction_window,) + scenario.threats[:, :2].shape, dtype)
     observations = jnp.int32(0)
     threats = scenario.threats
     if motion_at_start:
         if planner == "predictive":
             observed, observations = observe(observed, observations, threats[:, :2])
-        threats, headings = move(jax.random.fold_in(motion_key, START_STREAM), scenario, scenario.start,
-                                 scenario.start, headings)
-    steps = (jnp.arange(checkpoints), jax.random.split(key, checkpoints), jax.random.split(motion_key, checkpoints))
+        threats, headings = move(
+            jax.random.fold_in(motion_key, START_STREAM),
+            scenario,
+            scenario.start,
+            scenario.start,
+            headings,
+        )
+    steps = (
+        jnp.arange(checkpoints),
+        jax.random.split(key, checkpoints),
+        jax.random.split(motion_key, checkpoints),
+    )
     # batched from the start where the flights are (the count of plans made stays unbatched)
     waypoints, threats, headings, observed, previous = batched_like(
-        (waypoints, threats, headings, observed, waypoints), (key, motion_key, motion_radius, scenario))
+        (waypoints, threats, headings, observed, waypoints),
+        (key, motion_key, motion_radius, scenario),
+    )
     carry = (waypoints, threats, headings, observed, observations, jnp.int32(0), previous)
     (waypoints, last_layout, *_), outputs = jax.lax.scan(checkpoint, carry, steps)
     costs, terms, plans, layouts, histories, evaluations, fallbacks = outputs
@@ -292,7 +339,9 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
     """
     widens = "azimuth_range" in inspect.signature(optimizer).parameters
     first_window = settings.get("azimuth_range")  # a number, or a traced () array
-    first_window = settings.get("angle_range", math.pi / 4) if first_window is None else first_window
+    first_window = (
+        settings.get("angle_range", math.pi / 4) if first_window is None else first_window
+    )
 
     def plan(key, scenario, remainder):
         first = jnp.asarray(first_window, scenario.start.dtype)
@@ -302,7 +351,11 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
             extra = {} if remainder is None else dict(initial_path=remainder)
             if widens:
                 extra["azimuth_range"] = windows[index]
-            return optimizer(jax.random.fold_in(key, index), scenario, **{**settings, "n_nodes": n_nodes, **extra})
+            return optimizer(
+                jax.random.fold_in(key, index),
+                scenario,
+                **{**settings, "n_nodes": n_nodes, **extra},
+            )
 
         def unfinished(carry):
             index, result, _ = carry
@@ -314,9 +367,14 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
             return index + 1, result, evaluations + result.evaluations
 
         shapes = jax.eval_shape(lambda: search(jnp.int32(0)))
-        nothing = jax.tree.map(lambda shape: jnp.full(shape.shape, jnp.inf, shape.dtype)
-                               if jnp.issubdtype(shape.dtype, jnp.floating) else jnp.zeros(shape.shape, shape.dtype),
-                               shapes)
+        nothing = jax.tree.map(
+            lambda shape: (
+                jnp.full(shape.shape, jnp.inf, shape.dtype)
+                if jnp.issubdtype(shape.dtype, jnp.floating)
+                else jnp.zeros(shape.shape, shape.dtype)
+            ),
+            shapes,
+        )
         start = batched_like((jnp.int32(-1), nothing, jnp.int32(0)), (key, scenario, remainder))
         index, result, evaluations = jax.lax.while_loop(unfinished, next_search, start)
         fallback = jnp.where(jnp.isfinite(result.best_cost), index, HOLD).astype(jnp.int32)

@@ -8,9 +8,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .scenario_checks import validate_scenario
+from ..validation import check_choice
+from .checks import validate_scenario
 from .terrain import Terrain
-from .validation import check_choice
 
 PAPER_START = (200.0, 100.0, 150.0)
 PAPER_GOAL = (800.0, 800.0, 150.0)
@@ -84,18 +84,42 @@ class Scenario(_ScenarioFields):
 
     __slots__ = ()
 
-    def __new__(cls, terrain, start, goal, threats, lower, upper, drone_size, danger_distance, weights,
-                pinned_nodes=0, threat_velocities=None):
+    def __new__(
+        cls,
+        terrain,
+        start,
+        goal,
+        threats,
+        lower,
+        upper,
+        drone_size,
+        danger_distance,
+        weights,
+        pinned_nodes=0,
+        threat_velocities=None,
+    ):
         # Only the defaults' Python forms are converted: JAX rebuilds scenarios from tracers and
         # placeholders when it unflattens, and those pass through untouched.
         if isinstance(pinned_nodes, int) and not isinstance(pinned_nodes, bool):
             pinned_nodes = jnp.asarray(pinned_nodes, jnp.int32)
         if threat_velocities is None and hasattr(threats, "shape") and hasattr(threats, "dtype"):
             threat_velocities = _standing(threats)
-        return super().__new__(cls, terrain, start, goal, threats, lower, upper, drone_size, danger_distance,
-                               weights, pinned_nodes, threat_velocities)
+        return super().__new__(
+            cls,
+            terrain,
+            start,
+            goal,
+            threats,
+            lower,
+            upper,
+            drone_size,
+            danger_distance,
+            weights,
+            pinned_nodes,
+            threat_velocities,
+        )
 
-    def _replace(self, **changes) -> "Scenario":
+    def _replace(self, **changes) -> Scenario:
         """A copy with ``changes``, built through the constructor (``None`` velocities: standing)."""
         return type(self)(**{**self._asdict(), **changes})
 
@@ -156,7 +180,9 @@ def make_scenario(
     return scenario
 
 
-def paper_scenario(terrain: Terrain, case: str = "base", *, start=None, goal=None, threats=None, weights=None) -> Scenario:
+def paper_scenario(
+    terrain: Terrain, case: str = "base", *, start=None, goal=None, threats=None, weights=None
+) -> Scenario:
     """The seed paper's scenario on ``terrain``: its start, goal, six threats and a weight case.
 
     Args:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-
 GA_STREAMS = 6  # uniform streams a generation: SBX 0-2, mutation 3-4, tournaments 5
 
 
@@ -18,7 +17,9 @@ def power(base, exponent):
     2.5 at the default distribution indices, where ``**`` is within 1. 0 ** 0 is 1 and 0 ** e is
     0 for e > 0, as with ``**``.
     """
-    return jnp.where(base > 0, jnp.exp(exponent * jnp.log(base)), jnp.where(exponent == 0, 1.0, 0.0))
+    return jnp.where(
+        base > 0, jnp.exp(exponent * jnp.log(base)), jnp.where(exponent == 0, 1.0, 0.0)
+    )
 
 
 def sbx(u_beta, pair_crossed, u_variable, first, second, eta):
@@ -30,8 +31,12 @@ def sbx(u_beta, pair_crossed, u_variable, first, second, eta):
     probability 0.5.
     """
     exponent = 1.0 / (eta + 1.0)
-    beta = power(jnp.where(u_beta <= 0.5, 2.0 * u_beta, 0.5 / (1.0 - u_beta)), exponent)  # one power a variable
-    beta = jnp.where(pair_crossed & (u_variable < 0.5), beta, 1.0)  # beta = 1 leaves both parents as they are
+    beta = power(
+        jnp.where(u_beta <= 0.5, 2.0 * u_beta, 0.5 / (1.0 - u_beta)), exponent
+    )  # one power a variable
+    beta = jnp.where(
+        pair_crossed & (u_variable < 0.5), beta, 1.0
+    )  # beta = 1 leaves both parents as they are
     mean, half_gap = 0.5 * (first + second), 0.5 * (second - first)
     return mean - beta * half_gap, mean + beta * half_gap
 
@@ -53,6 +58,8 @@ def polynomial_mutation(u_spread, u_mutate, genomes, lower, upper, rate, eta):
     """
     exponent = 1.0 / (eta + 1.0)
     below = u_spread < 0.5
-    spread = power(jnp.where(below, 2.0 * u_spread, 2.0 * (1.0 - u_spread)), exponent)  # one power a variable
+    spread = power(
+        jnp.where(below, 2.0 * u_spread, 2.0 * (1.0 - u_spread)), exponent
+    )  # one power a variable
     delta = jnp.where(below, spread - 1.0, 1.0 - spread)
     return jnp.where(u_mutate < rate, genomes + delta * (upper - lower), genomes)

@@ -1,0 +1,1 @@
+"""Batching: studies over seeds, cases and radii, sharding, the traced-program cache."""

@@ -1,0 +1,1 @@
+"""The flight: dynamic re-planning (SPSO-DPP), threat motion, prediction."""
