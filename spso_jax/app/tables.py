@@ -1,9 +1,10 @@
-"""``tables.md``: the paper's cost-by-checkpoint tables from run records, the published numbers beside."""
+"""``tables.md``: the paper's cost-by-checkpoint tables from run records, its numbers beside."""
 
 from __future__ import annotations
 
 import math
 from collections import defaultdict
+from itertools import pairwise
 
 import numpy as np
 
@@ -33,6 +34,20 @@ PAPER_RADIUS_SWEEP = {
     (200.0, "pso"): (3490.4, 3070.0, 2120.2, 1790.5, 1482.3, 1382.0, 973.9, 883.8),
     (200.0, "ga"): (2796.2, 4227.8, 2946.8, 1814.4, 1758.3, 1918.2, 1484.6, 803.3),
 }
+# Test 2 (random motion, R = 50, mean of 10 runs): the paper prints only a figure, but its LaTeX
+# source keeps this table commented out (tab:randcomp). The values are the source's as written;
+# GA's safer cost 7 reads 22613 there, an order above its neighbours, and is kept so.
+PAPER_SOURCE_AVERAGED = {
+    ("base", "spso"): (1015.5, 809.9, 702.3, 556, 525.4, 417, 322, 285),
+    ("base", "pso"): (4080.7, 3916.3, 2293, 1944, 1712, 1337, 1066, 854),
+    ("base", "ga"): (3486.6, 2874.9, 2342, 2372, 1700, 1264, 1234, 871.7),
+    ("safer", "spso"): (1019, 888.3, 696.5, 675, 638.5, 569, 546.8, 284),
+    ("safer", "pso"): (3379, 3401.7, 2758.6, 2291.5, 1671, 1340.7, 1037, 907),
+    ("safer", "ga"): (2782, 3454.8, 2878.4, 2234, 1806, 1447.3, 22613, 951),
+    ("shorter", "spso"): (1046, 906, 730, 655, 685, 682, 658, 558),
+    ("shorter", "pso"): (4010, 4217, 2917, 2217, 2224, 1449.8, 1003, 938),
+    ("shorter", "ga"): (3138, 3660, 2501, 2155, 1184, 1194, 1096, 804),
+}
 
 
 def paper_costs(test: str, case: str, radius, algorithm: str):
@@ -41,6 +56,22 @@ def paper_costs(test: str, case: str, radius, algorithm: str):
         return PAPER_FIXED_MOTION.get((case, algorithm))
     if test == "radius_sweep" and case == "base":
         return PAPER_RADIUS_SWEEP.get((radius, algorithm))
+    return None
+
+
+# Row labels: the paper's printed tables, and the table its source keeps commented out.
+PAPER_LABELS = ("paper", "ours / paper")
+PAPER_SOURCE_LABELS = ("paper source, commented out", "ours / paper source")
+
+
+def paper_source_costs(test: str, case: str, radius, algorithm: str):
+    """Costs 1..8 of the table the paper's source keeps commented out for this row, or None.
+
+    Only Test 2 (``averaged``) at R = 50 has one (:data:`PAPER_SOURCE_AVERAGED`); kept apart
+    from :func:`paper_costs`, which gives only what the paper prints.
+    """
+    if test == "averaged" and radius == 50.0:
+        return PAPER_SOURCE_AVERAGED.get((case, algorithm))
     return None
 
 
@@ -71,6 +102,30 @@ def _cell(mean: float, std: float, runs: int, infeasible: int) -> str:
     return text + (f" ({infeasible} inf)" if infeasible else "")
 
 
+def _published_rows(
+    prefix: str, method: str, labels: tuple[str, str], means: list[float], published
+) -> list[str]:
+    """Two table rows: the paper's costs ("METHOD (LABEL)") and ours as a percentage of them.
+
+    Args:
+      prefix: the row's case and radius cells, "| case | R |".
+      method: the method's name.
+      labels: the paper's row's label and the percentage row's label.
+      means: our mean cost per checkpoint (+inf where no run is finite).
+      published: the paper's costs 1..8.
+    """
+    # published has 8 values, ours the scenario's checkpoint count: zip compares what both have.
+    ratios = [mean / value for mean, value in zip(means, published, strict=False)]
+    return [
+        f"{prefix} {method} ({labels[0]}) | | | | "
+        + " | ".join(f"{value:g}" for value in published)
+        + " |",
+        f"{prefix} {method} ({labels[1]}) | | | | "
+        + " | ".join(f"{ratio:.0%}" if math.isfinite(ratio) else "inf" for ratio in ratios)
+        + " |",
+    ]
+
+
 def _order(value, order):
     return (order.index(value), "") if value in order else (len(order), str(value))
 
@@ -78,8 +133,10 @@ def _order(value, order):
 def render_tables(records: list[dict], *, terrain_sha256: str | None, header: str = "") -> str:
     """The markdown tables of every test in ``records``: one row per case, radius and method.
 
-    Each cell is the mean ± standard deviation over runs of cost k (k = 1..C). The paper's
-    published rows follow ours, marked "(paper)", when the terrain is the paper's Christmas map.
+    Each cell is the mean ± standard error over runs of cost k (k = 1..C). On the paper's
+    Christmas map the paper's published rows follow ours, marked "(paper)", and in the
+    ``averaged`` test the rows of the table its source keeps commented out, marked "(paper
+    source, commented out)"; each is followed by ours as a percentage of it.
 
     Args:
       records: run records (see :mod:`spso_jax.app.results_file`), from one or several jobs.
@@ -106,10 +163,21 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
         lines += [
             f"## {test}",
             "",
-            "Cost k: the cost of the plan made at way-point k, from there to the goal; mean ± standard "
-            "error over the runs, infeasible runs (inf) left out of the mean. On the paper's map the "
-            "published row follows ours, then ours as a percentage of it.",
+            "Cost k: the cost of the plan made at way-point k, from there to the goal; mean ± "
+            "standard error over the runs, infeasible runs (inf) left out of the mean. On the "
+            "paper's map the published row follows ours, then ours as a percentage of it.",
             "",
+        ]
+        if on_paper_map and any(paper_source_costs(test, *row) is not None for row in rows):
+            lines += [
+                "The paper prints Test 2 only as a figure. Its LaTeX source keeps the table "
+                "commented out (tab:randcomp, mean of 10 runs at R = 50): its rows follow ours, "
+                f"marked ({PAPER_SOURCE_LABELS[0]}), then ours as a percentage of them "
+                f"({PAPER_SOURCE_LABELS[1]}). The values are the source's as written (GA's safer "
+                "cost 7 reads 22613).",
+                "",
+            ]
+        lines += [
             "| case | R | method | runs | feasible | min clearance | "
             + " | ".join(str(k) for k in range(1, width + 1))
             + " |",
@@ -135,23 +203,16 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
                 f"| {case} | {radius_text} | {method} | {len(runs)} | {feasible}/{len(runs)} | "
                 f"{clearance:.1f} | " + " | ".join(cells) + " |"
             )
-            published = paper_costs(test, case, radius, algorithm) if on_paper_map else None
+            if not on_paper_map:
+                continue
+            means = [mean for mean, _, _ in summarize_costs(costs)]
+            prefix = f"| {case} | {radius_text} |"
+            published = paper_costs(test, case, radius, algorithm)
             if published is not None:
-                lines.append(
-                    f"| {case} | {radius_text} | {method} (paper) | | | | "
-                    + " | ".join(f"{value:g}" for value in published)
-                    + " |"
-                )
-                ratios = [
-                    mean / value for (mean, _, _), value in zip(summarize_costs(costs), published)
-                ]
-                lines.append(
-                    f"| {case} | {radius_text} | {method} (ours / paper) | | | | "
-                    + " | ".join(
-                        f"{ratio:.0%}" if math.isfinite(ratio) else "inf" for ratio in ratios
-                    )
-                    + " |"
-                )
+                lines += _published_rows(prefix, method, PAPER_LABELS, means, published)
+            source = paper_source_costs(test, case, radius, algorithm)
+            if source is not None:
+                lines += _published_rows(prefix, method, PAPER_SOURCE_LABELS, means, source)
         lines.append("")
     return "\n".join(lines + claims_table(records) + flown_table(records) + steps_table(records))
 
@@ -177,13 +238,13 @@ def flown_table(records: list[dict]) -> list[str]:
     lines = [
         "## Flown paths",
         "",
-        "Collision rate: flown segments inside a threat's collision zone (R + D) while they were flown. "
-        "Clearance: each flight's smallest horizontal distance to a collision zone, averaged. Flown cost: "
-        "the flown path's cost, each segment against the threats of its flight, over the flights without "
-        "a collision.",
+        "Collision rate: flown segments inside a threat's collision zone (R + D) while they were "
+        "flown. Clearance: each flight's smallest horizontal distance to a collision zone, "
+        "averaged. Flown cost: the flown path's cost, each segment against the threats of its "
+        "flight, over the flights without a collision.",
         "",
-        "| test | case | R | motion | planner | method | flights | collided | collision rate | mean min clearance "
-        "| mean flown length | mean flown cost |",
+        "| test | case | R | motion | planner | method | flights | collided | collision rate "
+        "| mean min clearance | mean flown length | mean flown cost |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (test, case, radius, algorithm), runs in rows.items():
@@ -246,11 +307,13 @@ def claims_table(records: list[dict]) -> list[str]:
         for rival in ("pso", "ga"):
             other = means.get((test, case, radius, rival))
             if other is not None:
-                count = sum(ours < theirs for ours, theirs in zip(spso, other))
+                # the same scenario gives both the same checkpoints; records merged from jobs
+                # of different scenarios compare the checkpoints both have.
+                count = sum(ours < theirs for ours, theirs in zip(spso, other, strict=False))
                 below.append(f"{count}/{len(spso)}")
             else:
                 below.append("-")
-        rises = [str(k + 2) for k, (a, b) in enumerate(zip(spso, spso[1:])) if b > a]
+        rises = [str(k + 2) for k, (a, b) in enumerate(pairwise(spso)) if b > a]
         lines.append(
             f"| {test} | {case} | {radius:g} | {below[0]} | {below[1]} | "
             f"{'yes' if not rises else 'no: rises at ' + ', '.join(rises)} |"
@@ -260,8 +323,8 @@ def claims_table(records: list[dict]) -> list[str]:
     return [
         "## The paper's claims on these runs",
         "",
-        "Checkpoints where SPSO's mean cost is below PSO's and GA's, and whether SPSO's mean cost never "
-        "rises from one checkpoint to the next.",
+        "Checkpoints where SPSO's mean cost is below PSO's and GA's, and whether SPSO's mean cost "
+        "never rises from one checkpoint to the next.",
         "",
         "| test | case | R | SPSO < PSO | SPSO < GA | SPSO non-increasing |",
         "|---|---|---|---|---|---|",
@@ -286,12 +349,13 @@ def steps_table(records: list[dict]) -> list[str]:
     lines = [
         "## Flown steps and fallbacks",
         "",
-        f"Hovering: planned steps shorter than {HOVER_LENGTH:g} grid unit, per flight (the final segment "
-        "excluded). Final segment: the one flown to the goal without a plan. Fallbacks: plans that needed "
-        "a fresh search (SPSO: azimuth window +-90 degrees, then +-180) or, with no finite plan, held "
-        "position for one segment.",
+        f"Hovering: planned steps shorter than {HOVER_LENGTH:g} grid unit, per flight (the final "
+        "segment excluded). Final segment: the one flown to the goal without a plan. Fallbacks: "
+        "plans that needed a fresh search (SPSO: azimuth window +-90 degrees, then +-180) or, with "
+        "no finite plan, held position for one segment.",
         "",
-        "| test | case | R | method | flights | hovering steps | mean final segment | longest final segment | "
+        "| test | case | R | method | flights | hovering steps | mean final segment "
+        "| longest final segment | "
         + " | ".join(f"{name} fallbacks" for name in FALLBACKS[1:])
         + " |",
         "|---|---|---|---|---|---|---|---|" + "---|" * (len(FALLBACKS) - 1),
@@ -305,8 +369,8 @@ def steps_table(records: list[dict]) -> list[str]:
             for index in range(1, len(FALLBACKS))
         ]
         lines.append(
-            f"| {test} | {case} | {radius:g} | {METHOD_NAMES.get(algorithm, algorithm)} | {len(runs)} | "
-            f"{hovering:.2f} | {np.mean(final):.1f} | {np.max(final):.1f} | "
+            f"| {test} | {case} | {radius:g} | {METHOD_NAMES.get(algorithm, algorithm)} | "
+            f"{len(runs)} | {hovering:.2f} | {np.mean(final):.1f} | {np.max(final):.1f} | "
             + " | ".join(str(count) for count in counts)
             + " |"
         )
