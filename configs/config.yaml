@@ -19,7 +19,7 @@ motion_radius: [50.0] # threat-motion radii, grid units (a list sweeps them)
 motion_model: random_walk  # or drifting (heading kept, motion_radius per checkpoint)
 prediction_window: 2  # checkpoints of observed threat centres behind a predictive plan's velocity estimate
 motion_at_start: true # threats move before the first plan too (false: the first plan sees them unmoved)
-warm_start: true      # each re-plan starts from the previous plan's remainder (never ends worse than it)
+warm_start: true      # each re-plan is warm-started with what is left of the previous plan (never ends worse than it)
 scenario:             # null: the paper's geometry
   start: null         # [x, y, z]
   goal: null          # [x, y, z]

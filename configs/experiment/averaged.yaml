@@ -3,7 +3,7 @@
 experiment:
   name: averaged
   algorithms: null
-  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see the README's paper section)
+  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see docs/dynamic.md)
   tests:
     averaged: {kind: dynamic, cases: [base, safer, shorter], motion_radius: "${motion_radius}", runs: "${runs}"}
 motion_radius: [50.0]  # defined here too: the tests above interpolate it while this file is composed

@@ -3,7 +3,7 @@
 experiment:
   name: dynamic
   algorithms: null
-  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see the README's paper section)
+  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see docs/dynamic.md)
   tests:
     dynamic: {kind: dynamic, cases: null, motion_radius: "${motion_radius}", runs: "${runs}"}
 runs: 1

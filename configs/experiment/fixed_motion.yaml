@@ -3,7 +3,7 @@
 experiment:
   name: fixed_motion
   algorithms: null
-  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see the README's paper section)
+  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see docs/dynamic.md)
   tests:
     fixed_motion: {kind: dynamic, cases: [base, safer, shorter], motion_radius: "${motion_radius}", runs: "${runs}"}
 runs: 1

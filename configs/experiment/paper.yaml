@@ -4,7 +4,7 @@
 experiment:
   name: paper
   algorithms: [spso, pso, ga]
-  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see the README's paper section)
+  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see docs/dynamic.md)
   tests:
     fixed_motion: {kind: dynamic, cases: [base, safer, shorter], motion_radius: [50.0], runs: 1}
     averaged: {kind: dynamic, cases: [base, safer, shorter], motion_radius: [50.0], runs: "${runs}"}

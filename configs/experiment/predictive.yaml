@@ -5,7 +5,7 @@
 experiment:
   name: predictive
   algorithms: null
-  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see the README's paper section)
+  step_floor: 0.5     # SPSO's smallest step: half the even spacing (see docs/dynamic.md)
   tests:
     random_walk_reactive: {kind: dynamic, cases: null, motion_radius: "${motion_radius}", runs: "${runs}",
                            planner: reactive, motion_model: random_walk}
