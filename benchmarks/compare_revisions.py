@@ -2,17 +2,18 @@
 
 Both versions are imported into one process (the other one as ``spso_rev``, from ``git archive``),
 each lowers and compiles the same work: a batch of static plans (``study.lower_plans``, the
-default), dynamic flights (``--flights``, ``study.lower_flights``), one unbatched plan (``--single``), or
-the public kernel as a user calls it, ``path_cost(decode_spherical(omega))`` on ``--batch``
-spherical paths of 8 nodes (``--kernel``), the same through ``spherical_path_cost(omega)``
-where a version has it (``--spherical``, the pair where it has not), or ``path_cost`` alone on
-those paths, decoded beforehand (``--cost``). Then their calls alternate, so that the machine's drift
-falls on both alike. Prints the time of tracing and lowering, of XLA's compiling, the median wall
-time and the evaluation rate of each, their ratio, and whether every output leaf is bitwise the same.
+default), dynamic flights (``--flights``, ``study.lower_flights``), one unbatched plan
+(``--single``), or the public kernel as a user calls it, ``path_cost(decode_spherical(omega))``
+on ``--batch`` spherical paths of 8 nodes (``--kernel``), the same through
+``spherical_path_cost(omega)`` where a version has it (``--spherical``, the pair where it has
+not), or ``path_cost`` alone on those paths, decoded beforehand (``--cost``). Then their calls
+alternate, so that the machine's drift falls on both alike. Prints the time of tracing and
+lowering, of XLA's compiling, the median wall time and the evaluation rate of each, their ratio,
+and whether every output leaf is bitwise the same.
 
 Run: PYTHONPATH=. python benchmarks/compare_revisions.py REV [--optimizer spso]
-     [--flights | --single | --kernel | --spherical | --cost] [--runs 30] [--batch 50000] [--population 500]
-     [--iterations 50] [--repeats 7] [--json OUT]
+     [--flights | --single | --kernel | --spherical | --cost] [--runs 30] [--batch 50000]
+     [--population 500] [--iterations 50] [--repeats 7] [--json OUT]
 """
 
 from __future__ import annotations
@@ -48,8 +49,15 @@ def import_revision(revision: str, folder: Path):
 
 
 def compiled_batch(package, args):
-    """(run, arguments, (trace + lower seconds, XLA compile seconds)) of the batch on the paper's map, base weights."""
-    study = importlib.import_module(package.__name__ + ".study")
+    """The batch of ``args`` on the paper's map, base weights, lowered and compiled by ``package``.
+
+    Returns:
+      (run, arguments, (trace + lower seconds, XLA compile seconds)).
+    """
+    try:  # the layer subpackages, or the flat modules of older revisions
+        study = importlib.import_module(package.__name__ + ".batching.study")
+    except ModuleNotFoundError:
+        study = importlib.import_module(package.__name__ + ".study")
     # the paper's map from the current package: older revisions may not ship it
     scenario = package.paper_scenario(package.Terrain(jnp.asarray(christmas_terrain().heights)))
     keys = jax.random.split(jax.random.key(0), args.runs)
@@ -113,6 +121,7 @@ def compiled_batch(package, args):
 
 
 def main(argv=None) -> dict:
+    """Runs the A/B, prints its table and returns the result (JSON-ready)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("revision")
     parser.add_argument("--optimizer", default="spso")
@@ -127,7 +136,8 @@ def main(argv=None) -> dict:
     work.add_argument(
         "--spherical",
         action="store_true",
-        help="spherical_path_cost of --batch spherical paths (decode + cost where a version lacks it)",
+        help="spherical_path_cost of --batch spherical paths "
+        "(decode + cost where a version lacks it)",
     )
     work.add_argument(
         "--cost", action="store_true", help="path_cost alone of --batch decoded paths"
@@ -139,9 +149,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json")
     args = parser.parse_args(argv)
-    args.kernel_work = (
-        args.kernel or args.spherical or args.cost
-    )  # --batch paths of 8 nodes, not plans or flights
+    # --batch paths of 8 nodes, not plans or flights
+    args.kernel_work = args.kernel or args.spherical or args.cost
     sys.path.insert(0, str(ROOT))
     with tempfile.TemporaryDirectory() as folder:
         packages = {
@@ -161,7 +170,7 @@ def main(argv=None) -> dict:
             samples[name].append(time.perf_counter() - started)
     first, second = (jax.tree.leaves(out) for out in outputs.values())
     identical = len(first) == len(second) and all(
-        np.array_equal(a, b) for a, b in zip(first, second)
+        np.array_equal(a, b) for a, b in zip(first, second, strict=True)
     )
     medians = {name: statistics.median(times) for name, times in samples.items()}
     if args.kernel_work:
@@ -183,7 +192,8 @@ def main(argv=None) -> dict:
             f"{args.population} x {args.iterations}"
         )
     print(
-        f"{what}, jax {jax.__version__}, {jax.local_device_count()} {jax.default_backend()} devices, "
+        f"{what}, jax {jax.__version__}, "
+        f"{jax.local_device_count()} {jax.default_backend()} devices, "
         f"{time.strftime('%Y-%m-%d %H:%M')}\n"
     )
     # cost evaluations a call: the batch, or those the plans and flights count (fallbacks included)
@@ -193,15 +203,18 @@ def main(argv=None) -> dict:
     }
     rates = {name: evaluations[name] / medians[name] for name in batches}
     print(
-        "| version | trace + lower s | compile s | wall s (median) | evaluations / s |\n|---|---|---|---|---|"
+        "| version | trace + lower s | compile s | wall s (median) | evaluations / s |\n"
+        "|---|---|---|---|---|"
     )
     for name, (_, _, (trace_s, compile_s)) in batches.items():
         print(
-            f"| {name} | {trace_s:.1f} | {compile_s:.1f} | {medians[name]:.3f} | {rates[name]:,.0f} |"
+            f"| {name} | {trace_s:.1f} | {compile_s:.1f} | {medians[name]:.3f} | "
+            f"{rates[name]:,.0f} |"
         )
     speedup = medians[args.revision] / medians["checkout"]
     print(
-        f"\ncheckout {speedup:.2f}x as fast as {args.revision}; outputs bitwise the same: {identical}"
+        f"\ncheckout {speedup:.2f}x as fast as {args.revision}; "
+        f"outputs bitwise the same: {identical}"
     )
     result = dict(
         what=what,

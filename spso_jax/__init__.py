@@ -6,7 +6,10 @@ _INSTALL_COMMAND = 'python -m pip install -e ".[test]"'
 
 
 def _require_installed() -> None:
-    """``python -m spso_jax`` in a checkout that is not installed: one line saying what to run, exit 2."""
+    """``python -m spso_jax`` in a checkout that is not installed: one line saying what to run.
+
+    Exits with status 2 when the package or one of its dependencies is missing.
+    """
     import importlib.metadata
     import importlib.util
 
@@ -21,8 +24,8 @@ def _require_installed() -> None:
         missing.insert(0, "spso_jax")
     if missing:
         print(
-            f"spso-jax: error: not installed ({', '.join(missing)} missing): run {_INSTALL_COMMAND} in the "
-            f"checkout first",
+            f"spso-jax: error: not installed ({', '.join(missing)} missing): "
+            f"run {_INSTALL_COMMAND} in the checkout first",
             file=_sys.stderr,
         )
         raise SystemExit(2)
@@ -40,6 +43,9 @@ from .flight.dynamic import DynamicResult as DynamicResult
 from .flight.dynamic import plan_dynamic as plan_dynamic
 from .flight.motion import drift_threats as drift_threats
 from .flight.motion import move_threats as move_threats
+from .optimizers.driver import Algorithm as Algorithm
+from .optimizers.driver import run_algorithm as run_algorithm
+from .optimizers.ga import GA as GA
 from .optimizers.ga import GAParams as GAParams
 from .optimizers.ga import GASettings as GASettings
 from .optimizers.ga import GAState as GAState
@@ -47,25 +53,23 @@ from .optimizers.ga import ga as ga
 from .optimizers.ga import ga_init as ga_init
 from .optimizers.ga import ga_params as ga_params
 from .optimizers.ga import ga_result as ga_result
-from .optimizers.ga import ga_run as ga_run
 from .optimizers.ga import ga_settings as ga_settings
 from .optimizers.ga import ga_step as ga_step
-from .optimizers.ga import known_genome as known_genome
+from .optimizers.options import SETTINGS as SETTINGS
 from .optimizers.pso import pso as pso
 from .optimizers.registry import OPTIMIZERS as OPTIMIZERS
 from .optimizers.registry import get_optimizer as get_optimizer
 from .optimizers.result import PlanResult as PlanResult
 from .optimizers.spso import spso as spso
+from .optimizers.swarm import SWARM as SWARM
 from .optimizers.swarm import SwarmParams as SwarmParams
 from .optimizers.swarm import SwarmSettings as SwarmSettings
 from .optimizers.swarm import SwarmState as SwarmState
 from .optimizers.swarm import inertia_weight as inertia_weight
-from .optimizers.swarm import known_particle as known_particle
 from .optimizers.swarm import swarm_init as swarm_init
 from .optimizers.swarm import swarm_result as swarm_result
 from .optimizers.swarm import swarm_step as swarm_step
 from .optimizers.swarm_plan import swarm_params as swarm_params
-from .optimizers.swarm_plan import swarm_run as swarm_run
 from .optimizers.swarm_plan import swarm_settings as swarm_settings
 from .problem.checks import checkify_scenario as checkify_scenario
 from .problem.checks import validate_scenario as validate_scenario

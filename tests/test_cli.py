@@ -1,7 +1,6 @@
 """The spso-jax command line: real subprocess runs (the slow tier), results.json against the schema,
 multirun + report; in-process runs and config composition (the fast tier)."""
 
-import inspect
 import os
 import subprocess
 import sys
@@ -14,9 +13,9 @@ from hydra import compose, initialize_config_module
 from matplotlib.image import imread
 from omegaconf import OmegaConf
 
-from spso_jax import OPTIMIZERS
+from spso_jax import OPTIMIZERS, SETTINGS
 from spso_jax.app.cli import experiment_tests
-from spso_jax.app.config import check_config
+from spso_jax.app.config import algorithm_yaml, check_config, settings_markdown
 from spso_jax.app.report import main as report_main
 from spso_jax.app.results_file import RUN_KEYS, SCHEMA, read_results
 from spso_jax.app.tables import PAPER_FIXED_MOTION, PAPER_RADIUS_SWEEP
@@ -343,7 +342,7 @@ def test_joblib_multirun_in_local_processes(tmp_path, environment):
 
 
 def test_run_in_process_on_the_packaged_map(tmp_path, capsys):
-    """The command line's run(), composed as a bare spso-jax but with a static plan, without a subprocess."""
+    """The command line's run(), composed as a bare spso-jax with a static plan, in this process."""
     from spso_jax.app.cli import run
 
     with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
@@ -398,8 +397,12 @@ def test_python_m_spso_jax_runs_from_the_checkout():
 
 
 def test_the_library_imports_neither_hydra_nor_matplotlib():
-    # the application's dependencies stay out of `import spso_jax` (a fresh interpreter: this one has them)
-    probe = "import sys, spso_jax; print(sorted(m for m in ('hydra', 'omegaconf', 'matplotlib') if m in sys.modules))"
+    # the application's dependencies stay out of `import spso_jax` (a fresh interpreter: this one
+    # has them)
+    probe = (
+        "import sys, spso_jax; "
+        "print(sorted(m for m in ('hydra', 'omegaconf', 'matplotlib') if m in sys.modules))"
+    )
     done = subprocess.run(
         [sys.executable, "-c", probe],
         capture_output=True,
@@ -481,10 +484,9 @@ def test_every_experiment_composes_and_follows_the_command_line(experiment):
         )
     resolved = OmegaConf.to_container(config, resolve=True)
     assert resolved["experiment"]["name"] == experiment
-    for name, test in resolved["experiment"]["tests"].items():
-        if (
-            experiment != "paper"
-        ):  # the paper's tests have fixed radii (see test_config_groups_compose)
+    for test in resolved["experiment"]["tests"].values():
+        # the paper's tests have fixed radii (see test_config_groups_compose)
+        if experiment != "paper":
             assert test["runs"] == 3
             assert test["motion_radius"] == (None if test["kind"] == "plan" else [70.0])
     check_config(config)
@@ -500,13 +502,24 @@ def test_predictive_experiment_pairs_planners_and_motion_models():
 
 
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_algorithm_configs_are_generated_from_the_settings(name):
+    path = ROOT / "configs" / "algorithm" / f"{name}.yaml"
+    assert path.read_text() == algorithm_yaml(name), "run python -m spso_jax.app.config"
+
+
+def test_the_settings_page_is_generated_from_the_settings():
+    assert (ROOT / "docs" / "settings.md").read_text() == settings_markdown()
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
 def test_algorithm_configs_hold_the_library_defaults(name):
     with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
         config = compose(config_name="config", overrides=[f"algorithm={name}"])
-    defaults = {p.name: p.default for p in inspect.signature(OPTIMIZERS[name]).parameters.values()}
+    defaults = {setting: spec.default for setting, spec in SETTINGS[name].items()}
     for setting, value in config.algorithm.settings.items():
         if (name, setting, value) == ("spso", "step_floor", None):
-            continue  # null: the experiment's floor (experiment.step_floor), see test_experiment_settings.py
+            # null: the experiment's floor (experiment.step_floor), see test_experiment_settings.py
+            continue
         assert (
             defaults[setting] == pytest.approx(value)
             if isinstance(value, float)

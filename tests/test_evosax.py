@@ -1,4 +1,4 @@
-"""evosax's strategies as planners: SPSO's box, cost and budget; registered, flown and run from the CLI."""
+"""evosax's strategies as planners: SPSO's box, cost and budget; registered, flown, on the CLI."""
 
 import jax
 import numpy as np
@@ -29,6 +29,7 @@ def test_strategies_are_evosaxs_and_an_unknown_one_is_refused(small_scenario):
 
 @pytest.fixture(scope="module")
 def christmas():
+    """The base case on the paper's packaged map."""
     return paper_scenario(christmas_terrain(), "base")
 
 
@@ -49,7 +50,7 @@ def test_a_strategy_plans_a_feasible_path_on_the_paper_map_at_spsos_budget(chris
     assert history[-1] == float(result.best_cost)
     # a warm start from that path never ends worse
     warm = evosax_plan(
-        jax.random.key(1), christmas, strategy=strategy, initial_path=result.best_points, **BUDGET
+        jax.random.key(1), christmas, strategy=strategy, warm_start=result.best_points, **BUDGET
     )
     assert float(warm.best_cost) <= float(result.best_cost) * (1 + 1e-5)
 

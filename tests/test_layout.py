@@ -1,11 +1,11 @@
-"""The Cartesian and spherical kernels in their two layouts: the same costs, rows unbatched and arrays under vmap."""
+"""The Cartesian and spherical kernels by layout: the same costs, rows unbatched, arrays vmapped."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from spso_jax import decode_spherical, path_cost, spherical_search_box
+from spso_jax import _xla, decode_spherical, path_cost, spherical_search_box
 from spso_jax.optimizers import swarm
 from spso_jax.problem import layout
 from spso_jax.problem.paths import cartesian_search_box, with_endpoints
@@ -48,7 +48,7 @@ def test_both_layouts_give_path_cost_and_the_dispatch_picks_rows_unbatched_array
 
         return run
 
-    dispatch = layout.rows_unless_vmapped(
+    dispatch = _xla.rows_unless_vmapped(
         recorded("rows", rows_kernel), recorded("arrays", arrays_kernel)
     )
     by_rows = np.asarray(jax.jit(dispatch)(rows, scenario))

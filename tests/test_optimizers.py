@@ -1,4 +1,4 @@
-"""Properties every optimiser of the registry shares: monotone history, bounds, batching, budgets."""
+"""Properties every optimiser of the registry shares: monotone history, bounds, batches, budgets."""
 
 import importlib.util
 
@@ -9,11 +9,11 @@ import pytest
 from conftest import SMALL
 
 from spso_jax import OPTIMIZERS, path_cost, weighted_cost
-from spso_jax.optimizers.ga import ga_run
+from spso_jax.optimizers.ga import _ga_plan
 from spso_jax.optimizers.registry import PAPER_OPTIMIZERS, get_optimizer
-from spso_jax.optimizers.swarm_plan import swarm_run
+from spso_jax.optimizers.swarm_plan import _swarm_plan
 
-COMPILED = {"spso": swarm_run, "pso": swarm_run, "ga": ga_run}
+COMPILED = {"spso": _swarm_plan, "pso": _swarm_plan, "ga": _ga_plan}
 if "evosax" in OPTIMIZERS:
     from spso_jax.optimizers.evosax_planner import _evosax_plan
 
@@ -22,6 +22,7 @@ if "evosax" in OPTIMIZERS:
 
 @pytest.fixture(scope="module")
 def scenario(small_scenario):
+    """The shared small scenario (conftest.py), so that the optimiser programs are reused."""
     return small_scenario
 
 
@@ -34,6 +35,7 @@ def scenario(small_scenario):
     ],
 )
 def name(request):
+    """Each optimiser of the registry (evosax's in the slow tier)."""
     return request.param
 
 
@@ -45,16 +47,19 @@ def test_registry_names():
         get_optimizer("sppso")
 
 
-def test_every_optimiser_has_the_registry_signature():
+def test_every_optimiser_has_the_registry_signature(small_scenario):
     import inspect
 
     for name, optimizer in OPTIMIZERS.items():
         parameters = inspect.signature(optimizer).parameters
         assert list(parameters)[:2] == ["key", "scenario"], name
-        assert {"n_nodes", "population", "iterations", "initial_path"} <= set(parameters), name
+        assert {"n_nodes", "population", "iterations", "warm_start"} <= set(parameters), name
         assert all(
-            p.kind is inspect.Parameter.KEYWORD_ONLY for p in list(parameters.values())[2:]
+            p.kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.VAR_KEYWORD)
+            for p in list(parameters.values())[2:]
         ), name
+        with pytest.raises(ValueError, match=f"no_such_setting is not a setting of {name}"):
+            optimizer(jax.random.key(0), small_scenario, no_such_setting=1.0)
 
 
 def test_history_bounds_and_consistency(scenario, name):

@@ -15,6 +15,10 @@ from spso_jax import (
     path_cost,
     spherical_search_box,
     spso,
+    swarm_init,
+    swarm_params,
+    swarm_settings,
+    swarm_step,
     synthetic_terrain,
 )
 from spso_jax import spso as spso_module_function
@@ -30,8 +34,39 @@ def scenario(small_scenario):
 def test_omega_stays_in_search_box(scenario):
     result = spso(jax.random.key(3), scenario, **SMALL)
     box = spherical_search_box(scenario, SMALL["n_nodes"])
-    assert np.all(np.asarray(result.best_omega) >= np.asarray(box.lower) - 1e-6)
-    assert np.all(np.asarray(result.best_omega) <= np.asarray(box.upper) + 1e-6)
+    # the box computed here and in the plan's program: float32 roundings apart
+    slack = 1e-6 * np.abs(np.asarray(box.upper))
+    assert np.all(np.asarray(result.best_omega) >= np.asarray(box.lower) - slack)
+    assert np.all(np.asarray(result.best_omega) <= np.asarray(box.upper) + slack)
+    # every particle of the swarm, step by step, pushed at the walls: moves of up to the box's
+    # width with undamped inertia
+    settings = swarm_settings(encoding="spherical", n_nodes=3, population=8, update_groups=2)
+    params = swarm_params(inertia=1.0, inertia_damping=1.0, velocity_fraction=1.0)
+
+    @jax.jit
+    def positions(key):
+        def step(state, _):
+            state = swarm_step(state, scenario, params, settings)
+            return state, state.position
+
+        state = swarm_init(key, scenario, params, settings)
+        return state.box, jax.lax.scan(step, state, None, length=6)[1]
+
+    box, by_kind = positions(jax.random.key(4))  # the swarm's own box, as its steps clamp to it
+    jax.tree.map(
+        lambda ours, public: np.testing.assert_allclose(ours, public, rtol=1e-6),
+        box,
+        spherical_search_box(scenario, settings.n_nodes),
+    )
+    on_a_wall = 0
+    for kind, steps in enumerate(by_kind):  # (steps, groups, N, P / groups)
+        lower = np.asarray(box.lower)[:, kind, None]
+        upper = np.asarray(box.upper)[:, kind, None]
+        steps = np.asarray(steps)
+        assert steps.shape == (6, 2, 3, 4)
+        assert np.all((lower <= steps) & (steps <= upper)), f"variable kind {kind} left the box"
+        on_a_wall += int(np.sum((steps == lower) | (steps == upper)))
+    assert on_a_wall > 0  # some particles were clamped: the walls were tried
 
 
 def test_user_jit_with_static_shapes_matches_call(scenario):
@@ -98,9 +133,11 @@ def test_every_grouping_keeps_the_best_cost_falling(scenario, groups):
     ],
 )
 def test_bad_settings_raise_before_tracing(scenario, setting, value, message, monkeypatch):
-    calls = []  # the jitted planner is never called, so nothing is traced or run, static or traced settings alike
+    # the jitted planner is never called, so nothing is traced or run, static or traced settings
+    # alike
+    calls = []
     monkeypatch.setattr(
-        swarm_plan, "swarm_run", lambda *arguments, **settings: calls.append(settings)
+        swarm_plan, "_swarm_plan", lambda *arguments, **settings: calls.append(settings)
     )
     with pytest.raises(ValueError, match=re.escape(message)):
         spso(jax.random.key(0), scenario, **{**SMALL, setting: value})
@@ -111,7 +148,7 @@ def test_bad_settings_raise_before_tracing(scenario, setting, value, message, mo
 
 @pytest.mark.slow  # paper-scale: 20 plans of 500 x 200
 def test_christmas_reference_weights_reach_the_reference_program(christmas):
-    """20 seeds of the paper-size plan in one vmapped call: median best cost <= 4800 (reference 4755).
+    """20 paper-size plans in one vmapped call: their median best cost <= 4800 (reference 4755).
 
     The costs are bimodal: about one run in eight takes the longer western route (about 5460), so
     a 10-seed mean crosses 4800 for 2 to 4 seed sets in 10 (README). The median of 20 exceeds 4800

@@ -1,4 +1,4 @@
-"""The swarm and the GA as init and step: a hand-written loop equals the wrapper, parameters are traced pytrees."""
+"""The swarm and the GA as init and step: a loop of steps is the wrapper, parameters are pytrees."""
 
 import jax
 import jax.numpy as jnp
@@ -15,6 +15,7 @@ from spso_jax import (
     ga_result,
     ga_settings,
     ga_step,
+    inertia_weight,
     paper_scenario,
     path_cost,
     pso,
@@ -40,6 +41,15 @@ def scenario():
     return paper_scenario(synthetic_terrain(), "base")
 
 
+def _assert_same_result(mine, theirs):
+    """Two plan results are bitwise the same, in structure and in every field."""
+    jax.tree_util.tree_map_with_path(
+        lambda path, a, b: np.testing.assert_array_equal(a, b, err_msg=jax.tree_util.keystr(path)),
+        mine,
+        theirs,
+    )
+
+
 @pytest.mark.slow  # init and step programs of their own
 @pytest.mark.parametrize("encoding, wrapper", [("spherical", spso), ("cartesian", pso)])
 def test_a_hand_written_loop_of_steps_is_the_wrapper_bitwise(scenario, encoding, wrapper):
@@ -56,8 +66,7 @@ def test_a_hand_written_loop_of_steps_is_the_wrapper_bitwise(scenario, encoding,
         history.append(state.global_best_cost)
     mine = swarm_result(state, scenario, params, settings, jnp.stack(history))
     theirs = wrapper(key, scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
-    for field in ("best_points", "best_omega", "best_cost", "best_terms", "history", "evaluations"):
-        np.testing.assert_array_equal(getattr(mine, field), getattr(theirs, field), err_msg=field)
+    _assert_same_result(mine, theirs)
     assert int(state.evaluations) == int(theirs.evaluations) >= POPULATION * (ITERATIONS + 1)
 
 
@@ -99,10 +108,13 @@ def test_a_warm_started_state_is_never_worse_than_its_known_path(scenario):
     known_plan = spso(
         jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS
     )
-    path, cost, known = spso_jax.known_particle(known_plan.best_points, scenario, params, settings)
-    assert np.isfinite(cost) and bool(known[1])
-    state = swarm_init(jax.random.key(3), scenario, params, settings, known=known)
-    # the known particle is particle 0 of the swarm, re-encoded into the box: it costs what the path costs
+    cost = path_cost(known_plan.best_points, scenario)
+    assert np.isfinite(cost)
+    state = swarm_init(
+        jax.random.key(3), scenario, params, settings, warm_start=known_plan.best_points
+    )
+    # the known particle is particle 0 of the swarm, re-encoded into the box: it costs what the
+    # path costs
     particle = jnp.stack([kind[0, :, 0] for kind in state.position], axis=-1)
     np.testing.assert_allclose(
         path_cost(spso_jax.decode_spherical(particle, scenario), scenario), cost, rtol=1e-4
@@ -139,17 +151,33 @@ def test_params_and_settings_are_checked_where_they_are_made():
     )
 
 
+@pytest.mark.parametrize("inertia, damping", [(1.0, 0.98), (0.9, 0.995), (0.5, 0.7), (1.2, 1.0)])
+def test_inertia_weight_is_optax_exponential_decay(inertia, damping):
+    import optax
+
+    iterations = jnp.arange(201)  # T = 200, beyond the paper's budget
+    params = swarm_params(inertia=inertia, inertia_damping=damping)
+    schedule = optax.exponential_decay(init_value=inertia, transition_steps=1, decay_rate=damping)
+    expected = np.asarray(schedule(iterations))
+    weights = np.asarray(jax.vmap(lambda t: inertia_weight(params, t))(iterations))
+    # both float32 powers of the damping: a few ulps apart
+    np.testing.assert_allclose(weights, expected, rtol=1e-6)
+    assert weights[0] == np.float32(inertia)  # iteration 0 is the undamped inertia, exactly
+    np.testing.assert_allclose(inertia_weight(params, 7), schedule(7), rtol=1e-6)
+
+
 @pytest.mark.slow  # a plan program of its own
 def test_a_new_inertia_schedule_object_reuses_the_compiled_plan(scenario, monkeypatch):
     import optax
 
     traces = []
-    step = spso_jax.optimizers.swarm_plan.swarm_step
-    monkeypatch.setattr(
-        spso_jax.optimizers.swarm_plan,
-        "swarm_step",
-        lambda *a, **k: (traces.append(1), step(*a, **k))[1],
-    )
+    swarm = spso_jax.optimizers.swarm_plan.SWARM  # what the plan steps with
+
+    def counted_step(*arguments, **settings):  # runs only while a program is traced
+        traces.append(1)
+        return swarm.step(*arguments, **settings)
+
+    monkeypatch.setattr(spso_jax.optimizers.swarm_plan, "SWARM", swarm._replace(step=counted_step))
     small = dict(n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
     first = spso(
         jax.random.key(0),
@@ -158,6 +186,7 @@ def test_a_new_inertia_schedule_object_reuses_the_compiled_plan(scenario, monkey
         **small,
     )
     traced = len(traces)
+    assert traced > 0  # the counter sees a trace: its silence below is no retrace
     second = spso(
         jax.random.key(0),
         scenario,
@@ -185,10 +214,9 @@ def test_a_hand_written_loop_of_ga_steps_is_ga_bitwise(scenario):
         assert int(state.generation) == generation
         state = step(state, scenario, params, settings)
         history.append(state.best_cost)
-    mine = ga_result(state, scenario, settings, jnp.stack(history))
+    mine = ga_result(state, scenario, params, settings, jnp.stack(history))
     theirs = ga(key, scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS)
-    for field in ("best_points", "best_omega", "best_cost", "best_terms", "history", "evaluations"):
-        np.testing.assert_array_equal(getattr(mine, field), getattr(theirs, field), err_msg=field)
+    _assert_same_result(mine, theirs)
     assert int(theirs.evaluations) >= POPULATION * (ITERATIONS + 1)
 
 
@@ -230,14 +258,12 @@ def test_ga_params_vmap_in_one_trace_and_a_known_genome_is_never_beaten_down(sce
     known_plan = spso(
         jax.random.key(2), scenario, n_nodes=NODES, population=POPULATION, iterations=ITERATIONS
     )
-    path, cost, known = spso_jax.known_genome(
-        known_plan.best_points, scenario, ga_settings(n_nodes=NODES, population=POPULATION)
-    )
+    cost = path_cost(known_plan.best_points, scenario)
     state = ga_init(
         jax.random.key(3),
         scenario,
         ga_params(mutation_rate=0.1),
         ga_settings(n_nodes=NODES, population=POPULATION),
-        known=known,
+        warm_start=known_plan.best_points,
     )
-    assert bool(known[1]) and float(state.best_cost) <= float(cost) * (1 + 1e-5)
+    assert np.isfinite(cost) and float(state.best_cost) <= float(cost) * (1 + 1e-5)

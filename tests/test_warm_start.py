@@ -9,6 +9,7 @@ from spso_jax import OPTIMIZERS, paper_scenario, path_cost, spherical_search_box
 from spso_jax.problem.paths import decode_spherical, encode_spherical, steps_in_box
 
 BUDGET = dict(n_nodes=4, population=10, iterations=2)
+NOMINAL = BUDGET["population"] * (BUDGET["iterations"] + 1)  # evaluations without redraws
 
 
 @pytest.fixture(scope="module")
@@ -41,13 +42,26 @@ def test_a_warm_start_never_ends_worse_than_its_path(scenario, good_path, name):
     known = float(path_cost(good_path, scenario))
     for seed in range(3):
         cold = OPTIMIZERS[name](jax.random.key(seed + 10), scenario, **BUDGET)
-        warm = OPTIMIZERS[name](
-            jax.random.key(seed + 10), scenario, initial_path=good_path, **BUDGET
-        )
+        warm = OPTIMIZERS[name](jax.random.key(seed + 10), scenario, warm_start=good_path, **BUDGET)
         assert float(warm.best_cost) <= known
         assert float(warm.history[0]) <= known  # the known path is there from the first iteration
         np.testing.assert_allclose(path_cost(warm.best_points, scenario), warm.best_cost, rtol=1e-5)
-        assert int(warm.evaluations) == int(cold.evaluations) + 1 or float(cold.best_cost) > known
+        assert float(cold.best_cost) > known  # the known path is a better one than a cold run finds
+        # a feasible known particle: no redraw, the budget's evaluations and the known path's
+        assert int(warm.evaluations) == NOMINAL + 1
+
+
+@pytest.mark.parametrize("name", WARM_STARTED)
+def test_a_warm_start_costs_one_evaluation_more(small_scenario, good_path, name):
+    # two threats: the cold runs' uniform draws are feasible too, so both draw once
+    assert np.isfinite(float(path_cost(good_path, small_scenario)))
+    for seed in range(3):
+        cold = OPTIMIZERS[name](jax.random.key(seed + 10), small_scenario, **BUDGET)
+        warm = OPTIMIZERS[name](
+            jax.random.key(seed + 10), small_scenario, warm_start=good_path, **BUDGET
+        )
+        assert int(cold.evaluations) == NOMINAL  # no redraw: like is compared with like below
+        assert int(warm.evaluations) == int(cold.evaluations) + 1
 
 
 @pytest.mark.parametrize("name", WARM_STARTED)
@@ -64,7 +78,7 @@ def test_an_infeasible_warm_path_is_ignored(scenario, name):
     )
     assert np.isinf(float(path_cost(through_a_threat, scenario)))
     cold = OPTIMIZERS[name](jax.random.key(3), scenario, **BUDGET)
-    warm = OPTIMIZERS[name](jax.random.key(3), scenario, initial_path=through_a_threat, **BUDGET)
+    warm = OPTIMIZERS[name](jax.random.key(3), scenario, warm_start=through_a_threat, **BUDGET)
     np.testing.assert_array_equal(warm.best_cost, cold.best_cost)  # the same search, bitwise
 
 
@@ -92,7 +106,8 @@ def test_encode_spherical_inverts_decoding_inside_the_bounds(scenario):
 
 
 def test_steps_in_box_take_the_azimuth_on_the_windows_branch():
-    # heading south, the window straddles +-180 degrees: a step's atan2 of +174 degrees is -186 in it
+    # heading south, the window straddles +-180 degrees: a step's atan2 of +174 degrees is -186
+    # in it
     south = paper_scenario(
         synthetic_terrain(), start=(500.0, 800.0, 150.0), goal=(490.0, 100.0, 150.0)
     )
@@ -106,7 +121,7 @@ def test_steps_in_box_take_the_azimuth_on_the_windows_branch():
 def test_a_warm_path_of_the_wrong_shape_is_refused(scenario):
     six_points = jnp.linspace(scenario.start, scenario.goal, 6)  # a path of 4 free nodes
     with pytest.raises(
-        ValueError, match=r"initial_path must have shape \(n_nodes \+ 2, 3\) = \(8, 3\)"
+        ValueError, match=r"warm_start must have shape \(n_nodes \+ 2, 3\) = \(8, 3\)"
     ):
         OPTIMIZERS["spso"](
             jax.random.key(0),
@@ -114,5 +129,5 @@ def test_a_warm_path_of_the_wrong_shape_is_refused(scenario):
             n_nodes=6,
             population=10,
             iterations=2,
-            initial_path=six_points,
+            warm_start=six_points,
         )

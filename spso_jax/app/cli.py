@@ -7,7 +7,6 @@ import logging
 import os
 import sys
 import time
-from inspect import signature
 from pathlib import Path
 
 import hydra
@@ -16,7 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from .. import configs  # noqa: F401  (registers the typed schema)
-from ..optimizers.registry import get_optimizer
+from ..optimizers.options import SETTINGS
 from ..optimizers.swarm_plan import default_update_groups
 from ..validation import check_choice
 from .config import check_config
@@ -108,10 +107,7 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
             settings.update(OmegaConf.to_container(config.algorithm.settings))
         if name == "spso" and settings.get("step_floor") is None:
             settings["step_floor"] = float(config.experiment.step_floor)
-        if (
-            settings.get("update_groups") is None
-            and "update_groups" in signature(get_optimizer(name)).parameters
-        ):
+        if settings.get("update_groups") is None and "update_groups" in SETTINGS[name]:
             settings["update_groups"] = default_update_groups(settings["population"])
         algorithms[str(name)] = settings
     return algorithms
@@ -125,11 +121,11 @@ def summary(document: dict, files: list[Path]) -> str:
 
     terrain, timing = document["terrain"], document["timing"]
     lines = [
-        f"spso-jax {document['experiment']}: {len(document['runs'])} runs on {terrain['source']} terrain "
-        f"{tuple(terrain['shape'])}",
-        f"  {timing['evaluations']:,} evaluations: compile {timing['compile_s']:.1f} s, run {timing['run_s']:.1f} s "
-        f"({timing['evaluations_per_s'] / 1e6:.2f}M/s), wall {timing['wall_s']:.1f} s on "
-        f"{document['environment']['backend']}",
+        f"spso-jax {document['experiment']}: {len(document['runs'])} runs on "
+        f"{terrain['source']} terrain {tuple(terrain['shape'])}",
+        f"  {timing['evaluations']:,} evaluations: compile {timing['compile_s']:.1f} s, "
+        f"run {timing['run_s']:.1f} s ({timing['evaluations_per_s'] / 1e6:.2f}M/s), "
+        f"wall {timing['wall_s']:.1f} s on {document['environment']['backend']}",
     ]
     groups = {}
     for record in document["runs"]:
@@ -153,7 +149,11 @@ def summary(document: dict, files: list[Path]) -> str:
 
 
 def run(config: DictConfig, output_dir: Path) -> str:
-    """Runs the configured experiment, writes its outputs into ``output_dir``; returns the summary."""
+    """Runs the configured experiment and writes its outputs into ``output_dir``.
+
+    Returns:
+      The one-screen summary of :func:`summary`.
+    """
     started = time.perf_counter()
     # Hydra's logging shows INFO lines; JAX's backend probe ("Unable to initialize backend 'tpu'")
     # is not news to a user
@@ -230,9 +230,8 @@ def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWor
     if config.plots:
         from .figures import experiment_figures
 
-        logging.getLogger("matplotlib").setLevel(
-            logging.WARNING
-        )  # Hydra's logging would show its INFO lines
+        # Hydra's logging would show matplotlib's INFO lines
+        logging.getLogger("matplotlib").setLevel(logging.WARNING)
         say and say("drawing figures ...")
         files += experiment_figures(records, examples, scenario, output_dir, worker=worker)
     return summary(document, files)
@@ -255,7 +254,7 @@ def use_every_core() -> None:
     """Makes each CPU core a JAX CPU device, so that the batched flights are split across them.
 
     XLA runs one device's program on about one core; as many devices as cores run the shards
-    side by side (2 cores: twice as fast, see benchmarks/README.md). Called before anything
+    side by side (benchmarks/bench_sharding.py measures it). Called before anything
     starts JAX's backend; left alone when ``XLA_FLAGS`` already sets a device count. GPUs are
     unaffected (the flag only shapes the CPU platform).
     """
@@ -289,13 +288,12 @@ def short_message(error: BaseException, limit: int = 8) -> str:
 
 
 def main() -> None:
-    """Entry point of ``spso-jax``: bad settings, files or overrides exit with code 2 and a short message.
+    """Entry point of ``spso-jax``: bad settings, files or overrides exit 2 with a short message.
 
     ``SPSO_JAX_DEBUG=1`` shows the full traceback instead.
     """
-    os.environ.setdefault(
-        "HYDRA_FULL_ERROR", "1"
-    )  # Hydra raises instead of printing, so errors land here
+    # Hydra raises instead of printing, so errors land here
+    os.environ.setdefault("HYDRA_FULL_ERROR", "1")
     use_every_core()
     with _reported_errors():
         _hydra_main()

@@ -1,11 +1,12 @@
-"""The command line's structured config: typed dataclasses in Hydra's ConfigStore, checked eagerly."""
+"""The command line's config: typed dataclasses in Hydra's ConfigStore, checked eagerly."""
 
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import math
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
 
 from hydra.core.config_store import ConfigStore
@@ -183,16 +184,112 @@ def check_config(config) -> None:
 
 
 def _check_settings(algorithm: str, settings) -> None:
-    """Every ``algorithm.settings`` key must be a keyword of the optimiser; shapes come from the top level."""
-    from ..optimizers.registry import OPTIMIZERS
+    """Every ``algorithm.settings`` key must be a setting of the optimiser, in its range (null: the
+    default); the shapes come from the top level."""
+    from ..optimizers.options import SETTINGS
 
-    parameters = inspect.signature(OPTIMIZERS[algorithm]).parameters
-    reserved = {"key", "scenario", "n_nodes", "population", "iterations", "initial_path"}
-    allowed = sorted(
-        name for name in parameters if name not in reserved and name != "inertia_schedule"
-    )
-    for name in settings:
-        if name not in allowed:
+    table = SETTINGS[algorithm]
+    for name, value in settings.items():
+        if name not in table:
             raise ValueError(
-                f"algorithm.settings.{name} is not a setting of {algorithm}; valid: {', '.join(allowed)}"
+                f"algorithm.settings.{name} is not a setting of {algorithm}; "
+                f"valid: {', '.join(sorted(table))}"
             )
+        if value is not None:
+            table[name].check(f"algorithm.settings.{name}", value)
+
+
+# What each generated configs/algorithm/NAME.yaml says of its optimiser
+ALGORITHM_TITLES = {
+    "spso": "SPSO: particles are spherical steps (magnitude, elevation, azimuth).",
+    "pso": "The Cartesian PSO baseline: particles are the free nodes' x, y, z.",
+    "ga": "The genetic-algorithm baseline on Cartesian nodes.",
+    "evosax": (
+        'An evosax 0.3 strategy on SPSO\'s spherical steps (needs `pip install -e ".[evosax]"`).'
+    ),
+}
+# The command line's own defaults where they differ from the library's: (value, meaning)
+APP_DEFAULTS = {"spso": {"step_floor": (None, "null: the experiment's (experiment.step_floor)")}}
+
+
+def algorithm_yaml(name: str) -> str:
+    """The text of ``configs/algorithm/NAME.yaml``, generated from the optimiser's settings
+    (:data:`spso_jax.optimizers.options.SETTINGS`): each default with its meaning and range."""
+    import json
+
+    from ..optimizers.options import SETTINGS
+
+    lines = [
+        f"# {ALGORITHM_TITLES[name]}",
+        "# Generated from spso_jax/optimizers/options.py by `python -m spso_jax.app.config`: edit",
+        "# the definitions there, not this file. Values are the defaults.",
+        f"name: {name}",
+        "settings:",
+    ]
+    for setting, spec in SETTINGS[name].items():
+        value, meaning = spec.default, f"{spec.doc}; {spec.allowed}"
+        if setting in APP_DEFAULTS.get(name, {}):
+            value, meaning = APP_DEFAULTS[name][setting][0], APP_DEFAULTS[name][setting][1]
+        text = "null" if value is None else value if isinstance(value, str) else json.dumps(value)
+        lines.append(f"  {setting}: {text}  # {meaning}")
+    return "\n".join(lines) + "\n"
+
+
+def settings_markdown() -> str:
+    """The optimisers' settings as a Markdown page (``docs/settings.md``): one table each, with
+    the default and the allowed range, from :data:`spso_jax.optimizers.options.SETTINGS`."""
+    from ..optimizers.options import PLAN_SIZES, SETTINGS
+
+    def table(settings) -> list[str]:
+        rows = ["| setting | default | allowed | meaning |", "|---|---|---|---|"]
+        for setting, spec in settings.items():
+            default = (
+                "null"
+                if spec.default is None
+                else f"{spec.default:g}"
+                if isinstance(spec.default, float)
+                else str(spec.default)
+            )
+            rows.append(f"| `{setting}` | {default} | {spec.allowed} | {spec.doc} |")
+        return rows
+
+    lines = [
+        "# Optimiser settings",
+        "",
+        "Written by `python -m spso_jax.app.config` from `spso_jax/optimizers/options.py`, the one",
+        "definition that the Python API (`spso(key, scenario, **settings)`, ...), the checks, the",
+        "Hydra configs (`configs/algorithm/*.yaml`, `algorithm.settings.NAME=...`) and this page",
+        "read. Ranges: `[a, b]` closed, `(a, b]` open at a.",
+        "",
+        (
+            "## Budget (every optimiser; top-level `n_nodes`, `population`, `iterations` on the "
+            "command line)"
+        ),
+        "",
+        *table(PLAN_SIZES),
+    ]
+    for name, settings in SETTINGS.items():
+        lines += ["", f"## `{name}`", "", ALGORITHM_TITLES[name], "", *table(settings)]
+        for setting, (_, meaning) in APP_DEFAULTS.get(name, {}).items():
+            lines += ["", f"On the command line `{setting}` defaults to null ({meaning})."]
+    return "\n".join(lines) + "\n"
+
+
+def write_generated(root: Path) -> list[Path]:
+    """Writes ``configs/algorithm/*.yaml`` and ``docs/settings.md`` under the checkout ``root``."""
+    from ..files import write_atomic
+    from ..optimizers.options import SETTINGS
+
+    written = []
+    for name in SETTINGS:
+        path = root / "configs" / "algorithm" / f"{name}.yaml"
+        write_atomic(path, algorithm_yaml(name).encode())
+        written.append(path)
+    path = root / "docs" / "settings.md"
+    write_atomic(path, settings_markdown().encode())
+    return written + [path]
+
+
+if __name__ == "__main__":  # python -m spso_jax.app.config [CHECKOUT]: regenerate those files
+    for written in write_generated(Path(sys.argv[1] if len(sys.argv) > 1 else ".")):
+        print(written)

@@ -1,12 +1,11 @@
 """SPSO-DPP: dynamic planning, re-planning at every way-point while the threats move.
 
-About 310 lines: the flight's scan, its result type and the fallback ladder inside each re-plan
-are one protocol (DESIGN.md's dynamic planning), kept in one module.
+The flight's scan, its result type and the fallback ladder inside each re-plan are one protocol
+(DESIGN.md's dynamic planning), kept in one module.
 """
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Callable
 from typing import NamedTuple
@@ -15,7 +14,8 @@ import jax
 import jax.numpy as jnp
 
 from .._xla import batched_like
-from ..optimizers.registry import get_optimizer
+from ..optimizers.options import SETTINGS
+from ..optimizers.registry import get_optimizer, takes_setting
 from ..problem.checks import validate_scenario
 from ..problem.compact_cost import compact_cost_terms
 from ..problem.cost import weighted_cost
@@ -98,9 +98,8 @@ def flown_path_terms(
       altitude, J4 smoothness (+inf marks a collision or a node below ground), and the (W - 1,)
       J2 of each segment, +inf where it crossed a collision zone: the test every plan passes.
     """
-    still = scenario._replace(
-        threats=layouts[0], pinned_nodes=0, threat_velocities=None
-    )  # standing
+    # standing threats: each segment's J2 below replaces the whole path's
+    still = scenario._replace(threats=layouts[0], pinned_nodes=0, threat_velocities=None)
     terms = compact_cost_terms(waypoints, still)
     segments = jnp.stack([waypoints[:-1], waypoints[1:]], axis=1)  # (W - 1, 2, 3)
     per_segment = jax.vmap(
@@ -131,13 +130,14 @@ def plan_dynamic(
     """Flies from start to goal, re-planning at each of the W - 2 checkpoints (SPSO-DPP).
 
     The threats move at every way-point, the first included: once before the plan at
-    checkpoint 1 (unless ``motion_at_start`` is false, the earlier protocol), then after each
-    flown segment. At checkpoint k (1-based) the UAV is at way-point k and the optimiser plans
-    the remaining W - 1 - k free nodes to the goal, against the threats as they stand; the first
-    planned node becomes way-point k + 1 and is flown. The segment from way-point W - 1 to the
-    goal is flown without planning. Shapes are fixed: every plan has W - 2 nodes, of which the
-    first k - 1 are pinned on the UAV (``Scenario.pinned_nodes``), so the flight is one
-    ``lax.scan`` and vmaps over keys, motion radii and scenario leaves.
+    checkpoint 1 (unless ``motion_at_start`` is false, the other reading of the paper's "at each
+    path way-point"), then after each flown segment. At checkpoint k (1-based) the UAV is at
+    way-point k and the optimiser plans the remaining W - 1 - k free nodes to the goal, against
+    the threats as they stand; the first planned node becomes way-point k + 1 and is flown. The
+    segment from way-point W - 1 to the goal is flown without planning. Shapes are fixed: every
+    plan has W - 2 nodes, of which the first k - 1 are pinned on the UAV
+    (``Scenario.pinned_nodes``), so the flight is one ``lax.scan`` and vmaps over keys, motion
+    radii and scenario leaves.
 
     Safety, by construction:
 
@@ -172,8 +172,8 @@ def plan_dynamic(
       planner: ``"reactive"`` (the paper's: each plan sees the threats where they stand) or
         ``"predictive"``: at each checkpoint every threat's velocity is estimated from its
         centres observed at the last ``prediction_window`` checkpoints
-        (:func:`~spso_jax.flight.prediction.estimate_velocities`; the scenario's own layout counts as
-        an observation when the threats move before the first plan), and each planned
+        (:func:`~spso_jax.flight.prediction.estimate_velocities`; the scenario's own layout
+        counts as an observation when the threats move before the first plan), and each planned
         segment's threat cost is taken against the centres predicted for when the UAV flies
         it, the segment's index ahead times one velocity (``Scenario.threat_velocities``).
         Static.
@@ -182,9 +182,9 @@ def plan_dynamic(
       motion_at_start: the threats move once before the first plan (the paper's "at each path
         way-point", the first included); false: the first plan sees the scenario's threats
         unmoved. Static.
-      warm_start: each re-plan starts from the previous plan's remainder (the optimiser's
-        ``initial_path``): one particle of the new search, and the plan is never worse than
-        that remainder against the threats as they stand now. Static.
+      warm_start: each re-plan is warm-started with what is left of the previous plan (the
+        optimiser's ``warm_start``): one member of the new search, and the plan is never worse
+        than that path against the threats as they stand now. Static.
       on_checkpoint: called on the host with the 1-based checkpoint index when its plan starts
         (progress of a long jitted flight); under ``vmap`` it is called once for the whole batch,
         not per flight. Calls are not ordered effects: a very short flight may report out of
@@ -203,7 +203,7 @@ def plan_dynamic(
     check_choice("motion_model", motion_model, MOTION_MODELS)
     if isinstance(optimizer, str):
         optimizer = get_optimizer(optimizer)
-    for name in ("n_nodes", "initial_path"):
+    for name in ("n_nodes", "warm_start"):
         if name in optimizer_settings:
             raise ValueError(f"{name} is set by the planner, not by the optimizer settings")
     validate_scenario(scenario)
@@ -250,13 +250,13 @@ def plan_dynamic(
         if planner == "predictive":  # the reactive planner carries the empty window untouched
             observed, observations = observe(observed, observations, threats[:, :2])
             here = here._replace(threat_velocities=estimate_velocities(observed, observations))
-        # the previous plan's remainder from here (none before the first plan: NaN is ignored)
-        remainder = (
+        # what is left of the previous plan, from here (none before the first plan: NaN is ignored)
+        warm_start_path = (
             jnp.where(k > 0, jnp.where(index <= k, waypoints[k], previous), jnp.nan)
             if warm_start
             else None
         )
-        result, fallback = plan_with_fallbacks(plan_key, here, remainder)
+        result, fallback = plan_with_fallbacks(plan_key, here, warm_start_path)
         hold = fallback == HOLD
         plan = jnp.where(index <= k, waypoints, result.best_points.astype(dtype))
         plan = plan.at[k + 1].set(jnp.where(hold, waypoints[k], plan[k + 1]))  # a zero-length step
@@ -329,7 +329,7 @@ def plan_dynamic(
 
 
 def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Callable:
-    """``(key, scenario, remainder) -> (PlanResult, fallback)``: a plan, searched again until finite.
+    """``(key, scenario, warm_start) -> (PlanResult, fallback)``: a plan, re-searched until finite.
 
     Search 0 is the plain one; searches 1 and 2 follow only while no finite plan is found, each
     with its own key (``fold_in(key, search)``) and, for optimisers with an azimuth window, the
@@ -337,18 +337,20 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
     :data:`HOLD` if none was finite. All searches are one ``while_loop`` body, so the program
     holds the optimiser once; the result's evaluations are those of every search.
     """
-    widens = "azimuth_range" in inspect.signature(optimizer).parameters
+    widens = takes_setting(optimizer, "azimuth_range")
     first_window = settings.get("azimuth_range")  # a number, or a traced () array
     first_window = (
-        settings.get("angle_range", math.pi / 4) if first_window is None else first_window
+        settings.get("angle_range", SETTINGS["spso"]["angle_range"].default)
+        if first_window is None
+        else first_window
     )
 
-    def plan(key, scenario, remainder):
+    def plan(key, scenario, warm_start):
         first = jnp.asarray(first_window, scenario.start.dtype)
         windows = jnp.stack([first] + [jnp.maximum(first, window) for window in WIDER_AZIMUTHS])
 
         def search(index):
-            extra = {} if remainder is None else dict(initial_path=remainder)
+            extra = {} if warm_start is None else dict(warm_start=warm_start)
             if widens:
                 extra["azimuth_range"] = windows[index]
             return optimizer(
@@ -375,7 +377,7 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
             ),
             shapes,
         )
-        start = batched_like((jnp.int32(-1), nothing, jnp.int32(0)), (key, scenario, remainder))
+        start = batched_like((jnp.int32(-1), nothing, jnp.int32(0)), (key, scenario, warm_start))
         index, result, evaluations = jax.lax.while_loop(unfinished, next_search, start)
         fallback = jnp.where(jnp.isfinite(result.best_cost), index, HOLD).astype(jnp.int32)
         return result._replace(evaluations=evaluations), fallback

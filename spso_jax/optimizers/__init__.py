@@ -1,1 +1,1 @@
-"""The optimisers: registry, the swarm (SPSO, PSO), the GA, the evosax adapter, polish, initial populations."""
+"""The optimisers: registry, swarm (SPSO, PSO), GA, evosax adapter, polish, initial populations."""

@@ -1,22 +1,24 @@
-"""evosax strategies as planners: any evosax 0.3 strategy on SPSO's spherical steps, same box, cost and budget."""
+"""Any evosax 0.3 strategy planning SPSO's spherical steps, with SPSO's box, cost and budget."""
 
 from __future__ import annotations
 
 import functools
-import math
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 
 from ..problem.checks import validate_scenario
-from ..problem.compact_cost import compact_cost_terms, compact_path_cost
+from ..problem.compact_cost import compact_cost_terms
 from ..problem.cost import path_cost
-from ..problem.paths import decode_spherical, spherical_search_box, steps_in_box
+from ..problem.paths import SearchBox, decode_spherical, spherical_search_box, steps_in_box
 from ..problem.scenario import Scenario
-from ..validation import check_choice, check_plan_sizes, check_range
+from ..validation import check_choice, check_plan_sizes
+from .driver import Algorithm, checked_warm_start, run_algorithm
+from .options import ITERATIONS, N_NODES, POPULATION, check_setting, resolve
 from .polish import smooth_cost
-from .population import finite_or_inf
-from .result import PlanResult, known_path, prefer_known_path
+from .population import finite_or_inf, warm_start_member
+from .result import PlanResult
 
 # An infeasible path's fitness: this offset plus its smooth cost (+inf would break evosax's fitness
 # shaping, and a constant would leave a strategy whose candidates are all infeasible no direction).
@@ -24,7 +26,10 @@ INFEASIBLE_FITNESS = 1e7
 
 
 def strategy_names() -> tuple[str, ...]:
-    """The strategies of the installed evosax (``evosax.algorithms``), e.g. CMA_ES, DifferentialEvolution, PSO.
+    """The strategies of the installed evosax (``evosax.algorithms``).
+
+    Returns:
+      Their names, sorted, e.g. CMA_ES, DifferentialEvolution, PSO.
 
     Raises:
       ImportError: evosax is not installed (``pip install -e ".[evosax]"``).
@@ -34,19 +39,59 @@ def strategy_names() -> tuple[str, ...]:
     return tuple(sorted(algorithms))
 
 
+class EvosaxParams(NamedTuple):
+    """The planner's numeric coefficients, traced leaves.
+
+    Attributes:
+      angle_range, azimuth_range, step_floor: () the box's windows (radians) and step floor, as
+        for :func:`~spso_jax.spso`.
+      std_init: () initial standard deviation of a distribution-based strategy, in cube units.
+    """
+
+    angle_range: jax.Array
+    azimuth_range: jax.Array
+    step_floor: jax.Array
+    std_init: jax.Array
+
+
+class EvosaxSettings(NamedTuple):
+    """The planner's static settings: the strategy's name (a key of ``evosax.algorithms``), N, P
+    and T (the state holds a key for each of the T generations)."""
+
+    strategy: str
+    n_nodes: int
+    population: int
+    iterations: int
+
+
+class EvosaxState(NamedTuple):
+    """An evosax strategy's run between two generations.
+
+    Attributes:
+      strategy_state: the strategy's own state; strategy_params: its parameters.
+      best_unit: (N x 3,) the best candidate so far, in the unit cube; best_cost: () its cost.
+      keys: (T,) the generations' keys; generation: () int32, generations done.
+      box: the (N, 3) spherical search box the cube maps onto.
+    """
+
+    strategy_state: Any
+    strategy_params: Any
+    best_unit: jax.Array
+    best_cost: jax.Array
+    keys: jax.Array
+    generation: jax.Array
+    box: SearchBox
+
+
 def evosax_plan(
     key: jax.Array,
     scenario: Scenario,
     *,
-    strategy: str = "CMA_ES",
-    n_nodes: int = 10,
-    population: int = 500,
-    iterations: int = 200,
-    angle_range: float = math.pi / 4,
-    azimuth_range: float | None = None,
-    step_floor: float = 0.0,
-    std_init: float = 0.25,
-    initial_path: jax.Array | None = None,
+    n_nodes: int = N_NODES,
+    population: int = POPULATION,
+    iterations: int = ITERATIONS,
+    warm_start: jax.Array | None = None,
+    **settings,
 ) -> PlanResult:
     """Plans a path with an evosax strategy searching SPSO's spherical steps.
 
@@ -54,21 +99,22 @@ def evosax_plan(
     :func:`~spso_jax.spherical_search_box` gives SPSO for the same settings; its candidates are
     clamped into the cube before they are costed with :func:`~spso_jax.path_cost`. An infeasible
     path is told to the strategy as :data:`INFEASIBLE_FITNESS` plus its smooth cost
-    (:func:`~spso_jax.optimizers.polish.smooth_cost`), so that all-infeasible candidates still rank. The
-    budget is SPSO's for the same population and iterations, P x (T + 1) evaluations: P uniform
-    draws, then T generations of P. A population-based strategy (DE, PSO, GA) starts from the draws; a distribution-based
-    one (CMA-ES, SNES, ...) starts at the best draw (the cube's centre if none is feasible).
+    (:func:`~spso_jax.optimizers.polish.smooth_cost`), so that all-infeasible candidates still
+    rank. The budget is SPSO's for the same population and iterations, P x (T + 1) evaluations:
+    P uniform draws, then T generations of P. A population-based strategy (DE, PSO, GA) starts
+    from the draws; a distribution-based one (CMA-ES, SNES, ...) starts at the best draw (the
+    cube's centre if none is feasible).
 
     Args:
       key: PRNG key.
       scenario: the problem.
-      strategy: a name of :func:`strategy_names`, static.
       n_nodes, population, iterations: N, P and T, static.
-      angle_range, azimuth_range, step_floor: the box's windows and step floor, as for
+      warm_start: (N + 2, 3) a known path, or None: it is draw 0, and the result is never worse
+        than the path.
+      settings: any of the planner's settings (:data:`spso_jax.optimizers.options.SETTINGS`
+        ``["evosax"]``): ``strategy`` (a name of :func:`strategy_names`, static),
+        ``std_init``, and the box's ``angle_range``, ``azimuth_range``, ``step_floor`` as for
         :func:`~spso_jax.spso`.
-      std_init: initial standard deviation of a distribution-based strategy, in cube units.
-      initial_path: (N + 2, 3) a known path (a warm start), or None: it is draw 0, and the result
-        is never worse than the path.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``history`` is the best cost after each of the T generations.
@@ -77,165 +123,195 @@ def evosax_plan(
       ValueError: a setting out of range, or a strategy evosax does not have.
       ImportError: evosax is not installed.
     """
+    options = resolve("evosax", settings)
     check_plan_sizes(n_nodes, population, iterations, 1)
-    check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
-    azimuth_range = angle_range if azimuth_range is None else azimuth_range
-    check_range("azimuth_range", azimuth_range, 0.0, math.pi, low_open=True)
-    check_range("step_floor", step_floor, 0.0, 2.0)
-    check_range("std_init", std_init, 0.0, math.inf, low_open=True)
+    if options["azimuth_range"] is None:
+        options["azimuth_range"] = options["angle_range"]
+        check_setting("evosax", "azimuth_range", options["azimuth_range"])
     validate_scenario(scenario)
-    check_choice("strategy", strategy, strategy_names())  # last: it imports evosax (seconds)
+    check_choice("strategy", options["strategy"], strategy_names())  # last: it imports evosax
     dtype = jnp.result_type(float)
-    coefficients = tuple(
-        jnp.asarray(v, dtype) for v in (angle_range, azimuth_range, step_floor, std_init)
-    )
+    params = EvosaxParams(*(jnp.asarray(options[name], dtype) for name in EvosaxParams._fields))
+    static = EvosaxSettings(options["strategy"], int(n_nodes), int(population), int(iterations))
     return _evosax_plan(
         key,
         scenario,
-        known_path(initial_path, n_nodes),
-        *coefficients,
-        strategy=strategy,
-        n_nodes=int(n_nodes),
-        population=int(population),
+        params,
+        static,
         iterations=int(iterations),
+        warm_start=checked_warm_start(warm_start, n_nodes),
     )
 
 
-@functools.partial(jax.jit, static_argnames=("strategy", "n_nodes", "population", "iterations"))
-def _evosax_plan(
-    key,
-    scenario,
-    initial_path,
-    angle_range,
-    azimuth_range,
-    step_floor,
-    std_init,
-    *,
-    strategy,
-    n_nodes,
-    population,
-    iterations,
-):
+@functools.partial(jax.jit, static_argnames=("settings", "iterations"))
+def _evosax_plan(key, scenario, params, settings, *, iterations, warm_start):
     with jax.numpy_rank_promotion("allow"):  # evosax's own arithmetic broadcasts implicitly
-        return _traced_plan(
+        return run_algorithm(
+            EVOSAX,
             key,
             scenario,
-            initial_path,
-            angle_range,
-            azimuth_range,
-            step_floor,
-            std_init,
-            strategy=strategy,
-            n_nodes=n_nodes,
-            population=population,
+            params,
+            settings,
             iterations=iterations,
+            warm_start=warm_start,
         )
 
 
-def _traced_plan(
-    key,
-    scenario,
-    initial_path,
-    angle_range,
-    azimuth_range,
-    step_floor,
-    std_init,
-    *,
-    strategy,
-    n_nodes,
-    population,
-    iterations,
-):
+def _strategy(settings: EvosaxSettings):
+    """The evosax strategy object of ``settings`` (static: built again wherever it is needed)."""
     from evosax.algorithms import algorithms
-    from evosax.algorithms.distribution_based.base import DistributionBasedAlgorithm
 
-    box = spherical_search_box(
-        scenario,
-        n_nodes,
-        angle_range=angle_range,
-        step_floor=step_floor,
-        azimuth_range=azimuth_range,
+    dims = settings.n_nodes * 3
+    return algorithms[settings.strategy](
+        population_size=settings.population, solution=jnp.zeros(dims, jnp.result_type(float))
     )
+
+
+def _box(scenario: Scenario, params: EvosaxParams, settings: EvosaxSettings) -> SearchBox:
+    return spherical_search_box(
+        scenario,
+        settings.n_nodes,
+        angle_range=params.angle_range,
+        step_floor=params.step_floor,
+        azimuth_range=params.azimuth_range,
+    )
+
+
+def _steps(unit: jax.Array, box: SearchBox) -> jax.Array:
+    """(..., N x 3) points of the unit cube as (..., N, 3) spherical steps in the box."""
     lower, width = box.lower.reshape(-1), (box.upper - box.lower).reshape(-1)
     dims = lower.size
+    lead = (1,) * (unit.ndim - 1)
+    return (
+        lower.reshape(lead + (dims,)) + jnp.clip(unit, 0.0, 1.0) * width.reshape(lead + (dims,))
+    ).reshape(unit.shape[:-1] + box.lower.shape)
 
-    def steps(unit):  # (..., N x 3) in the cube -> (..., N, 3) spherical steps in the box
-        lead = (1,) * (unit.ndim - 1)
-        return (
-            lower.reshape(lead + (dims,)) + jnp.clip(unit, 0.0, 1.0) * width.reshape(lead + (dims,))
-        ).reshape(unit.shape[:-1] + (n_nodes, 3))
 
-    def costs(units):  # (P, N x 3) -> (P,) costs, +inf infeasible
-        return finite_or_inf(path_cost(decode_spherical(steps(units), scenario), scenario))
+def _costs(units: jax.Array, box: SearchBox, scenario: Scenario) -> jax.Array:
+    """(P, N x 3) candidates -> (P,) costs, +inf where infeasible."""
+    return finite_or_inf(path_cost(decode_spherical(_steps(units, box), scenario), scenario))
 
-    def fitness(
-        units, cost
-    ):  # what the strategy ranks: the cost, or the offset smooth cost if infeasible
-        smooth = jax.vmap(lambda path: smooth_cost(path, scenario))(
-            decode_spherical(steps(units), scenario)
-        )
-        return jnp.where(
-            jnp.isfinite(cost), cost, INFEASIBLE_FITNESS + jnp.minimum(smooth, INFEASIBLE_FITNESS)
-        )
 
-    def keep_best(best, units, cost):
-        index = jnp.argmin(cost)
-        better = cost[index] < best[1]
-        return jnp.where(better, units[index], best[0]), jnp.where(better, cost[index], best[1])
-
-    algorithm = algorithms[strategy](
-        population_size=population, solution=jnp.zeros(dims, lower.dtype)
+def _fitness(units: jax.Array, cost: jax.Array, box: SearchBox, scenario: Scenario) -> jax.Array:
+    """What the strategy ranks: the cost, or the offset smooth cost where it is infeasible."""
+    smooth = jax.vmap(lambda path: smooth_cost(path, scenario))(
+        decode_spherical(_steps(units, box), scenario)
     )
-    params = algorithm.default_params
-    known = None
-    if initial_path is not None:
-        known_unit = (steps_in_box(initial_path, box).reshape(-1) - lower) / jnp.where(
-            width > 0, width, 1.0
-        )
-        known_cost = compact_path_cost(initial_path, scenario)
-        known = (jnp.clip(known_unit, 0.0, 1.0), jnp.isfinite(known_cost))
+    return jnp.where(
+        jnp.isfinite(cost), cost, INFEASIBLE_FITNESS + jnp.minimum(smooth, INFEASIBLE_FITNESS)
+    )
+
+
+def _keep_best(best, units, cost):
+    index = jnp.argmin(cost)
+    better = cost[index] < best[1]
+    return jnp.where(better, units[index], best[0]), jnp.where(better, cost[index], best[1])
+
+
+def evosax_init(
+    key: jax.Array,
+    scenario: Scenario,
+    params: EvosaxParams,
+    settings: EvosaxSettings,
+    *,
+    warm_start: jax.Array | None = None,
+) -> EvosaxState:
+    """P uniform draws in the cube (a warm start as draw 0), costed, and the strategy started.
+
+    A population-based strategy starts from the draws; a distribution-based one at the best draw
+    (the cube's centre if none is feasible), with ``params.std_init``.
+    """
+    from evosax.algorithms.distribution_based.base import DistributionBasedAlgorithm
+
+    algorithm = _strategy(settings)
+    box = _box(scenario, params, settings)
+    lower, width = box.lower.reshape(-1), (box.upper - box.lower).reshape(-1)
+    dims = lower.size
+    strategy_params = algorithm.default_params
+    first_member = None
+    if warm_start is not None:
+
+        def into_cube(path, box):
+            unit = (steps_in_box(path, box).reshape(-1) - lower) / jnp.where(width > 0, width, 1.0)
+            return jnp.clip(unit, 0.0, 1.0)
+
+        first_member = warm_start_member(warm_start, scenario, box, into_cube)
     init_key, loop_key = jax.random.split(key)
     best = (jnp.full((dims,), 0.5, lower.dtype), jnp.asarray(jnp.inf, lower.dtype))
-    # P uniform draws (the known path as draw 0): a population-based strategy's first population,
-    # a distribution-based one's first mean (the best draw; the cube's centre if none is feasible)
     draw_key, init_key = jax.random.split(init_key)
-    units = jax.random.uniform(draw_key, (population, dims), lower.dtype)
-    if known is not None:
-        units = units.at[0].set(jnp.where(known[1], known[0], units[0]))
-    first = costs(units)
-    best = keep_best(best, units, first)
+    units = jax.random.uniform(draw_key, (settings.population, dims), lower.dtype)
+    if first_member is not None:
+        units = units.at[0].set(jnp.where(first_member[1], first_member[0], units[0]))
+    first = _costs(units, box, scenario)
+    best = _keep_best(best, units, first)
     if isinstance(algorithm, DistributionBasedAlgorithm):
-        if hasattr(params, "std_init"):
-            params = params.replace(std_init=std_init)
-        state = algorithm.init(init_key, best[0], params)
+        if hasattr(strategy_params, "std_init"):
+            strategy_params = strategy_params.replace(std_init=params.std_init)
+        state = algorithm.init(init_key, best[0], strategy_params)
     else:
-        state = algorithm.init(init_key, units, fitness(units, first), params)
-
-    def generation(carry, step_key):
-        state, best = carry
-        ask_key, tell_key = jax.random.split(step_key)
-        units, state = algorithm.ask(ask_key, state, params)
-        units = jnp.clip(units, 0.0, 1.0)
-        cost = costs(units)
-        state, _ = algorithm.tell(tell_key, units, fitness(units, cost), state, params)
-        best = keep_best(best, units, cost)
-        return (state, best), best[1]
-
-    (state, (best_unit, best_cost)), history = jax.lax.scan(
-        generation, (state, best), jax.random.split(loop_key, iterations)
+        state = algorithm.init(
+            init_key, units, _fitness(units, first, box, scenario), strategy_params
+        )
+    return EvosaxState(
+        state,
+        strategy_params,
+        *best,
+        jax.random.split(loop_key, settings.iterations),
+        jnp.int32(0),
+        box,
     )
-    omega = steps(best_unit)
+
+
+def evosax_step(
+    state: EvosaxState, scenario: Scenario, params: EvosaxParams, settings: EvosaxSettings
+) -> EvosaxState:
+    """One generation: ask P candidates, clamp them into the cube, cost them, tell the strategy."""
+    del params
+    algorithm = _strategy(settings)
+    ask_key, tell_key = jax.random.split(state.keys[state.generation])
+    units, strategy_state = algorithm.ask(ask_key, state.strategy_state, state.strategy_params)
+    units = jnp.clip(units, 0.0, 1.0)
+    cost = _costs(units, state.box, scenario)
+    strategy_state, _ = algorithm.tell(
+        tell_key,
+        units,
+        _fitness(units, cost, state.box, scenario),
+        strategy_state,
+        state.strategy_params,
+    )
+    best_unit, best_cost = _keep_best((state.best_unit, state.best_cost), units, cost)
+    return state._replace(
+        strategy_state=strategy_state,
+        best_unit=best_unit,
+        best_cost=best_cost,
+        generation=state.generation + 1,
+    )
+
+
+def evosax_result(
+    state: EvosaxState,
+    scenario: Scenario,
+    params: EvosaxParams,
+    settings: EvosaxSettings,
+    history: jax.Array,
+) -> PlanResult:
+    """The best candidate as a :class:`~spso_jax.PlanResult` (P x (T + 1) evaluations)."""
+    del params
+    omega = _steps(state.best_unit, state.box)
     points = decode_spherical(omega, scenario)
-    result = PlanResult(
+    return PlanResult(
         best_omega=omega,
         best_points=points,
-        best_cost=best_cost,
+        best_cost=state.best_cost,
         best_terms=compact_cost_terms(points, scenario),
         history=history,
-        evaluations=jnp.int32(population * (iterations + 1)),
+        evaluations=(settings.population * (state.generation + 1)).astype(jnp.int32),
     )
-    if initial_path is None:
-        return result
-    return prefer_known_path(
-        result, initial_path, known_cost, compact_cost_terms(initial_path, scenario)
-    )
+
+
+def _best_cost(state: EvosaxState) -> jax.Array:
+    return state.best_cost
+
+
+# An evosax strategy for the generic driver (spso_jax.optimizers.driver.run_algorithm)
+EVOSAX = Algorithm(evosax_init, evosax_step, evosax_result, _best_cost)

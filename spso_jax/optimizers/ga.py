@@ -1,13 +1,7 @@
-"""GA: a real-coded genetic algorithm on the free nodes' Cartesian coordinates (baseline), as init and step.
-
-About 300 lines: the parameters, settings and state, the two functions that read them
-(:func:`ga_init` and :func:`ga_step`), and the checked wrapper :func:`ga` change together.
-"""
+"""GA: a real-coded genetic algorithm on the free nodes' Cartesian coordinates (baseline)."""
 
 from __future__ import annotations
 
-import functools
-import math
 from typing import NamedTuple
 
 import jax
@@ -24,8 +18,10 @@ from ..problem.paths import (
     with_endpoints,
 )
 from ..problem.scenario import Scenario
-from ..validation import check_int, check_plan_sizes, check_range
+from ..validation import check_int, check_plan_sizes
+from .driver import Algorithm, checked_warm_start, run_algorithm
 from .ga_operators import GA_STREAMS, elites_and_worst, polynomial_mutation, sbx
+from .options import ITERATIONS, N_NODES, POPULATION, SETTINGS, check_setting, resolve
 from .population import (
     Rows,
     by_kind,
@@ -34,13 +30,15 @@ from .population import (
     initial_population,
     stream_seed,
     uniforms_by_kind,
-    warm_start,
+    warm_start_member,
 )
-from .result import PlanResult, known_path, prefer_known_path
+from .result import PlanResult
+
+_GA = SETTINGS["ga"]
 
 
 class GAParams(NamedTuple):
-    """The GA's numeric coefficients, every one a traced leaf: a vmap over any of them compiles once.
+    """The GA's numeric coefficients, all traced leaves: a vmap over any of them compiles once.
 
     Attributes:
       crossover_rate: () probability that a pair of parents is crossed, in [0, 1].
@@ -108,21 +106,24 @@ class GAState(NamedTuple):
 
 def ga_params(
     *,
-    crossover_rate: float = 0.9,
-    crossover_eta: float = 15.0,
+    crossover_rate: float = _GA["crossover_rate"].default,
+    crossover_eta: float = _GA["crossover_eta"].default,
     mutation_rate: float,
-    mutation_eta: float = 20.0,
+    mutation_eta: float = _GA["mutation_eta"].default,
 ) -> GAParams:
-    """Checked :class:`GAParams`, float leaves of the default dtype (``mutation_rate`` has no default:
-    :func:`ga` uses 1 / (3 N)).
+    """Checked :class:`GAParams`, float leaves of the default dtype.
+
+    ``mutation_rate`` has no default here: :func:`ga` uses 1 / (3 N).
 
     Raises:
       ValueError: a coefficient out of range, naming it and the allowed range.
     """
-    check_range("crossover_rate", crossover_rate, 0.0, 1.0)
-    check_range("mutation_rate", mutation_rate, 0.0, 1.0)
-    check_range("crossover_eta", crossover_eta, 0.0, math.inf)
-    check_range("mutation_eta", mutation_eta, 0.0, math.inf)
+    check_setting("ga", "crossover_rate", crossover_rate)
+    if mutation_rate is None:
+        raise ValueError("mutation_rate must be a number in [0, 1], got None")
+    check_setting("ga", "mutation_rate", mutation_rate)
+    check_setting("ga", "crossover_eta", crossover_eta)
+    check_setting("ga", "mutation_eta", mutation_eta)
     dtype = jnp.result_type(float)
     return GAParams(
         *(
@@ -136,9 +137,9 @@ def ga_settings(
     *,
     n_nodes: int,
     population: int,
-    tournament_size: int = 2,
-    elites: int = 2,
-    max_init_draws: int = 20,
+    tournament_size: int = _GA["tournament_size"].default,
+    elites: int = _GA["elites"].default,
+    max_init_draws: int = _GA["max_init_draws"].default,
 ) -> GASettings:
     """Checked :class:`GASettings`.
 
@@ -163,17 +164,11 @@ def ga(
     key: jax.Array,
     scenario: Scenario,
     *,
-    n_nodes: int = 10,
-    population: int = 500,
-    iterations: int = 200,
-    tournament_size: int = 2,
-    crossover_rate: float = 0.9,
-    crossover_eta: float = 15.0,
-    mutation_rate: float | None = None,
-    mutation_eta: float = 20.0,
-    elites: int = 2,
-    max_init_draws: int = 20,
-    initial_path: jax.Array | None = None,
+    n_nodes: int = N_NODES,
+    population: int = POPULATION,
+    iterations: int = ITERATIONS,
+    warm_start: jax.Array | None = None,
+    **settings,
 ) -> PlanResult:
     """Plans a path with a real-coded GA searching the free nodes' (x, y, z) in the bounds.
 
@@ -198,41 +193,43 @@ def ga(
       n_nodes: N free nodes, >= 1.
       population: P, >= 2.
       iterations: G >= 1 generations (the name every optimiser of the registry shares).
-      tournament_size: in [1, P].
-      crossover_rate, mutation_rate: probabilities in [0, 1].
-      crossover_eta, mutation_eta: distribution indices >= 0 (larger: children nearer parents).
-      elites: in [0, P - 1].
-      max_init_draws: bound on draws of the initial population while it is wholly infeasible.
-      initial_path: (N + 2, 3) a known path (a warm start), or None: its free nodes become one
-        genome of the initial population, and the result is never worse than the path. Ignored
-        where its cost is not finite.
+      warm_start: (N + 2, 3) a known path, or None: its free nodes become one genome of the
+        initial population, and the result is never worse than the path. Ignored where its cost
+        is not finite.
+      settings: any of the GA's settings, with their defaults and ranges in
+        :data:`spso_jax.optimizers.options.SETTINGS` ``["ga"]``: ``tournament_size`` (in
+        [1, P]), ``crossover_rate``, ``crossover_eta``, ``mutation_rate``, ``mutation_eta``,
+        ``elites`` (in [0, P - 1]), ``max_init_draws``.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
       best path's nodes; ``history`` the best cost after each generation.
     """
-    settings = ga_settings(
+    options = resolve("ga", settings)
+    ga_static = ga_settings(
         n_nodes=n_nodes,
         population=population,
-        tournament_size=tournament_size,
-        elites=elites,
-        max_init_draws=max_init_draws,
+        tournament_size=options["tournament_size"],
+        elites=options["elites"],
+        max_init_draws=options["max_init_draws"],
     )
     check_int("iterations", iterations, 1)
+    mutation_rate = options["mutation_rate"]
     params = ga_params(
-        crossover_rate=crossover_rate,
-        crossover_eta=crossover_eta,
+        crossover_rate=options["crossover_rate"],
+        crossover_eta=options["crossover_eta"],
         mutation_rate=1.0 / (3 * n_nodes) if mutation_rate is None else mutation_rate,
-        mutation_eta=mutation_eta,
+        mutation_eta=options["mutation_eta"],
     )
     validate_scenario(scenario)
-    return ga_run(
+    return _ga_plan(
+        GA,
         key,
         scenario,
         params,
-        settings,
+        ga_static,
         iterations=int(iterations),
-        initial_path=known_path(initial_path, n_nodes),
+        warm_start=checked_warm_start(warm_start, n_nodes),
     )
 
 
@@ -285,9 +282,8 @@ def _breed(
             parents[:, pairs:],
             params.crossover_eta,
         )
-        child = jnp.concatenate([low, high], axis=-1)[
-            :, :population
-        ]  # pair j's children at j and pairs + j
+        # pair j's children at j and pairs + j
+        child = jnp.concatenate([low, high], axis=-1)[:, :population]
         lower, upper = box.lower[:, k, None], box.upper[:, k, None]
         child = polynomial_mutation(
             u_spread[k], u_mutate[k], child, lower, upper, params.mutation_rate, params.mutation_eta
@@ -302,7 +298,8 @@ def _survive(state: GAState, elites: int):
     if elites:
         elite, worst = elites_and_worst(state.costs, child_costs, elites)
         children = tuple(
-            x.at[:, worst].set(kept[:, elite]) for x, kept in zip(children, state.genomes)
+            x.at[:, worst].set(kept[:, elite])
+            for x, kept in zip(children, state.genomes, strict=True)
         )
         child_costs = child_costs.at[worst].set(state.costs[elite])
     champion = jnp.argmin(child_costs)
@@ -320,7 +317,7 @@ def ga_init(
     params: GAParams,
     settings: GASettings,
     *,
-    known: tuple[jax.Array, jax.Array] | None = None,
+    warm_start: jax.Array | None = None,
 ) -> GAState:
     """A GA's first state: a population uniform in the bounds (redrawn while wholly infeasible, like
     the swarms) and its first children, evaluated. Pure and jittable (``settings`` static).
@@ -329,10 +326,14 @@ def ga_init(
       key: PRNG key of the whole run.
       scenario: the problem.
       params, settings: see :class:`GAParams` and :class:`GASettings`.
-      known: None, or ``(genome, use)``: an (N, 3) genome in the bounds that becomes member 0
-        where the () bool ``use`` is true (a warm start; :func:`known_genome` makes one from a path).
+      warm_start: None, or (N + 2, 3) a known path (its ends are replaced by the scenario's
+        start and goal): its free nodes, clamped into the bounds, become member 0 where its cost
+        is finite.
     """
     box = cartesian_search_box(scenario, settings.n_nodes)
+    first_member = None
+    if warm_start is not None:
+        first_member = warm_start_member(warm_start, scenario, box, nodes_in_box)
     init_key, loop_key = jax.random.split(key)
     genomes, costs, init_draws = initial_population(
         init_key,
@@ -340,7 +341,7 @@ def ga_init(
         settings.population,
         lambda nodes: _evaluate(by_kind(nodes), scenario),
         settings.max_init_draws,
-        known,
+        first_member,
     )
     seed, dtype = stream_seed(loop_key), box.lower.dtype
     first = jnp.argmin(costs)
@@ -360,12 +361,6 @@ def ga_init(
         jnp.int32(1),
         ((init_draws + 1) * settings.population).astype(jnp.int32),
     )
-
-
-def known_genome(path: jax.Array, scenario: Scenario, settings: GASettings):
-    """A known (N + 2, 3) path as ``(path, cost, known)``: the ``known`` argument of :func:`ga_init`."""
-    box = cartesian_search_box(scenario, settings.n_nodes)
-    return warm_start(path, scenario, box, nodes_in_box)
 
 
 def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASettings) -> GAState:
@@ -391,12 +386,18 @@ def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASe
 
 
 def ga_result(
-    state: GAState, scenario: Scenario, settings: GASettings, history: jax.Array
+    state: GAState,
+    scenario: Scenario,
+    params: GAParams,
+    settings: GASettings,
+    history: jax.Array,
 ) -> PlanResult:
     """The plan of a state: its pending children survive, and the best genome becomes the result.
 
     ``history`` holds the best cost after each earlier generation; the last one is appended.
+    ``params`` is not read: every optimiser's result takes the same arguments.
     """
+    del params
     _, _, best_genome, best_cost = _survive(state, settings.elites)
     points = with_endpoints(best_genome, scenario)
     return PlanResult(
@@ -409,41 +410,12 @@ def ga_result(
     )
 
 
-@functools.partial(jax.jit, static_argnames=("settings", "iterations"))
-def ga_run(
-    key: jax.Array,
-    scenario: Scenario,
-    params: GAParams,
-    settings: GASettings,
-    *,
-    iterations: int,
-    initial_path: jax.Array | None = None,
-) -> PlanResult:
-    """A whole GA plan, jitted: :func:`ga_init`, ``iterations - 1`` x :func:`ga_step` in a scan, the result.
+def _best_cost(state: GAState) -> jax.Array:
+    return state.best_cost
 
-    :func:`ga` checks its settings and calls this. Every leaf of ``params`` is traced; ``settings``
-    and ``iterations`` are static. Inside a caller's ``jit`` nothing is checked.
 
-    Args:
-      key: PRNG key.
-      scenario: the problem.
-      params, settings: see :class:`GAParams` and :class:`GASettings`.
-      iterations: G >= 1 generations.
-      initial_path: None, or (N + 2, 3) a known path (a warm start): the result is never worse.
-    """
-    known = None
-    if initial_path is not None:
-        initial_path, known_cost, known = known_genome(initial_path, scenario, settings)
-    state = ga_init(key, scenario, params, settings, known=known)
+# The GA for the generic driver: its init breeds and costs generation 0's children, so a run of
+# G generations is the init and G - 1 steps.
+GA = Algorithm(ga_init, ga_step, ga_result, _best_cost, init_iterations=1)
 
-    def generation(state, _):
-        state = ga_step(state, scenario, params, settings)
-        return state, state.best_cost
-
-    state, history = jax.lax.scan(generation, state, None, length=iterations - 1)
-    result = ga_result(state, scenario, settings, history)
-    if initial_path is None:
-        return result
-    return prefer_known_path(
-        result, initial_path, known_cost, compact_cost_terms(initial_path, scenario)
-    )
+_ga_plan = jax.jit(run_algorithm, static_argnames=("algorithm", "settings", "iterations"))

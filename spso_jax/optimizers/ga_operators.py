@@ -31,12 +31,10 @@ def sbx(u_beta, pair_crossed, u_variable, first, second, eta):
     probability 0.5.
     """
     exponent = 1.0 / (eta + 1.0)
-    beta = power(
-        jnp.where(u_beta <= 0.5, 2.0 * u_beta, 0.5 / (1.0 - u_beta)), exponent
-    )  # one power a variable
-    beta = jnp.where(
-        pair_crossed & (u_variable < 0.5), beta, 1.0
-    )  # beta = 1 leaves both parents as they are
+    # one power a variable
+    beta = power(jnp.where(u_beta <= 0.5, 2.0 * u_beta, 0.5 / (1.0 - u_beta)), exponent)
+    # beta = 1 leaves both parents as they are
+    beta = jnp.where(pair_crossed & (u_variable < 0.5), beta, 1.0)
     mean, half_gap = 0.5 * (first + second), 0.5 * (second - first)
     return mean - beta * half_gap, mean + beta * half_gap
 
@@ -58,8 +56,7 @@ def polynomial_mutation(u_spread, u_mutate, genomes, lower, upper, rate, eta):
     """
     exponent = 1.0 / (eta + 1.0)
     below = u_spread < 0.5
-    spread = power(
-        jnp.where(below, 2.0 * u_spread, 2.0 * (1.0 - u_spread)), exponent
-    )  # one power a variable
+    # one power a variable
+    spread = power(jnp.where(below, 2.0 * u_spread, 2.0 * (1.0 - u_spread)), exponent)
     delta = jnp.where(below, spread - 1.0, 1.0 - spread)
     return jnp.where(u_mutate < rate, genomes + delta * (upper - lower), genomes)

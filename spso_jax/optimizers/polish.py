@@ -14,7 +14,7 @@ from ..problem.scenario import Scenario
 
 
 def bilinear_ground(heights: jax.Array, x: jax.Array, y: jax.Array) -> jax.Array:
-    """Ground height interpolated bilinearly between cell centres (1-based x columns, y rows), metres."""
+    """Ground height in metres, bilinear between cell centres (x: 1-based columns, y: rows)."""
     rows, cols = heights.shape
     u = jnp.clip(x - 1.0, 0.0, cols - 1.0)
     v = jnp.clip(y - 1.0, 0.0, rows - 1.0)
@@ -107,7 +107,7 @@ def polish(
     steps: int = 50,
     learning_rate: float = 0.01,
 ) -> tuple[jax.Array, jax.Array]:
-    """Adam steps on spherical steps through :func:`smooth_cost`; keeps them only if the true cost drops.
+    """Adam steps on spherical steps through :func:`smooth_cost`, kept where the true cost drops.
 
     The steps are optimised in box-normalised coordinates (each variable in [0, 1] over its
     search-box width, clipped after every step), so one learning rate suits lengths and angles;

@@ -15,25 +15,31 @@ def finite_or_inf(costs: jax.Array) -> jax.Array:
     return jnp.where(jnp.isnan(costs), jnp.inf, costs)
 
 
-def warm_start(initial_path: jax.Array, scenario, box: SearchBox, into_box):
-    """A known path prepared as a warm start of an initial population.
+def warm_start_path(warm_start: jax.Array, scenario, dtype) -> jax.Array:
+    """(N + 2, 3) a warm start's free nodes in ``dtype`` between the scenario's start and goal."""
+    return with_endpoints(warm_start[1:-1].astype(dtype), scenario)
+
+
+def warm_start_member(warm_start: jax.Array, scenario, box: SearchBox, into_box):
+    """A warm start as a member of an initial population.
 
     Args:
-      initial_path: (N + 2, 3) the path; its ends are replaced by the scenario's start and goal.
+      warm_start: (N + 2, 3) a known path; its ends are replaced by the scenario's start and goal.
       scenario: the problem.
       box: the (N, 3) search box.
       into_box: ``(path, box) -> (N, 3)`` the path as a position inside the box.
 
     Returns:
-      ``(path, cost, known)``: the path, its cost (NaN or +inf where infeasible) and the
-      ``known`` argument of :func:`initial_population` (used only where the cost is finite).
+      ``(member, use)``, the ``first_member`` argument of :func:`initial_population`: the (N, 3)
+      position, and the () bool that says its cost is finite (an infeasible path is not used).
     """
-    path = with_endpoints(initial_path[1:-1].astype(box.lower.dtype), scenario)
-    cost = compact_path_cost(path, scenario)
-    return path, cost, (into_box(path, box), jnp.isfinite(cost))
+    path = warm_start_path(warm_start, scenario, box.lower.dtype)
+    return into_box(path, box), jnp.isfinite(compact_path_cost(path, scenario))
 
 
-def initial_population(key, box: SearchBox, population: int, evaluate, max_draws: int, known=None):
+def initial_population(
+    key, box: SearchBox, population: int, evaluate, max_draws: int, first_member=None
+):
     """Uniform positions in the box, redrawn (at most ``max_draws`` draws in all) while every
     member is infeasible, as the reference loops until one is feasible.
 
@@ -43,8 +49,8 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
       population: P, static.
       evaluate: (P, N, 3) -> (P,) costs.
       max_draws: bound on the draws, static.
-      known: None, or ``(position, use)``: an (N, 3) position inside the box that replaces member
-        0 of every draw where the () bool ``use`` is true (a warm start).
+      first_member: None, or ``(position, use)``: an (N, 3) position inside the box that
+        replaces member 0 of every draw where the () bool ``use`` is true (a warm start).
 
     Returns:
       (P, N, 3) positions, their (P,) costs (NaN mapped to +inf) and the int32 number of draws.
@@ -55,9 +61,9 @@ def initial_population(key, box: SearchBox, population: int, evaluate, max_draws
         position = jax.random.uniform(
             draw_key, shape, box.lower.dtype, box.lower[None], box.upper[None]
         )
-        if known is not None:
+        if first_member is not None:
             position = position.at[0].set(
-                jnp.where(known[1], known[0].astype(position.dtype), position[0])
+                jnp.where(first_member[1], first_member[0].astype(position.dtype), position[0])
             )
         return position, finite_or_inf(evaluate(position))
 
@@ -92,16 +98,15 @@ def _mix(x: jax.Array) -> jax.Array:
     return x ^ (x >> 16)
 
 
-Rows = tuple[
-    jax.Array, ...
-]  # one (..., N, B) array per variable kind, the batch (particles, genomes) last
+# one (..., N, B) array per variable kind, the batch (particles, genomes) last
+Rows = tuple[jax.Array, ...]
 
 
 def by_kind(members: jax.Array) -> Rows:
     """(..., B, N, K) members to their K variable kinds, each (..., N, B).
 
     Elementwise work on the kinds' rows runs in XLA's SIMD loops along the B members; on
-    (B, N, 3) arrays the innermost loop is 3 long, several times slower on a CPU.
+    (B, N, 3) arrays the innermost loop would be 3 long, too short to fill a CPU's vector lanes.
     """
     return tuple(jnp.swapaxes(members[..., k], -1, -2) for k in range(members.shape[-1]))
 
@@ -115,7 +120,7 @@ def uniforms_by_kind(
     first=0,
     start: int = 0,
 ) -> Rows:
-    """``by_kind(hashed_uniform(seed, counter, shape))`` for a (B, N, K) ``shape``, drawn in place (no transpose).
+    """``by_kind(hashed_uniform(seed, counter, shape))`` for a (B, N, K) ``shape``, no transpose.
 
     Args:
       first: the index of member 0 among more members (a traced int, e.g. a group's first particle).

@@ -7,6 +7,7 @@ from collections.abc import Callable
 import jax
 
 from ..problem.scenario import Scenario
+from .options import ITERATIONS, N_NODES, POPULATION, resolve
 from .result import PlanResult
 from .swarm_plan import plan_with_swarm
 
@@ -15,18 +16,12 @@ def pso(
     key: jax.Array,
     scenario: Scenario,
     *,
-    n_nodes: int = 10,
-    population: int = 500,
-    iterations: int = 200,
-    inertia: float = 1.0,
-    inertia_damping: float = 0.98,
+    n_nodes: int = N_NODES,
+    population: int = POPULATION,
+    iterations: int = ITERATIONS,
+    warm_start: jax.Array | None = None,
     inertia_schedule: Callable | None = None,
-    cognitive: float = 1.5,
-    social: float = 1.5,
-    velocity_fraction: float = 0.5,
-    max_init_draws: int = 20,
-    update_groups: int | None = None,
-    initial_path: jax.Array | None = None,
+    **settings,
 ) -> PlanResult:
     """Plans a path with the classic PSO searching the free nodes' Cartesian (x, y, z).
 
@@ -36,16 +31,21 @@ def pso(
     ground), initialised uniformly in that box. Same budget for the same settings.
 
     Args:
-      key, scenario, n_nodes, population, iterations, inertia, inertia_damping,
-      inertia_schedule, cognitive, social, velocity_fraction, max_init_draws, update_groups:
-        as for :func:`spso_jax.spso`.
-      initial_path: (N + 2, 3) a known path (a warm start), or None: its free nodes become one
-        particle of the initial swarm, and the result is never worse than the path. Ignored
-        where its cost is not finite.
+      key, scenario, n_nodes, population, iterations, inertia_schedule: as for
+        :func:`spso_jax.spso`.
+      warm_start: (N + 2, 3) a known path, or None: its free nodes become one particle of the
+        initial swarm, and the result is never worse than the path. Ignored where its cost is
+        not finite.
+      settings: any of PSO's settings (:data:`spso_jax.optimizers.options.SETTINGS` ``["pso"]``):
+        ``inertia``, ``inertia_damping``, ``cognitive``, ``social``, ``velocity_fraction``,
+        ``max_init_draws``, ``update_groups``.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the
       best path's nodes.
+
+    Raises:
+      ValueError: an unknown setting, or one out of range, naming it and the allowed range.
     """
     return plan_with_swarm(
         key,
@@ -54,13 +54,7 @@ def pso(
         n_nodes=n_nodes,
         population=population,
         iterations=iterations,
-        inertia=inertia,
-        inertia_damping=inertia_damping,
+        warm_start=warm_start,
         inertia_schedule=inertia_schedule,
-        cognitive=cognitive,
-        social=social,
-        velocity_fraction=velocity_fraction,
-        max_init_draws=max_init_draws,
-        update_groups=update_groups,
-        initial_path=initial_path,
+        **resolve("pso", settings),
     )

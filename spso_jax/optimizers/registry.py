@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib.util
+import inspect
+from collections.abc import Callable
 from typing import Protocol
 
 import jax
@@ -10,6 +12,7 @@ import jax
 from ..problem.scenario import Scenario
 from ..validation import check_choice
 from .ga import ga
+from .options import SETTINGS
 from .pso import pso
 from .result import PlanResult
 from .spso import spso
@@ -19,8 +22,9 @@ class Optimizer(Protocol):
     """What every entry of :data:`OPTIMIZERS` is: a planner of one path, checked eagerly, jittable.
 
     The same ``population`` and ``iterations`` give the same budget, P x (T + 1) evaluations
-    (initial redraws counted on top). Each optimiser's other settings are keywords with their
-    defaults, which the Hydra configs under ``configs/algorithm/`` repeat (a test checks they agree).
+    (initial redraws counted on top). Each optimiser's other settings are keywords whose defaults
+    and ranges are defined once, in :data:`~spso_jax.optimizers.options.SETTINGS` (the Hydra
+    configs under ``configs/algorithm/`` are generated from them).
     """
 
     def __call__(
@@ -31,7 +35,7 @@ class Optimizer(Protocol):
         n_nodes: int = ...,
         population: int = ...,
         iterations: int = ...,
-        initial_path: jax.Array | None = ...,
+        warm_start: jax.Array | None = ...,
         **settings,
     ) -> PlanResult: ...
 
@@ -40,9 +44,8 @@ OPTIMIZERS: dict[str, Optimizer] = {"spso": spso, "pso": pso, "ga": ga}
 # The seed paper's three, which its experiment compares.
 PAPER_OPTIMIZERS = ("spso", "pso", "ga")
 
-if (
-    importlib.util.find_spec("evosax") is not None
-):  # the optional extra: any evosax strategy as a planner
+# the optional extra: any evosax strategy as a planner
+if importlib.util.find_spec("evosax") is not None:
     from .evosax_planner import evosax_plan
 
     OPTIMIZERS["evosax"] = evosax_plan
@@ -59,3 +62,15 @@ def get_optimizer(name: str) -> Optimizer:
         raise ValueError('optimizer "evosax" needs evosax: python -m pip install -e ".[evosax]"')
     check_choice("optimizer", name, OPTIMIZERS)
     return OPTIMIZERS[name]
+
+
+def takes_setting(optimizer: Callable, name: str) -> bool:
+    """Whether ``optimizer`` (a registered optimiser, a wrapper of one made with
+    ``functools.wraps``, or any callable) takes the setting ``name``."""
+    for registered, function in OPTIMIZERS.items():
+        if optimizer is function:
+            return name in SETTINGS[registered]
+    wrapped = getattr(optimizer, "__wrapped__", None)
+    if wrapped is not None:
+        return takes_setting(wrapped, name)
+    return name in inspect.signature(optimizer).parameters

@@ -5,9 +5,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import jax
-import jax.numpy as jnp
-
-from ..problem.paths import encode_spherical
 
 
 class PlanResult(NamedTuple):
@@ -29,44 +26,3 @@ class PlanResult(NamedTuple):
     best_terms: jax.Array
     history: jax.Array
     evaluations: jax.Array
-
-
-def prefer_known_path(
-    result: PlanResult, path: jax.Array, cost: jax.Array, terms: jax.Array
-) -> PlanResult:
-    """``result``, or a known path where that path costs less (a warm start never ends worse).
-
-    Args:
-      result: what the search found.
-      path: (N + 2, 3) the known path, start and goal included.
-      cost: () its cost (+inf or NaN: never preferred); counted as one more evaluation.
-      terms: (4,) its J1..J4.
-    """
-    better = cost < result.best_cost  # False for NaN
-    known_cost = jnp.where(jnp.isfinite(cost), cost, jnp.inf)
-    return PlanResult(
-        best_omega=jnp.where(
-            better, encode_spherical(path).astype(result.best_omega.dtype), result.best_omega
-        ),
-        best_points=jnp.where(better, path.astype(result.best_points.dtype), result.best_points),
-        best_cost=jnp.where(better, cost, result.best_cost),
-        best_terms=jnp.where(better, terms, result.best_terms),
-        history=jnp.minimum(result.history, known_cost),  # the known path was there from the start
-        evaluations=result.evaluations + 1,
-    )
-
-
-def known_path(path, n_nodes: int):
-    """A warm start's known path as an array, its shape checked eagerly (None passes through).
-
-    Raises:
-      ValueError: ``path`` is not (n_nodes + 2, 3).
-    """
-    if path is None:
-        return None
-    path = jnp.asarray(path)
-    if path.shape != (n_nodes + 2, 3):
-        raise ValueError(
-            f"initial_path must have shape (n_nodes + 2, 3) = ({n_nodes + 2}, 3), got {path.shape}"
-        )
-    return path

@@ -1,31 +1,26 @@
-"""SPSO and PSO as one program: the encoding and the swarm's coefficients as arguments, not constants."""
+"""SPSO and PSO as one program: the encoding and swarm coefficients are arguments, not constants."""
 
 from __future__ import annotations
 
 import functools
-import inspect
 from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 
 from ..problem.scenario import Scenario
-from .pso import pso
+from .options import ITERATIONS, N_NODES, POPULATION, SETTINGS, defaults, resolve
 from .result import PlanResult
 from .spso import spso
-from .swarm import SwarmParams
-from .swarm_plan import plan_with_swarm, swarm_params
+from .swarm_plan import COEFFICIENTS, plan_with_swarm, swarm_params
 
 # The program name that stands for SPSO's and PSO's batches, and each one's encoding (spherical?)
 SHARED = "spso_or_pso"
 ENCODING_OF = {"spso": True, "pso": False}
-_OPTIMIZERS = {"spso": spso, "pso": pso}
-# The numeric settings a shared program takes as arguments: SwarmParams' coefficients
-COEFFICIENTS = tuple(name for name in SwarmParams._fields if name != "spherical")
 
 
 def spso_or_pso(spherical: jax.Array) -> Callable[..., PlanResult]:
-    """An optimiser with :func:`~spso_jax.spso`'s settings that plans as SPSO or as the Cartesian PSO.
+    """An optimiser with :func:`~spso_jax.spso`'s settings that plans as SPSO or the Cartesian PSO.
 
     ``spherical`` is a () bool, traced: a program that calls the optimiser holds both decoders
     and one cost kernel, and one compile serves both optimisers' plans (the swarm's
@@ -34,10 +29,26 @@ def spso_or_pso(spherical: jax.Array) -> Callable[..., PlanResult]:
     """
 
     @functools.wraps(spso)
-    def plan(key: jax.Array, scenario: Scenario, **settings) -> PlanResult:
-        arguments = inspect.signature(spso).bind(key, scenario, **settings)
-        arguments.apply_defaults()
-        return plan_with_swarm(**arguments.arguments, encoding=spherical)
+    def plan(
+        key: jax.Array,
+        scenario: Scenario,
+        *,
+        n_nodes: int = N_NODES,
+        population: int = POPULATION,
+        iterations: int = ITERATIONS,
+        warm_start: jax.Array | None = None,
+        **settings,
+    ) -> PlanResult:
+        return plan_with_swarm(
+            key,
+            scenario,
+            encoding=spherical,
+            n_nodes=n_nodes,
+            population=population,
+            iterations=iterations,
+            warm_start=warm_start,
+            **resolve("spso", settings),
+        )
 
     return plan
 
@@ -69,24 +80,23 @@ def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
         or settings.get("inertia_schedule") is not None
     ):
         return optimizer, settings, {}
-    parameters = inspect.signature(spso).parameters
-    if (set(parameters) - set(inspect.signature(_OPTIMIZERS[optimizer]).parameters)) & set(
-        settings
-    ):
+    spso_defaults = defaults("spso")
+    if (set(SETTINGS["spso"]) - set(SETTINGS[optimizer])) & set(settings):
         return optimizer, settings, {}
-    coefficients = {name: settings.get(name, parameters[name].default) for name in COEFFICIENTS}
+    coefficients = {name: settings.get(name, spso_defaults[name]) for name in COEFFICIENTS}
     if coefficients["azimuth_range"] is None:
         coefficients["azimuth_range"] = coefficients["angle_range"]
     params = swarm_params(**coefficients)  # checks each coefficient, eagerly
     traced = {name: getattr(params, name) for name in COEFFICIENTS}
     traced["spherical"] = jnp.asarray(ENCODING_OF[optimizer])
-    # the static rest, a setting at SPSO's default dropped: the same program whether it is given or not
+    # the static rest, less any setting at SPSO's default: the same program whether it is given
+    # or not
     at_default = {
         name
         for name, value in settings.items()
-        if name in parameters
-        and isinstance(value, (int, float, str))
-        and value == parameters[name].default
+        if name in spso_defaults
+        and (value is None or isinstance(value, (int, float, str)))
+        and value == spso_defaults[name]
     }
     dropped = (
         set(COEFFICIENTS)

@@ -1,8 +1,4 @@
-"""The particle swarm shared by SPSO and the Cartesian PSO, as pure init and step functions.
-
-About 300 lines: the state, its parameters and settings, and the two functions that read them
-(:func:`swarm_init` and :func:`swarm_step`) change together.
-"""
+"""The particle swarm shared by SPSO and the Cartesian PSO, as pure init, step and result."""
 
 from __future__ import annotations
 
@@ -13,10 +9,10 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .._xla import batched_like
+from .._xla import batched_like, kept_apart, rows_unless_vmapped, stored, unfoldable_one
 from ..problem.compact_cost import compact_cost_terms
 from ..problem.cost import cost_by_axis, cost_of_rows
-from ..problem.layout import cartesian_costs, rows_unless_vmapped
+from ..problem.layout import cartesian_costs
 from ..problem.paths import (
     SearchBox,
     cartesian_search_box,
@@ -31,6 +27,7 @@ from ..problem.paths import (
     with_endpoints,
 )
 from ..problem.scenario import Scenario
+from .driver import Algorithm
 from .population import (
     Rows,
     by_kind,
@@ -38,7 +35,7 @@ from .population import (
     initial_population,
     stream_seed,
     uniforms_by_kind,
-    warm_start,
+    warm_start_member,
 )
 from .result import PlanResult
 
@@ -48,7 +45,7 @@ SWITCHED = "switched"
 
 
 class SwarmParams(NamedTuple):
-    """The swarm's numeric coefficients, every one a traced leaf: a vmap over any of them compiles once.
+    """The swarm's numeric coefficients, every one a traced leaf: a vmap over them compiles once.
 
     Attributes:
       inertia: () w of iteration 0, >= 0.
@@ -74,7 +71,7 @@ class SwarmParams(NamedTuple):
 
 
 class SwarmSettings(NamedTuple):
-    """The swarm's static settings: what a particle is and the shapes (hashable; jit's static argument).
+    """The swarm's static settings: what a particle is and the shapes (hashable, static under jit).
 
     Attributes:
       encoding: ``"spherical"`` (SPSO's steps), ``"cartesian"`` (PSO's nodes) or
@@ -129,7 +126,7 @@ def _spherical_rows(steps: Rows, scenario: Scenario) -> jax.Array:
 
 
 def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
-    """:func:`_spherical_rows` through (N + 2, B) arrays of the path, which vectorise for many paths."""
+    """:func:`_spherical_rows` through (N + 2, B) arrays of the path (they vectorise for many)."""
     return cost_by_axis(*path_arrays(decode_by_axis(steps, scenario), scenario), scenario)
 
 
@@ -224,7 +221,7 @@ def swarm_init(
     params: SwarmParams,
     settings: SwarmSettings,
     *,
-    known: tuple[jax.Array, jax.Array] | None = None,
+    warm_start: jax.Array | None = None,
 ) -> SwarmState:
     """A swarm's first state: positions uniform in the box, redrawn while every one is infeasible.
 
@@ -236,14 +233,17 @@ def swarm_init(
       scenario: the problem.
       params: the numeric coefficients (the box's windows and floor are read here).
       settings: the static settings.
-      known: None, or ``(position, use)``: an (N, 3) position in the box that becomes particle 0
-        where the () bool ``use`` is true (a warm start; :func:`known_particle` makes one from a path).
+      warm_start: None, or (N + 2, 3) a known path (its ends are replaced by the scenario's start
+        and goal): re-encoded into the box, it becomes particle 0 where its cost is finite.
 
     Returns:
       A :class:`SwarmState` at iteration 0.
     """
     problem = _problem(scenario, params, settings)
     box, population, groups = problem.box, settings.population, settings.update_groups
+    first_member = None
+    if warm_start is not None:
+        first_member = warm_start_member(warm_start, scenario, box, problem.into_box)
     init_key, loop_key = jax.random.split(key)
     position, costs, draws = initial_population(
         init_key,
@@ -251,7 +251,7 @@ def swarm_init(
         population,
         lambda drawn: problem.evaluate(by_kind(drawn)),
         settings.max_init_draws,
-        known,
+        first_member,
     )
     best = jnp.argmin(costs)
     grouped_shape = (groups, population // groups) + position.shape[1:]  # (G, P / G, N, 3)
@@ -273,24 +273,11 @@ def swarm_init(
     )
 
 
-def known_particle(
-    path: jax.Array, scenario: Scenario, params: SwarmParams, settings: SwarmSettings
-):
-    """A known path as the ``known`` argument of :func:`swarm_init`, with its cost.
-
-    Args:
-      path: (N + 2, 3) the path; its ends are replaced by the scenario's start and goal.
-
-    Returns:
-      ``(path, cost, known)``: the path with the scenario's ends, its cost (+inf or NaN where
-      infeasible: then it is not used) and ``known`` for :func:`swarm_init`.
-    """
-    problem = _problem(scenario, params, settings)
-    return warm_start(path, scenario, problem.box, problem.into_box)
-
-
 def inertia_weight(params: SwarmParams, iteration: jax.Array) -> jax.Array:
-    """w of 0-based ``iteration``: ``inertia * inertia_damping ** iteration`` (optax's exponential decay)."""
+    """w of 0-based ``iteration``: ``inertia * inertia_damping ** iteration``.
+
+    The same values as ``optax.exponential_decay(inertia, 1, inertia_damping)``.
+    """
     power = jnp.power(
         params.inertia_damping,
         jnp.asarray(iteration).astype(jnp.result_type(params.inertia_damping)),
@@ -303,10 +290,9 @@ def swarm_step(
     scenario: Scenario,
     params: SwarmParams,
     settings: SwarmSettings,
-    *,
     inertia: jax.Array | None = None,
 ) -> SwarmState:
-    """One iteration of the reference PSO loop (SPSO_MAIN.m), the global best updated group by group.
+    """One iteration of the reference PSO loop (SPSO_MAIN.m), the global best updated by group.
 
     Pure and jittable (``settings`` static). A variable's velocity is limited to
     ``velocity_fraction`` of the box width; a variable that leaves the box has its velocity
@@ -333,7 +319,7 @@ def swarm_step(
         tuple(bound[:, k, None] for k in range(kinds)) for bound in state.box
     )  # 3 x (N, 1)
     fraction = jnp.asarray(params.velocity_fraction, dtype)
-    velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper))
+    velocity_limit = tuple(fraction * (high - low) for low, high in zip(lower, upper, strict=True))
     groups, nodes, group_size = state.position[0].shape
     size = groups * group_size * nodes * kinds
     cognitive, social = jnp.asarray(params.cognitive, dtype), jnp.asarray(params.social, dtype)
@@ -365,7 +351,8 @@ def swarm_step(
 
     def put(rows, g, values):
         return tuple(
-            jax.lax.dynamic_update_index_in_dim(x, value, g, 0) for x, value in zip(rows, values)
+            jax.lax.dynamic_update_index_in_dim(x, value, g, 0)
+            for x, value in zip(rows, values, strict=True)
         )
 
     # Each group step moves and evaluates one group and takes the previous group's costs into the
@@ -375,17 +362,20 @@ def swarm_step(
     # into about a hundred loops that run several times slower.
 
     def absorb(best, outputs, pending):
-        """Takes group g's (P / G,) new costs into its personal bests (written out) and the global best."""
+        """Takes group g's (P / G,) new costs into its personal bests (written out) and the global
+        best."""
         global_best, global_best_cost = best
         costs, position, g = pending
         kept = take(state.personal_best, g)
         kept_cost = jax.lax.dynamic_index_in_dim(state.personal_best_cost, g, keepdims=False)
         improved = costs < kept_cost
-        kept = tuple(jnp.where(improved, x, old) for x, old in zip(position, kept))
+        kept = tuple(jnp.where(improved, x, old) for x, old in zip(position, kept, strict=True))
         kept_cost = jnp.where(improved, costs, kept_cost)
         best = jnp.argmin(kept_cost)
         better = kept_cost[best] < global_best_cost
-        global_best = tuple(jnp.where(better, x[:, best], old) for x, old in zip(kept, global_best))
+        global_best = tuple(
+            jnp.where(better, x[:, best], old) for x, old in zip(kept, global_best, strict=True)
+        )
         global_best_cost = jnp.where(better, kept_cost[best], global_best_cost)
         moved_position, moved_velocity, personal_best, personal_best_cost = outputs
         outputs = (
@@ -402,10 +392,9 @@ def swarm_step(
         v = jnp.clip(v, -limit, limit)
         x = x + v
         outside = (x < low) | (x > high)
-        # x / 1 is x exactly, but a division is an operation XLA computes once and stores, where it
-        # would copy the cheap update into each loop that reads the positions: the decoder's
-        # three steps and the stored positions (the flights 1.1 to 1.4 times as fast, benchmarks/README.md)
-        return jnp.clip(x, low, high) / one, jnp.where(outside, -v, v)
+        # stored once, not copied into each loop that reads the positions: the decoder's three
+        # steps and the stored positions
+        return stored(jnp.clip(x, low, high), one), jnp.where(outside, -v, v)
 
     def group_step(inertia, g, carry):
         """Absorbs the pending (previous) group, then moves and evaluates group g."""
@@ -424,6 +413,7 @@ def swarm_step(
                 lower,
                 upper,
                 velocity_limit,
+                strict=True,
             )
         ]
         position, velocity = tuple(x for x, _ in moved), tuple(v for _, v in moved)
@@ -437,20 +427,15 @@ def swarm_step(
         return best, (evaluate_apart(position), position, g), outputs
 
     def evaluate_apart(position):
-        """(P / G,) finite-or-inf costs; with one group, inside a conditional, so that they stay apart."""
+        """(P / G,) finite-or-inf costs; with one group, in a conditional, so they stay apart."""
         if groups > 1:
             return finite_or_inf(evaluate(position))
         # One group's loop is inlined by XLA, and the costs would meet their consumers in one
-        # computation: a conditional XLA cannot decide keeps them in a loop of their own.
-        return jax.lax.cond(
-            iteration >= 0,
-            lambda p: finite_or_inf(evaluate(p)),
-            lambda p: jnp.full(p[0].shape[-1:], jnp.inf, dtype),
-            position,
-        )
+        # computation.
+        return kept_apart(lambda p: finite_or_inf(evaluate(p)), position, iteration)
 
     inertia = jnp.asarray(inertia_weight(params, iteration) if inertia is None else inertia, dtype)
-    one = jnp.where(iteration >= 0, 1.0, 2.0).astype(dtype)  # 1, from a test XLA cannot decide
+    one = unfoldable_one(iteration, dtype)  # outside the loop, for stored
     # Nothing is pending before the first group: +inf costs change no best (group 0's personal
     # bests are written out unchanged, then again after group 0 moved).
     nothing = (
@@ -513,3 +498,11 @@ def swarm_result(
         history=history,
         evaluations=state.evaluations,
     )
+
+
+def _global_best_cost(state: SwarmState) -> jax.Array:
+    return state.global_best_cost
+
+
+# The swarm for the generic driver (spso_jax.optimizers.driver.run_algorithm)
+SWARM = Algorithm(swarm_init, swarm_step, swarm_result, _global_best_cost)

@@ -1,87 +1,69 @@
-"""Planning with the swarm: checked parameters and settings, and the jitted whole run (init, steps, result)."""
+"""Planning with the swarm: checked parameters and settings, and the jitted whole run."""
 
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 
 from ..problem.checks import validate_scenario
-from ..problem.compact_cost import compact_cost_terms
-from ..problem.paths import AZIMUTH_WINDOWS
 from ..problem.scenario import Scenario
-from ..validation import check_choice, check_int, check_plan_sizes, check_range
+from ..validation import check_choice, check_int, check_plan_sizes
+from .driver import checked_warm_start, run_algorithm
+from .options import SETTINGS, check_setting, defaults
 from .polish import polish
-from .result import PlanResult, known_path, prefer_known_path
-from .swarm import (
-    ENCODINGS,
-    SWITCHED,
-    SwarmParams,
-    SwarmSettings,
-    known_particle,
-    swarm_init,
-    swarm_result,
-    swarm_step,
-)
+from .result import PlanResult
+from .swarm import ENCODINGS, SWARM, SWITCHED, SwarmParams, SwarmSettings
 
 GROUP_SIZE = 50
+_SPSO = SETTINGS["spso"]
+# SwarmParams' coefficients, in its field order, with SPSO's defaults
+COEFFICIENTS = tuple(name for name in SwarmParams._fields if name != "spherical")
 
 
 def default_update_groups(population: int) -> int:
     """The number of groups whose size is the divisor of ``population`` closest to 50.
 
     500 particles give 10 groups of 50, 120 give 2 groups of 60, 24 one group of 24 (the
-    synchronous update). Groups of 50 plan and fly as well as groups of 10 over 100 seeds, at 1.7
-    to 2 times the rate (the README's "update_groups" table, benchmarks/flight_groups.py).
+    synchronous update). Groups of about 50 keep the evaluations batched while the global best
+    moves almost as often as in the reference's particle-by-particle update
+    (benchmarks/flight_groups.py measures plan quality and rate by grouping).
     """
     divisors = [d for d in range(1, population + 1) if population % d == 0]
     return min(divisors, key=lambda groups: (abs(population / groups - GROUP_SIZE), groups))
 
 
-def swarm_params(
-    *,
-    inertia: float = 1.0,
-    inertia_damping: float = 0.98,
-    cognitive: float = 1.5,
-    social: float = 1.5,
-    velocity_fraction: float = 0.5,
-    angle_range: float = math.pi / 4,
-    azimuth_range: float | None = None,
-    step_floor: float = 0.0,
-    spherical: bool | jax.Array | None = None,
-) -> SwarmParams:
-    """Checked :class:`SwarmParams` (the reference program's defaults), float leaves of the default dtype.
+def swarm_params(*, spherical: bool | jax.Array | None = None, **coefficients) -> SwarmParams:
+    """Checked :class:`SwarmParams`, float leaves of the default dtype.
 
-    ``spherical``: None, or the () bool encoding of a :data:`~spso_jax.optimizers.swarm.SWITCHED` swarm.
+    Args:
+      spherical: None, or the () bool encoding of a :data:`~spso_jax.optimizers.swarm.SWITCHED`
+        swarm.
+      coefficients: any of :data:`COEFFICIENTS` (``inertia``, ``inertia_damping``, ``cognitive``,
+        ``social``, ``velocity_fraction``, ``angle_range``, ``azimuth_range``, ``step_floor``);
+        the others take SPSO's defaults (:data:`~spso_jax.optimizers.options.SETTINGS`).
+        ``azimuth_range=None`` is ``angle_range``.
 
     Raises:
-      ValueError: a coefficient out of range, naming it and the allowed range.
+      ValueError: an unknown coefficient, or one out of range, naming it and the allowed range.
     """
-    check_range("inertia", inertia, 0.0, math.inf)
-    check_range("inertia_damping", inertia_damping, 0.0, 1.0, low_open=True)
-    check_range("cognitive", cognitive, 0.0, math.inf)
-    check_range("social", social, 0.0, math.inf)
-    check_range("velocity_fraction", velocity_fraction, 0.0, 1.0, low_open=True)
-    check_range("angle_range", angle_range, 0.0, math.pi / 2, low_open=True)
-    azimuth_range = angle_range if azimuth_range is None else azimuth_range
-    check_range("azimuth_range", azimuth_range, 0.0, math.pi, low_open=True)
-    check_range("step_floor", step_floor, 0.0, 2.0)
+    unknown = sorted(set(coefficients) - set(COEFFICIENTS))
+    if unknown:
+        raise ValueError(
+            f"{', '.join(unknown)} is not a swarm coefficient; valid: {', '.join(COEFFICIENTS)}"
+        )
+    values = {name: coefficients.get(name, _SPSO[name].default) for name in COEFFICIENTS}
+    if values["azimuth_range"] is None:
+        values["azimuth_range"] = values["angle_range"]
+    for name, value in values.items():
+        if value is None:
+            raise ValueError(f"{name} must be a number, got None")
+        check_setting("spso", name, value)
     dtype = jnp.result_type(float)
-    coefficients = (
-        inertia,
-        inertia_damping,
-        cognitive,
-        social,
-        velocity_fraction,
-        angle_range,
-        azimuth_range,
-        step_floor,
-    )
     return SwarmParams(
-        *(jnp.asarray(value, dtype) for value in coefficients),
+        *(jnp.asarray(values[name], dtype) for name in COEFFICIENTS),
         spherical=None if spherical is None else jnp.asarray(spherical, bool),
     )
 
@@ -91,9 +73,9 @@ def swarm_settings(
     encoding: str,
     n_nodes: int,
     population: int,
-    update_groups: int | None = None,
-    max_init_draws: int = 20,
-    azimuth_window: str = "bearing",
+    update_groups: int | None = _SPSO["update_groups"].default,
+    max_init_draws: int = _SPSO["max_init_draws"].default,
+    azimuth_window: str = _SPSO["azimuth_window"].default,
 ) -> SwarmSettings:
     """Checked :class:`SwarmSettings`; ``update_groups=None`` picks :func:`default_update_groups`.
 
@@ -109,7 +91,7 @@ def swarm_settings(
         raise ValueError(
             f"update_groups must divide population ({population}), got {update_groups}"
         )
-    check_choice("azimuth_window", azimuth_window, AZIMUTH_WINDOWS)
+    check_setting("spso", "azimuth_window", azimuth_window)
     return SwarmSettings(
         encoding,
         int(n_nodes),
@@ -128,132 +110,80 @@ def plan_with_swarm(
     n_nodes: int,
     population: int,
     iterations: int,
-    inertia: float,
-    inertia_damping: float,
-    inertia_schedule: Callable | None,
-    cognitive: float,
-    social: float,
-    velocity_fraction: float,
-    max_init_draws: int,
-    update_groups: int | None,
-    angle_range: float = math.pi / 4,
-    azimuth_window: str = "bearing",
-    polish_steps: int = 0,
-    polish_learning_rate: float = 1e-3,
-    step_floor: float = 0.0,
-    azimuth_range: float | None = None,
-    initial_path: jax.Array | None = None,
+    warm_start: jax.Array | None = None,
+    inertia_schedule: Callable | None = None,
+    **settings,
 ) -> PlanResult:
-    """Checks the settings eagerly, then plans with the jit-compiled swarm (:func:`swarm_init`, then
-    ``iterations`` x :func:`swarm_step` in a scan).
+    """Checks the settings eagerly, then plans with the jit-compiled swarm.
 
     ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
     nodes (PSO), or a () bool array (true: spherical) read at run time, so that one compiled
-    program plans with either (:data:`~spso_jax.optimizers.swarm.SWITCHED`; no polish). See :func:`spso_jax.spso` for the settings; the Cartesian search ignores
-    ``angle_range``, ``azimuth_range``, ``azimuth_window``, ``step_floor`` and the polish
-    (spherical steps only). An ``inertia_schedule`` is evaluated here, eagerly, at iterations
-    0..T-1: its values are traced, so a new schedule object does not recompile.
+    program plans with either (:data:`~spso_jax.optimizers.swarm.SWITCHED`; no polish). See
+    :func:`spso_jax.spso` for the settings (``settings``: any of SPSO's, the others at their
+    defaults); the Cartesian search ignores ``angle_range``, ``azimuth_range``,
+    ``azimuth_window``, ``step_floor`` and the polish (spherical steps only). An
+    ``inertia_schedule`` is evaluated here, eagerly, at iterations 0..T-1: its values are
+    traced, so a new schedule object does not recompile.
     """
+    settings = {**defaults("spso"), **settings}
     spherical = None
     if not isinstance(encoding, str):
         spherical, encoding = encoding, SWITCHED
-        if polish_steps:
+        if settings["polish_steps"]:
             raise ValueError(
                 "polish_steps must be 0 when the encoding is chosen at run time, got "
-                f"{polish_steps}"
+                f"{settings['polish_steps']}"
             )
-    settings = swarm_settings(
+    swarm = swarm_settings(
         encoding=encoding,
         n_nodes=n_nodes,
         population=population,
-        update_groups=update_groups,
-        max_init_draws=max_init_draws,
-        azimuth_window=azimuth_window,
+        update_groups=settings["update_groups"],
+        max_init_draws=settings["max_init_draws"],
+        azimuth_window=settings["azimuth_window"],
     )
     check_int("iterations", iterations, 1)  # (swarm_settings checked the other sizes)
-    params = swarm_params(
-        inertia=inertia,
-        inertia_damping=inertia_damping,
-        cognitive=cognitive,
-        social=social,
-        velocity_fraction=velocity_fraction,
-        angle_range=angle_range,
-        azimuth_range=azimuth_range,
-        step_floor=step_floor,
-        spherical=spherical,
-    )
-    check_int("polish_steps", polish_steps, 0)
-    check_range("polish_learning_rate", polish_learning_rate, 0.0, 1.0, low_open=True)
+    params = swarm_params(spherical=spherical, **{name: settings[name] for name in COEFFICIENTS})
+    check_setting("spso", "polish_steps", settings["polish_steps"])
+    check_setting("spso", "polish_learning_rate", settings["polish_learning_rate"])
     validate_scenario(scenario)
-    initial_path = known_path(initial_path, n_nodes)
     inertia_weights = None
     if inertia_schedule is not None:
         inertia_weights = jnp.asarray(
             [inertia_schedule(t) for t in range(int(iterations))], jnp.result_type(float)
         )
-    return swarm_run(
+    return _swarm_plan(
         key,
         scenario,
         params,
-        settings,
+        swarm,
         iterations=int(iterations),
-        initial_path=initial_path,
+        warm_start=checked_warm_start(warm_start, n_nodes),
         inertia_weights=inertia_weights,
-        polish_steps=int(polish_steps) if encoding == "spherical" else 0,
-        polish_learning_rate=jnp.asarray(polish_learning_rate, jnp.result_type(float)),
+        polish_steps=int(settings["polish_steps"]) if encoding == "spherical" else 0,
+        polish_learning_rate=jnp.asarray(settings["polish_learning_rate"], jnp.result_type(float)),
     )
 
 
 @functools.partial(jax.jit, static_argnames=("settings", "iterations", "polish_steps"))
-def swarm_run(
+def _swarm_plan(
     key: jax.Array,
     scenario: Scenario,
     params: SwarmParams,
     settings: SwarmSettings,
     *,
     iterations: int,
-    initial_path: jax.Array | None = None,
-    inertia_weights: jax.Array | None = None,
-    polish_steps: int = 0,
-    polish_learning_rate: jax.Array | float = 1e-3,
+    warm_start: jax.Array | None,
+    inertia_weights: jax.Array | None,
+    polish_steps: int,
+    polish_learning_rate: jax.Array,
 ) -> PlanResult:
-    """A whole plan, jitted: :func:`swarm_init`, ``iterations`` x :func:`swarm_step` in a scan, the result.
+    """:func:`~spso_jax.optimizers.driver.run_algorithm` of the swarm, with its inertia schedule
+    (``inertia_weights``: (T,) w of each iteration, or None) and polish (``polish_steps`` Adam
+    steps on the best particle, spherical only; 0: none)."""
 
-    :func:`spso_jax.spso` and :func:`spso_jax.pso` check their settings and call this. Every leaf of
-    ``params`` is traced, so ``jax.vmap`` over a coefficient compiles once; ``settings``,
-    ``iterations`` and ``polish_steps`` are static. Inside a caller's ``jit`` nothing is checked:
-    build ``params`` with :func:`swarm_params` and ``settings`` with :func:`swarm_settings` (both
-    check eagerly), and check the scenario with :func:`~spso_jax.validate_scenario`.
-
-    Args:
-      key: PRNG key.
-      scenario: the problem.
-      params, settings: see :class:`SwarmParams` and :class:`SwarmSettings`.
-      iterations: T >= 1.
-      initial_path: None, or (N + 2, 3) a known path (a warm start): the result is never worse.
-      inertia_weights: None, or (T,) w of each iteration instead of the params' exponential decay.
-      polish_steps: Adam steps of the gradient polish after the search (spherical only; 0: none).
-      polish_learning_rate: the polish's Adam learning rate.
-
-    Returns:
-      A :class:`~spso_jax.PlanResult`.
-    """
-    known = None
-    if initial_path is not None:
-        initial_path, known_cost, known = known_particle(initial_path, scenario, params, settings)
-    state = swarm_init(key, scenario, params, settings, known=known)
-
-    def iterate(state, inertia):
-        state = swarm_step(state, scenario, params, settings, inertia=inertia)
-        return state, state.global_best_cost
-
-    if inertia_weights is None:
-        state, history = jax.lax.scan(
-            lambda state, _: iterate(state, None), state, None, length=iterations
-        )
-    else:
-        state, history = jax.lax.scan(iterate, state, inertia_weights)
-    if polish_steps:  # the polished best replaces the swarm's, for one more evaluation
+    def polished(state, scenario):
+        """The polished best replaces the swarm's, for one more evaluation."""
         best_position, best_cost = polish(
             jnp.stack(state.global_best, axis=-1),
             state.global_best_cost,
@@ -262,14 +192,20 @@ def swarm_run(
             steps=polish_steps,
             learning_rate=polish_learning_rate,
         )
-        state = state._replace(
+        return state._replace(
             global_best=tuple(best_position.T),
             global_best_cost=best_cost,
             evaluations=state.evaluations + 1,
         )
-    result = swarm_result(state, scenario, params, settings, history)
-    if initial_path is None:
-        return result
-    return prefer_known_path(
-        result, initial_path, known_cost, compact_cost_terms(initial_path, scenario)
+
+    return run_algorithm(
+        SWARM,
+        key,
+        scenario,
+        params,
+        settings,
+        iterations=iterations,
+        warm_start=warm_start,
+        step_inputs=inertia_weights,
+        refine=polished if polish_steps else None,
     )
