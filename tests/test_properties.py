@@ -1,4 +1,4 @@
-"""Property tests over random valid scenarios and random or extreme spherical vectors (hypothesis)."""
+"""Property tests (hypothesis) over random valid scenarios and random or extreme spherical steps."""
 
 import jax
 import jax.numpy as jnp
@@ -81,6 +81,7 @@ def test_float32_and_x64_costs_agree_where_finite(scenario, omega):
 
 @pytest.fixture(scope="module")
 def plan():
+    """A jitted SPSO plan ``(key, scenario) -> PlanResult`` on a tiny budget."""
     return jax.jit(
         lambda key, scenario: spso(key, scenario, n_nodes=N_NODES, population=8, iterations=3)
     )
@@ -96,8 +97,7 @@ def plan():
 def test_same_seed_is_bit_identical_and_a_batched_member_equals_its_run(plan, scenario, seed):
     key = jax.random.key(seed)
     first, second = plan(key, scenario), plan(key, scenario)
-    for a, b in zip(jax.tree_util.tree_leaves(first), jax.tree_util.tree_leaves(second)):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    jax.tree.map(np.testing.assert_array_equal, first, second)  # a structure mismatch fails too
     keys = jax.random.split(key, 3)
     batched = jax.vmap(plan, in_axes=(0, None))(keys, scenario)
     alone = plan(keys[2], scenario)

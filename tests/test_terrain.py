@@ -2,6 +2,7 @@
 
 import hashlib
 import lzma
+import re
 import socket
 
 import jax.numpy as jnp
@@ -10,7 +11,14 @@ import pytest
 import tifffile
 
 import spso_jax.problem.terrain
-from spso_jax import Terrain, christmas_terrain, load_geotiff, synthetic_terrain, terrain_from_array
+from spso_jax import (
+    Terrain,
+    christmas_terrain,
+    load_geotiff,
+    open_terrain,
+    synthetic_terrain,
+    terrain_from_array,
+)
 from spso_jax.problem.terrain import (
     CHRISTMAS_HEIGHTS_SHA256,
     CHRISTMAS_SHAPE,
@@ -116,6 +124,36 @@ def test_missing_and_foreign_files(tmp_path):
         load_geotiff(text)
 
 
+def test_open_terrain_reads_the_named_maps(christmas_heights):
+    np.testing.assert_array_equal(open_terrain("christmas").heights, christmas_heights)
+    np.testing.assert_array_equal(
+        open_terrain("synthetic").heights, synthetic_terrain(seed=0).heights
+    )
+
+
+def test_open_terrain_reads_a_geotiff_path_as_text_or_path(tmp_path):
+    grid = np.arange(12, dtype=np.float32).reshape(3, 4) - 2
+    path = tmp_path / "christmas"  # a path that ends in a map's name is still a path
+    tifffile.imwrite(path, grid)
+    for source in (path, str(path)):
+        terrain = open_terrain(source)
+        assert isinstance(terrain, Terrain) and terrain.heights.dtype == jnp.float32
+        np.testing.assert_array_equal(terrain.heights, np.maximum(grid, 0))  # load_geotiff's
+
+
+def test_open_terrain_refuses_an_unknown_name_or_a_foreign_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    # not a name it knows (names are exact) and no such file: the error names what was asked for
+    for source in ("Christmas", "mountains", tmp_path / "absent.tif"):
+        with pytest.raises(FileNotFoundError, match=re.escape(f"terrain file not found: {source}")):
+            open_terrain(source)
+    with pytest.raises(FileNotFoundError, match="the packaged maps are christmas and synthetic"):
+        open_terrain("mountains")
+    (tmp_path / "notes.tif").write_text("not a tiff")
+    with pytest.raises(ValueError, match="notes.tif is not a readable TIFF"):
+        open_terrain("notes.tif")
+
+
 def test_synthetic_terrain_is_deterministic_with_the_paper_range():
     first, second = synthetic_terrain(), synthetic_terrain()
     heights = np.asarray(first.heights)
@@ -137,7 +175,8 @@ def test_ground_lookup_uses_matlab_rounding_on_the_one_based_grid():
 
 
 def test_cache_folder_is_absolute_however_it_is_spelled(tmp_path, monkeypatch):
-    # JAX keys compiled programs by the compilation cache's folder as spelled: one folder, one spelling
+    # JAX keys compiled programs by the compilation cache's folder as spelled: one folder, one
+    # spelling
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("SPSO_JAX_CACHE", "cache")
     relative = default_cache_dir()

@@ -1,7 +1,7 @@
 """Terrain: ground-height grids from GeoTIFF files, a synthetic map, and the paper's packaged map.
 
-About 290 lines: every way a height grid is made (file, array, synthetic, packaged) and the one
-lookup of a height share the Terrain type and its checks.
+One module: every way a height grid is made (file, array, synthetic, packaged) and the one lookup
+of a height share the Terrain type and its checks.
 """
 
 from __future__ import annotations
@@ -59,7 +59,8 @@ def terrain_from_array(heights, *, name: str = "heights") -> Terrain:
     array = np.asarray(heights)
     if array.ndim != 2 or min(array.shape) < 2:
         raise ValueError(
-            f"{name} must be a 2-D (H, W) grid of at least 2 x 2 cells, got {array.ndim}-D shape {array.shape}"
+            f"{name} must be a 2-D (H, W) grid of at least 2 x 2 cells, "
+            f"got {array.ndim}-D shape {array.shape}"
         )
     if not np.issubdtype(array.dtype, np.number) or np.iscomplexobj(array):
         raise ValueError(f"{name} must hold real numbers, got dtype {array.dtype}")
@@ -112,8 +113,9 @@ def load_geotiff(path: str | os.PathLike) -> Terrain:
         if missing.any():
             rows, cols = np.nonzero(missing)
             raise ValueError(
-                f"terrain {path} has {int(missing.sum())} nodata cells (GDAL nodata {nodata:g}), first at row "
-                f"{rows[0] + 1}, column {cols[0] + 1} (1-based); fill them before planning"
+                f"terrain {path} has {int(missing.sum())} nodata cells (GDAL nodata {nodata:g}), "
+                f"first at row {rows[0] + 1}, column {cols[0] + 1} (1-based); "
+                "fill them before planning"
             )
     return terrain_from_array(array, name=f"terrain {path}")
 
@@ -223,7 +225,8 @@ def decode_heights(data: bytes) -> np.ndarray:
     planes = np.frombuffer(raw, np.uint8, offset=tag + 8)
     if planes.size != 4 * height * width:
         raise ValueError(
-            f"height data holds {planes.size} bytes, expected {4 * height * width} for {height} x {width}"
+            f"height data holds {planes.size} bytes, "
+            f"expected {4 * height * width} for {height} x {width}"
         )
     delta = np.ascontiguousarray(planes.reshape(4, -1).T).view("<u4").reshape(height, width)
     bits = np.cumsum(delta, axis=0, dtype=np.uint32)  # wraps modulo 2**32, undoing the differences
@@ -272,12 +275,17 @@ def open_terrain(source: str | os.PathLike) -> Terrain:
       :func:`synthetic_terrain` with seed 0, :func:`load_geotiff`).
 
     Raises:
-      FileNotFoundError, ValueError: as :func:`load_geotiff` for a path.
+      FileNotFoundError: no such file (the message names the two packaged maps as well).
+      ValueError: as :func:`load_geotiff` for a file that is not a usable GeoTIFF.
     """
     if str(source) == "christmas":
         return christmas_terrain()
     if str(source) == "synthetic":
         return synthetic_terrain()
+    if not Path(source).exists():
+        raise FileNotFoundError(
+            f"terrain file not found: {source} (the packaged maps are christmas and synthetic)"
+        )
     return load_geotiff(source)
 
 
@@ -306,5 +314,5 @@ def ground_height(terrain: Terrain, x: jax.Array, y: jax.Array) -> jax.Array:
 
 
 def heights_sha256(terrain: Terrain) -> str:
-    """sha256 (hex) of the terrain's heights array bytes, C order: identifies the map of a result."""
+    """sha256 (hex) of the terrain's heights array bytes, C order; identifies a result's map."""
     return hashlib.sha256(np.ascontiguousarray(np.asarray(terrain.heights)).tobytes()).hexdigest()
