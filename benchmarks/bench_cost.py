@@ -39,6 +39,7 @@ def timed(function, *args, repeats: int):
 
 
 def main() -> None:
+    """Times the kernel at each batch size and SPSO plans; prints the table, writes ``--json``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--terrain",
@@ -107,14 +108,16 @@ def main() -> None:
     )
     device = jax.devices()[0]
     header = (
-        f"jax {jax.__version__}, {device.platform} ({device.device_kind}), {platform.processor() or platform.machine()}, "
+        f"jax {jax.__version__}, {device.platform} ({device.device_kind}), "
+        f"{platform.processor() or platform.machine()}, "
         f"terrain {tuple(terrain.heights.shape)}, {time.strftime('%Y-%m-%d')}"
     )
     print(header)
     print("| what | compile s | median s | evaluations / s |\n|---|---|---|---|")
     for row in rows:
         print(
-            f"| {row['what']} | {row['compile_s']:.2f} | {row['median_s']:.4f} | {row['evaluations_per_s']:,.0f} |"
+            f"| {row['what']} | {row['compile_s']:.2f} | {row['median_s']:.4f} | "
+            f"{row['evaluations_per_s']:,.0f} |"
         )
     if args.json:
         Path(args.json).write_text(json.dumps(dict(environment=header, rows=rows), indent=2))

@@ -74,6 +74,7 @@ def measure(
 
 
 def main() -> None:
+    """Times the studies of each ``--runs`` count; prints the table and writes it as JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="20 iterations a plan instead of 200")
     parser.add_argument("--runs", type=int, nargs="+", default=[1, 10, 30, 100])
@@ -104,7 +105,8 @@ def main() -> None:
     )
     print(environment)
     print(
-        "| runs | compile s | wall s (median) | ms / iteration | evaluations / s |\n|---|---|---|---|---|"
+        "| runs | compile s | wall s (median) | ms / iteration | evaluations / s |\n"
+        "|---|---|---|---|---|"
     )
     rows = []
     for runs in args.runs:
@@ -118,8 +120,8 @@ def main() -> None:
         )
         rows.append(row)
         print(
-            f"| {runs} | {row['compile_s']:.1f} | {row['wall_s']:.3f} | {row['iteration_ms']:.2f} | "
-            f"{row['evaluations_per_s']:,.0f} |",
+            f"| {runs} | {row['compile_s']:.1f} | {row['wall_s']:.3f} | "
+            f"{row['iteration_ms']:.2f} | {row['evaluations_per_s']:,.0f} |",
             flush=True,
         )
     out = (

@@ -1,4 +1,4 @@
-"""Wall time of the experiment's flight figures on the paper's map, optionally side by side with a git revision.
+"""Wall time of the experiment's flight figures on the paper's map, maybe beside a git revision.
 
 One SPSO-DPP flight (small budget: the figures do not depend on it) is drawn as the experiment
 draws it: the checkpoint panels (``plot_checkpoints`` and ``save_figure``), the animation
@@ -56,6 +56,7 @@ def draw_all(package_app, flight, scenario, folder: Path) -> dict[str, float]:
 
 
 def main(argv=None) -> dict:
+    """Times each figure (beside ``--against`` where given); prints and returns the medians."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--against", help="a git revision to draw the same figures beside this checkout"

@@ -1,4 +1,4 @@
-"""The machine's limit for the cost kernel: XLA's cost analysis against measured peak flops and bandwidth.
+"""The machine's limit for the cost kernel: XLA's cost analysis against peak flops and bandwidth.
 
 Run: python benchmarks/bench_limit.py [--batch 50000] [--repeats 7] [--json OUT]
 
@@ -23,6 +23,7 @@ from spso_jax import decode_spherical, open_terrain, paper_scenario, path_cost, 
 
 
 def median_seconds(compiled, *args, repeats: int) -> float:
+    """Median wall seconds of ``repeats`` calls of ``compiled(*args)``, after one warm-up call."""
     jax.block_until_ready(compiled(*args))
     samples = []
     for _ in range(repeats):
@@ -57,6 +58,7 @@ def peak_bandwidth(repeats: int, megabytes: int = 256) -> float:
 
 
 def analysed(compiled) -> dict:
+    """XLA's count of flops, transcendentals and bytes accessed in one call of ``compiled``."""
     analysis = compiled.cost_analysis()
     analysis = analysis[0] if isinstance(analysis, (list, tuple)) else analysis
     return {
@@ -66,6 +68,7 @@ def analysed(compiled) -> dict:
 
 
 def main() -> None:
+    """Measures the machine's peaks and each kernel's rate; prints the table against the limit."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--terrain",
@@ -109,19 +112,20 @@ def main() -> None:
     device = jax.devices()[0]
     header = (
         f"jax {jax.__version__}, {device.platform} ({device.device_kind}), {platform.machine()}, "
-        f"batch {args.batch}, {time.strftime('%Y-%m-%d')}; peak {flops / 1e9:.1f} GFLOP/s (matmul), "
-        f"{bandwidth / 1e9:.1f} GB/s (copy)"
+        f"batch {args.batch}, {time.strftime('%Y-%m-%d')}; "
+        f"peak {flops / 1e9:.1f} GFLOP/s (matmul), {bandwidth / 1e9:.1f} GB/s (copy)"
     )
     print(header)
     print(
-        "| kernel | flops / eval | transcendentals / eval | bytes / eval | measured evals/s | limit evals/s "
-        "(flops, bytes) | fraction of limit |\n|---|---|---|---|---|---|---|"
+        "| kernel | flops / eval | transcendentals / eval | bytes / eval | measured evals/s "
+        "| limit evals/s (flops, bytes) | fraction of limit |\n|---|---|---|---|---|---|---|"
     )
     for row in rows:
         c = row["per_evaluation"]
         print(
-            f"| {row['what']} | {c['flops']:,.0f} | {c['transcendentals']:,.0f} | {c['bytes accessed']:,.0f} | "
-            f"{row['measured_per_s']:,.0f} | {row['limit_per_s']:,.0f} ({row['limit_by_flops']:,.0f}, "
+            f"| {row['what']} | {c['flops']:,.0f} | {c['transcendentals']:,.0f} | "
+            f"{c['bytes accessed']:,.0f} | {row['measured_per_s']:,.0f} | "
+            f"{row['limit_per_s']:,.0f} ({row['limit_by_flops']:,.0f}, "
             f"{row['limit_by_bytes']:,.0f}) | {row['fraction_of_limit']:.0%} |"
         )
     if args.json:

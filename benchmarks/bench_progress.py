@@ -1,6 +1,7 @@
 """What the per-checkpoint progress callback costs: the same batched flights with and without it.
 
-Run: python benchmarks/bench_progress.py [--runs 30] [--population 500] [--iterations 50] [--repeats 5]
+Run: python benchmarks/bench_progress.py [--runs 30] [--population 500] [--iterations 50]
+     [--repeats 5]
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from spso_jax.batching.study import compile_flights
 
 
 def main() -> None:
+    """Times the same flights with and without progress reports; prints the overhead."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--terrain",
@@ -70,8 +72,9 @@ def main() -> None:
     medians = {name: statistics.median(values) for name, values in samples.items()}
     overhead = medians["with progress"] / medians["without progress"] - 1
     print(
-        f"{args.runs} flights, {args.population} x {args.iterations} per plan, median of {args.repeats}, "
-        f"jax {jax.__version__} on {jax.devices()[0].platform}, {time.strftime('%Y-%m-%d')}"
+        f"{args.runs} flights, {args.population} x {args.iterations} per plan, "
+        f"median of {args.repeats}, jax {jax.__version__} on {jax.devices()[0].platform}, "
+        f"{time.strftime('%Y-%m-%d')}"
     )
     print("| variant | median s |\n|---|---|")
     for name, value in medians.items():

@@ -1,4 +1,4 @@
-"""Sharded flights: each device vmapping its own shard (shard_map) against XLA's automatic partitioner.
+"""Sharded flights: each device vmapping its own shard (shard_map) against XLA's partitioner.
 
 Both programs fly the same flights from the same sharded inputs, in one process: ``jit(vmap(...))``
 left to the partitioner, and ``study.run_flights``'s program, which runs each device's shard
@@ -73,6 +73,7 @@ def measure(scenario, optimizer: str, runs: int, iterations: int, repeats: int) 
 
 
 def main() -> None:
+    """Times both programs of each optimiser, calls alternating; prints the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--optimizers", nargs="+", default=["spso", "ga"], choices=("spso", "pso", "ga")
@@ -99,12 +100,13 @@ def main() -> None:
         f"{time.strftime('%Y-%m-%d %H:%M')}; {args.runs} flights, 500 x {args.iterations} a plan"
     )
     print(
-        "| optimizer | program | compile s | wall s (median) | evaluations / s |\n|---|---|---|---|---|"
+        "| optimizer | program | compile s | wall s (median) | evaluations / s |\n"
+        "|---|---|---|---|---|"
     )
     for row in rows:
         print(
-            f"| {row['optimizer']} | {row['program']} | {row['compile_s']:.1f} | {row['wall_s']:.3f} | "
-            f"{row['evaluations_per_s']:,.0f} |"
+            f"| {row['optimizer']} | {row['program']} | {row['compile_s']:.1f} | "
+            f"{row['wall_s']:.3f} | {row['evaluations_per_s']:,.0f} |"
         )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))

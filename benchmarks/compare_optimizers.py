@@ -1,12 +1,12 @@
-"""SPSO against the Cartesian PSO, the GA and evosax's strategies: 10 seeds each on the paper's map, same budget.
+"""SPSO against the Cartesian PSO, the GA and evosax's strategies on the paper's map, same budget.
 
-Christmas map, base weights (1, 5, 10, 1), 8 free nodes from the paper's start, population 500
-and 200 iterations (generations), each method's seeds run as one vmapped call. With evosax
-installed (``pip install -e ".[evosax]"``), each of ``--strategies`` runs through
-``spso_jax.optimizers.evosax_planner`` on SPSO's spherical box at the same budget.
+10 seeds each on the Christmas map, base weights (1, 5, 10, 1), 8 free nodes from the paper's
+start, population 500 and 200 iterations (generations), each method's seeds run as one vmapped
+call. With evosax installed (``pip install -e ".[evosax]"``), each of ``--strategies`` runs
+through ``spso_jax.optimizers.evosax_planner`` on SPSO's spherical box at the same budget.
 
-Run: python benchmarks/compare_optimizers.py [--terrain PATH] [--seeds 10] [--strategies CMA_ES SNES ...]
-     [--json OUT]
+Run: python benchmarks/compare_optimizers.py [--terrain PATH] [--seeds 10]
+     [--strategies CMA_ES SNES ...] [--json OUT]
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from spso_jax.optimizers.registry import PAPER_OPTIMIZERS
 
 
 def main() -> None:
+    """Plans with every method over the same seeds; prints the table (and writes ``--json``)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--terrain",
@@ -45,11 +46,13 @@ def main() -> None:
     settings = dict(n_nodes=8, population=500, iterations=200)
     report = {}
     print(
-        f"{args.seeds} seeds (jax.random.split(jax.random.key(0), {args.seeds})), case {args.case}, "
-        f"8 free nodes, 500 x 200, jax {jax.__version__} on {jax.devices()[0].device_kind}\n"
+        f"{args.seeds} seeds (jax.random.split(jax.random.key(0), {args.seeds})), "
+        f"case {args.case}, 8 free nodes, 500 x 200, "
+        f"jax {jax.__version__} on {jax.devices()[0].device_kind}\n"
     )
     print(
-        "| method | mean F | std | best | worst | feasible | evaluations per run | compile s | run s |"
+        "| method | mean F | std | best | worst | feasible | evaluations per run | compile s "
+        "| run s |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     methods = {name.upper(): (OPTIMIZERS[name], {}) for name in PAPER_OPTIMIZERS}
@@ -84,8 +87,9 @@ def main() -> None:
         )
         finite = costs[feasible] if feasible.any() else np.asarray([np.inf])
         print(
-            f"| {name} | {finite.mean():.1f} | {finite.std():.1f} | {finite.min():.1f} | {finite.max():.1f} | "
-            f"{feasible.sum()}/{costs.size} | {evaluations.min():,}-{evaluations.max():,} | {compile_s:.1f} | {run_s:.2f} |"
+            f"| {name} | {finite.mean():.1f} | {finite.std():.1f} | {finite.min():.1f} | "
+            f"{finite.max():.1f} | {feasible.sum()}/{costs.size} | "
+            f"{evaluations.min():,}-{evaluations.max():,} | {compile_s:.1f} | {run_s:.2f} |"
         )
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2))

@@ -3,8 +3,8 @@
 Christmas map, paper scenario, base weights (1, 5, 10, 1), N = 8 free nodes, population 500,
 ``--iterations`` iterations (default 50) and ``--runs`` independent runs (default 30) per method:
 
-- spso_jax SPSO: the runs as one jitted, vmapped call (``spso_jax.batching.study.compile_plans``), with
-  the default group-wise global-best update (groups of about 50) and synchronous
+- spso_jax SPSO: the runs as one jitted, vmapped call (``spso_jax.batching.study.compile_plans``),
+  with the default group-wise global-best update (groups of about 50) and synchronous
   (``update_groups=1``, the update evosax's and PySwarms' PSOs use);
 - spso_jax SPSO-DPP: ``--runs`` dynamic flights (8 re-plans each, ``--dpp-iterations``
   iterations a plan) with ``spso_jax.batching.study.compile_flights``;
@@ -73,6 +73,7 @@ class NotInstalled(Exception):
 
 
 def version(package: str) -> str | None:
+    """The installed version of ``package``, or None where it is not installed."""
     try:
         return metadata.version(package)
     except metadata.PackageNotFoundError:
@@ -91,6 +92,7 @@ def median_time(call, repeats: int, *, warm_up: bool = True):
 
 
 def cost_summary(costs) -> dict:
+    """Mean and std of the finite best costs, and how many of the runs are feasible ("k/n")."""
     costs = np.asarray(costs, np.float64).ravel()
     finite = costs[np.isfinite(costs)]
     return dict(
@@ -103,6 +105,7 @@ def cost_summary(costs) -> dict:
 def row(
     method, label, *, evaluations, median_s, samples, compile_s=None, costs=None, notes="", **extra
 ):
+    """One method's result row: its timing (seconds), evaluation rate, cost summary and notes."""
     out = dict(
         method=method,
         label=label,
@@ -128,6 +131,7 @@ def row(
 
 
 def bench_ours_spso(ctx, update_groups=None):
+    """spso_jax SPSO's runs as one compiled, vmapped call; ``update_groups=1``: synchronous."""
     a = ctx.args
     keys = jax.random.split(jax.random.key(a.seed), a.runs)
     weights = jnp.tile(ctx.scenario.weights[None], (a.runs, 1))
@@ -150,7 +154,8 @@ def bench_ours_spso(ctx, update_groups=None):
     sync = update_groups == 1
     return row(
         "ours_spso_sync" if sync else "ours_spso",
-        f"spso_jax SPSO{' synchronous (update_groups=1)' if sync else ''}, {a.runs} runs vmapped in one jit",
+        f"spso_jax SPSO{' synchronous (update_groups=1)' if sync else ''}, "
+        f"{a.runs} runs vmapped in one jit",
         runs=a.runs,
         evaluations=np.asarray(result.evaluations).sum(),
         median_s=median_s,
@@ -162,6 +167,7 @@ def bench_ours_spso(ctx, update_groups=None):
 
 
 def bench_ours_dpp(ctx):
+    """spso_jax SPSO-DPP: ``--runs`` dynamic flights as one compiled call, motion radius 50."""
     a = ctx.args
     keys = jax.random.split(jax.random.key(a.seed), a.runs)
     motion_keys = jax.random.split(jax.random.key(a.seed + 1), a.runs)
@@ -194,14 +200,15 @@ def bench_ours_dpp(ctx):
         compile_s=compile_s,
         costs=np.asarray(result.checkpoint_costs)[:, 0],
         notes=(
-            f"8 re-plans per flight at {a.population} x {a.dpp_iterations}, motion radius 50; best cost "
-            f"column = cost 1 (checkpoint-1 plan, {a.dpp_iterations} iterations, not the static budget); "
-            f"flights feasible {int(feasible.sum())}/{feasible.size}"
+            f"8 re-plans per flight at {a.population} x {a.dpp_iterations}, motion radius 50; "
+            f"best cost column = cost 1 (checkpoint-1 plan, {a.dpp_iterations} iterations, "
+            f"not the static budget); flights feasible {int(feasible.sum())}/{feasible.size}"
         ),
     )
 
 
 def bench_numpy_spso(ctx):
+    """The vectorised NumPy SPSO of benchmarks/numpy_spso.py, the runs on one batch axis."""
     a = ctx.args
     np_scenario = numpy_spso.from_scenario(ctx.scenario, dtype=np.dtype(a.numpy_dtype))
     groups = default_update_groups(a.population)
@@ -231,6 +238,7 @@ def bench_numpy_spso(ctx):
 
 
 def bench_loop_reference(ctx):
+    """The loop-by-loop reference cost on ``--loop-evals`` random paths, one at a time."""
     import reference_loop
 
     a = ctx.args
@@ -275,13 +283,15 @@ def bench_loop_reference(ctx):
         median_s=median_s,
         samples=samples,
         notes=(
-            f"tests/reference_loop.py decode + cost_terms (float64); cost evaluation only, no optimiser; "
+            f"tests/reference_loop.py decode + cost_terms (float64); "
+            f"cost evaluation only, no optimiser; "
             f"vs numpy_spso cost: infeasible agree {same_inf}, max rel diff {rel:.1e}"
         ),
     )
 
 
 def bench_evosax(ctx):
+    """evosax's PSO (ask/tell) on our JAX kernel, the runs vmapped; NotInstalled without it."""
     try:
         from evosax.algorithms import PSO
     except Exception as error:  # ImportError, or an incompatible jax/flax
@@ -336,9 +346,9 @@ def bench_evosax(ctx):
         compile_s=compile_s,
         costs=best,
         notes=(
-            "unit cube -> our box; w = 0.98^t via params, c1 = c2 = 1.5; evosax draws r1, r2 per particle "
-            "(not per variable), has no velocity limit and no bounds: positions clamped before "
-            "evaluation; synchronous global best"
+            "unit cube -> our box; w = 0.98^t via params, c1 = c2 = 1.5; "
+            "evosax draws r1, r2 per particle (not per variable), has no velocity limit and no "
+            "bounds: positions clamped before evaluation; synchronous global best"
         ),
     )
 
@@ -364,6 +374,7 @@ class _QuietPyswarmsLogging:
 
 
 def bench_pyswarms(ctx):
+    """PySwarms' GlobalBestPSO on the NumPy cost, one run after another; NotInstalled without it."""
     with _QuietPyswarmsLogging():
         try:
             import pyswarms
@@ -423,10 +434,10 @@ def _bench_pyswarms(ctx, pyswarms, GlobalBestPSO):
         samples=samples,
         costs=best,
         notes=(
-            f"unit cube -> our box; {a.numpy_dtype}; c1 = c2 = 1.5, w linear 1 -> 0.4 (lin_variation; no "
-            "geometric damping in its API), velocity clamp 0.5, positions clamped (nearest), no "
-            "velocity mirroring, initial velocities random, initial swarm redrawn while wholly "
-            "infeasible; synchronous global best"
+            f"unit cube -> our box; {a.numpy_dtype}; c1 = c2 = 1.5, w linear 1 -> 0.4 "
+            "(lin_variation; no geometric damping in its API), velocity clamp 0.5, "
+            "positions clamped (nearest), no velocity mirroring, initial velocities random, "
+            "initial swarm redrawn while wholly infeasible; synchronous global best"
         ),
     )
 
@@ -452,15 +463,19 @@ LABELS = dict(
 
 
 class Context:
+    """What every method reads: the parsed arguments and the scenario."""
+
     def __init__(self, args, scenario):
         self.args, self.scenario = args, scenario
 
 
 def fmt(value, spec):
+    """``value`` formatted with ``spec``, or a dash for a missing value."""
     return "—" if value is None else format(value, spec)
 
 
 def main(argv=None) -> dict:
+    """Runs the methods of ``--only``, prints the table and returns the report (JSON-ready)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--terrain",
@@ -517,8 +532,8 @@ def main(argv=None) -> dict:
         seed=args.seed,
     )
     print(
-        f"# compare_peers: {args.runs} runs x population {args.population} x {args.iterations} iterations, "
-        f"N = {N_NODES}, case {args.case}; median of {args.repeats}",
+        f"# compare_peers: {args.runs} runs x population {args.population} x "
+        f"{args.iterations} iterations, N = {N_NODES}, case {args.case}; median of {args.repeats}",
         flush=True,
     )
     rows = []
@@ -562,7 +577,8 @@ def main(argv=None) -> dict:
     )
     print(header + "\n")
     print(
-        "| method | status | evaluations | compile s | median s | evaluations / s | mean best cost | feasible |"
+        "| method | status | evaluations | compile s | median s | evaluations / s "
+        "| mean best cost | feasible |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -570,8 +586,9 @@ def main(argv=None) -> dict:
             print(f"| {r['label']} | {r['status']} | | | | | | |")
             continue
         print(
-            f"| {r['label']} | ok | {r['evaluations']:,} | {fmt(r['compile_s'], '.2f')} | {r['median_s']:.3f} | "
-            f"{r['evaluations_per_s']:,.0f} | {fmt(r['mean_best_cost'], '.1f')} | {r['feasible'] or '—'} |"
+            f"| {r['label']} | ok | {r['evaluations']:,} | {fmt(r['compile_s'], '.2f')} | "
+            f"{r['median_s']:.3f} | {r['evaluations_per_s']:,.0f} | "
+            f"{fmt(r['mean_best_cost'], '.1f')} | {r['feasible'] or '—'} |"
         )
     print()
     for r in rows:

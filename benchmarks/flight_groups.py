@@ -1,4 +1,4 @@
-"""SPSO-DPP flights with other global-best update groupings: speed and flown quality over many seeds.
+"""SPSO-DPP flights with other global-best update groupings: speed and flown quality, many seeds.
 
 Each grouping flies the same ``--seeds`` flights (optimiser and threat-motion seeds 0..S-1, base
 weights, motion radius 50, the paper's budget of 500 particles x 200 iterations a plan) as one
@@ -61,6 +61,7 @@ def flights(scenario, seeds: int, groups: int, iterations: int) -> dict:
 
 
 def main() -> None:
+    """Flies every grouping of ``--groups`` and prints their table (and writes ``--json``)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=100)
     parser.add_argument(
@@ -73,21 +74,23 @@ def main() -> None:
     rows = [flights(scenario, args.seeds, groups, args.iterations) for groups in args.groups]
     print(
         f"{args.seeds} SPSO-DPP flights, 500 x {args.iterations} a plan, jax {jax.__version__}, "
-        f"{jax.local_device_count()} {jax.default_backend()} devices, {time.strftime('%Y-%m-%d %H:%M')}\n"
+        f"{jax.local_device_count()} {jax.default_backend()} devices, "
+        f"{time.strftime('%Y-%m-%d %H:%M')}\n"
     )
     print(
-        "| update_groups | compile s | wall s | evaluations / s | flown cost mean +- s.e. | median | "
-        f"minus groups={rows[0]['groups']}, same seeds | feasible | collisions |"
+        "| update_groups | compile s | wall s | evaluations / s | flown cost mean +- s.e. "
+        f"| median | minus groups={rows[0]['groups']}, same seeds | feasible | collisions |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     first = np.asarray(rows[0]["costs"])
     for r in rows:
         paired = np.asarray(r["costs"]) - first  # a flight infeasible in either grouping drops out
         paired = paired[np.isfinite(paired)]
+        paired_sem = paired.std(ddof=1) / np.sqrt(len(paired)) if len(paired) > 1 else 0.0
         print(
-            f"| {r['groups']} | {r['compile_s']:.1f} | {r['wall_s']:.1f} | {r['evaluations_per_s']:,.0f} | "
-            f"{r['mean']:.1f} +- {r['sem']:.1f} | {r['median']:.1f} | "
-            f"{paired.mean():+.1f} +- {paired.std(ddof=1) / np.sqrt(len(paired)) if len(paired) > 1 else 0.0:.1f} | "
+            f"| {r['groups']} | {r['compile_s']:.1f} | {r['wall_s']:.1f} | "
+            f"{r['evaluations_per_s']:,.0f} | {r['mean']:.1f} +- {r['sem']:.1f} | "
+            f"{r['median']:.1f} | {paired.mean():+.1f} +- {paired_sem:.1f} | "
             f"{r['feasible']:.2f} | {r['collisions']} |"
         )
     if args.json:

@@ -26,12 +26,16 @@ import jax.numpy as jnp
 from spso_jax import christmas_terrain, paper_scenario
 from spso_jax.batching.study import compile_flights
 
-# Perfetto events that are the runtime's own bookkeeping or the host thread waiting, not a loop's work
+# Perfetto events that are the runtime's own bookkeeping or the host thread waiting, not a loop's
+# work
 NOT_LOOPS = ("$", "Threadpool", "ThunkExecutor::Execute (wait")
 
 
 def self_times(trace: Path) -> tuple[collections.Counter, collections.Counter]:
-    """Per event name: microseconds of own time (nested events subtracted, thread by thread) and calls."""
+    """Per event name: microseconds of own time and the number of calls.
+
+    Own time is an event's duration minus that of the events nested in it, thread by thread.
+    """
     events = json.load(gzip.open(trace))["traceEvents"]
     by_thread = collections.defaultdict(list)
     for event in events:
@@ -53,6 +57,7 @@ def self_times(trace: Path) -> tuple[collections.Counter, collections.Counter]:
 
 
 def main(argv=None) -> dict:
+    """Profiles one call of the flights, prints the loops by own time and returns them."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--optimizer", default="spso", choices=("spso", "pso", "ga"))
     parser.add_argument(
@@ -94,7 +99,8 @@ def main(argv=None) -> dict:
     print(
         f"{args.runs} {args.optimizer} flights, {args.population} x {args.iterations} a plan, "
         f"{jax.device_count()} {jax.devices()[0].platform} device(s), jax {jax.__version__}, "
-        f"{time.strftime('%Y-%m-%d %H:%M')}: {wall:.3f} s wall (profiled), {busy / 1e6:.3f} s in loops"
+        f"{time.strftime('%Y-%m-%d %H:%M')}: {wall:.3f} s wall (profiled), "
+        f"{busy / 1e6:.3f} s in loops"
     )
     print("\n| loop | calls | ms | us a call | share |\n|---|---|---|---|---|")
     rows = []
@@ -108,8 +114,8 @@ def main(argv=None) -> dict:
             )
         )
         print(
-            f"| {name} | {calls[name]} | {microseconds / 1e3:.1f} | {microseconds / calls[name]:.1f} | "
-            f"{microseconds / busy:.1%} |"
+            f"| {name} | {calls[name]} | {microseconds / 1e3:.1f} | "
+            f"{microseconds / calls[name]:.1f} | {microseconds / busy:.1%} |"
         )
     results = dict(
         optimizer=args.optimizer,

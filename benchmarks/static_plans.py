@@ -1,8 +1,10 @@
-"""Static SPSO plans on the paper's map: the 10-seed table of the README, and the global-best
-update compared over many seeds.
+"""Static SPSO plans on the paper's map: a 10-seed table, and the global-best update compared.
 
-Run: python benchmarks/static_plans.py [--terrain PATH] [--seeds 100] [--groups 1 50 500] [--update-only]
-     [--json OUT]
+The 10-seed table gives both weight cases' costs and terms; the update comparison plans over many
+seeds with each ``update_groups``.
+
+Run: python benchmarks/static_plans.py [--terrain PATH] [--seeds 100] [--groups 1 50 500]
+     [--update-only] [--json OUT]
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ def plans(scenario, keys, **settings):
 
 
 def main() -> None:
+    """Prints the 10-seed table (unless ``--update-only``) and the update comparison."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--terrain",
@@ -61,9 +64,10 @@ def main() -> None:
 
 
 def ten_seed_table(terrain, report: dict) -> None:
-    """The README's 10-seed table of both weight cases, printed and added to ``report``."""
+    """The 10-seed table of both weight cases, printed and added to ``report``."""
     print(
-        "10 seeds (jax.random.split(jax.random.key(0), 10)), 10 free nodes, 500 x 200, one vmapped call\n"
+        "10 seeds (jax.random.split(jax.random.key(0), 10)), 10 free nodes, 500 x 200, "
+        "one vmapped call\n"
     )
     print(
         "| weights | mean F | std | best | worst | mean J1 | mean J2 | mean J3 | mean J4 | wall s |"
@@ -75,14 +79,16 @@ def ten_seed_table(terrain, report: dict) -> None:
         report[case] = dict(costs=costs.tolist(), terms=terms.tolist(), wall_s=wall)
         means = terms.mean(axis=0)
         print(
-            f"| {case} | {costs.mean():.1f} | {costs.std():.1f} | {costs.min():.1f} | {costs.max():.1f} | "
-            + " | ".join(f"{m:.2f}" for m in means)
-            + f" | {wall:.2f} |"
+            f"| {case} | {costs.mean():.1f} | {costs.std():.1f} | {costs.min():.1f} | "
+            f"{costs.max():.1f} | " + " | ".join(f"{m:.2f}" for m in means) + f" | {wall:.2f} |"
         )
 
 
 def update_comparison(terrain, seeds: int, groups_to_compare, report: dict) -> None:
-    """Plan quality of each ``update_groups`` over ``seeds`` seeds (key 99), printed and added to ``report``."""
+    """Plan quality of each ``update_groups`` over ``seeds`` seeds (key 99).
+
+    Printed, and added to ``report``.
+    """
     labels = {
         1: "1 (synchronous)",
         50: "50 (default)",
@@ -90,7 +96,8 @@ def update_comparison(terrain, seeds: int, groups_to_compare, report: dict) -> N
     }
     print(f"\nGlobal-best update, reference weights, {seeds} seeds (key 99) in groups of 10\n")
     print(
-        "| update_groups | mean F | median F | share > 4800 | groups of 10 with mean <= 4800 | wall s |"
+        "| update_groups | mean F | median F | share > 4800 | groups of 10 with mean <= 4800 "
+        "| wall s |"
     )
     print("|---|---|---|---|---|---|")
     keys = jax.random.split(jax.random.key(99), seeds)
@@ -101,7 +108,8 @@ def update_comparison(terrain, seeds: int, groups_to_compare, report: dict) -> N
         report[f"update_groups={groups}"] = costs.tolist()
         print(
             f"| {labels.get(groups, groups)} | {costs.mean():.1f} | {np.median(costs):.1f} | "
-            f"{(costs > 4800).mean():.2f} | {(of_ten <= 4800).sum()} of {of_ten.size} | {wall:.2f} |"
+            f"{(costs > 4800).mean():.2f} | {(of_ten <= 4800).sum()} of {of_ten.size} | "
+            f"{wall:.2f} |"
         )
 
 

@@ -250,6 +250,7 @@ plot_mean_costs(by_radius, CASES, title_prefix="case")
 
 # %%
 def plan_with_threat_weight(scenario, b2, key):
+    """One SPSO plan with threat weight ``b2``: its best cost () and terms J1..J4 (4,)."""
     weighted = scenario._replace(weights=scenario.weights.at[1].set(b2))
     result = spso(key, weighted, n_nodes=N_NODES, population=POPULATION, iterations=ITERATIONS)
     return result.best_cost, result.best_terms
@@ -268,7 +269,7 @@ print(
     f"{'b2':>8} {'best F':>10} {'J1 length':>10} {'J2 threat':>10} {'J3 altitude':>12} "
     f"{'J4 smooth':>10}"
 )
-for b2, cost, (j1, j2, j3, j4) in zip(np.asarray(b2_grid), mean_costs, mean_terms):
+for b2, cost, (j1, j2, j3, j4) in zip(np.asarray(b2_grid), mean_costs, mean_terms, strict=True):
     print(f"{b2:8.2f} {cost:10.2f} {j1:10.2f} {j2:10.4f} {j3:12.4f} {j4:10.4f}")
 
 # %% [markdown]
@@ -278,7 +279,8 @@ for b2, cost, (j1, j2, j3, j4) in zip(np.asarray(b2_grid), mean_costs, mean_term
 
 # %%
 fig = Figure(figsize=(8.5, 3.4), layout="constrained")
-for ax, term, label in zip(fig.subplots(1, 2), (0, 1), ("J1 (path length)", "J2 (threat cost)")):
+panels = zip(fig.subplots(1, 2), (0, 1), ("J1 (path length)", "J2 (threat cost)"), strict=True)
+for ax, term, label in panels:
     ax.semilogx(b2_grid, mean_terms[:, term], "-", color="tab:blue", label="mean")
     for run in range(RUNS):
         ax.semilogx(
@@ -290,7 +292,7 @@ for ax, term, label in zip(fig.subplots(1, 2), (0, 1), ("J1 (path length)", "J2 
         )
     ax.set(xlabel="threat weight b2", ylabel=label, title=f"{label.split()[0]} of the best paths")
     ax.legend(fontsize="small")
-fig
+fig  # noqa: B018 - a cell's last expression is what the notebook displays
 
 # %% [markdown]
 # ## Where next

@@ -22,7 +22,7 @@ def _arguments(overrides, cwd, multirun):
 
 
 def in_subprocess(*overrides, cwd, env=None, multirun=False, timeout=900):
-    """``python -m spso_jax OVERRIDES`` in ``cwd``, on the CPU, with ``env`` added to the environment."""
+    """``python -m spso_jax OVERRIDES`` in ``cwd`` on the CPU, ``env`` added to its environment."""
     environment = {**os.environ, "JAX_PLATFORMS": "cpu", **(env or {})}
     command = [sys.executable, "-m", "spso_jax", *_arguments(overrides, cwd, multirun)]
     return subprocess.run(
@@ -31,7 +31,7 @@ def in_subprocess(*overrides, cwd, env=None, multirun=False, timeout=900):
 
 
 def in_process(monkeypatch, *overrides, cwd, env=None, multirun=False):
-    """``spso_jax.app.cli.main()`` with the same arguments, in this process (no interpreter start-up)."""
+    """``spso_jax.app.cli.main()`` with the same arguments, in this process (no new interpreter)."""
     from spso_jax.app import cli
 
     quiet = ("hydra/job_logging=none", "hydra/hydra_logging=none", "compilation_cache=false")

@@ -5,17 +5,18 @@ import csv
 import os
 from pathlib import Path
 
+import pytest
+from skip_policy import pytest_make_collect_report, pytest_runtest_makereport  # noqa: F401  (hooks)
+
 # Nearly all of the tests' time is XLA compiling small programs: less LLVM optimisation of the CPU
-# code compiles them about a third faster and computes the same thing. Set before JAX starts its
-# backend, and inherited by the command lines the tests start; the caller's XLA_FLAGS come last,
-# so they win. The README's main job (also in .ci/run) and the benchmarks keep the default.
+# code compiles them faster and computes the same thing. Set before JAX starts its backend, and
+# inherited by the command lines the tests start; the caller's XLA_FLAGS come last, so they win.
+# The main `spso-jax` job (as .ci/run runs it) and the benchmarks keep the default.
 FAST_COMPILE = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
 os.environ["XLA_FLAGS"] = " ".join(filter(None, [FAST_COMPILE, os.environ.get("XLA_FLAGS")]))
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from skip_policy import pytest_make_collect_report, pytest_runtest_makereport  # noqa: F401  (hooks)
 
 pytest_plugins = ["pytester"]  # tests/test_skip_policy.py runs the policy in an inner session
 
@@ -50,6 +51,7 @@ def christmas():
 
 @pytest.fixture(scope="session")
 def christmas_heights(christmas):
+    """The paper's map's (H, W) heights in metres, as a NumPy array."""
     return np.asarray(christmas.heights)
 
 
@@ -88,6 +90,7 @@ SHARED_PROGRAMS = {
 
 
 def pytest_collection_modifyitems(config, items):
+    """Puts each test in its file's xdist group (:data:`SHARED_PROGRAMS`) when xdist runs."""
     if not config.pluginmanager.hasplugin("xdist"):
         return
     for item in items:

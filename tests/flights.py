@@ -15,7 +15,7 @@ FLY = dict(population=30, iterations=8, n_waypoints=5)
 
 @functools.cache
 def fly(**static):
-    """``(key, motion_key, motion_radius, scenario) -> DynamicResult``, jitted once per ``static``."""
+    """``(key, motion_key, motion_radius, scenario) -> DynamicResult``; one jit per ``static``."""
     return jax.jit(
         lambda key, motion_key, radius, scenario: plan_dynamic(
             key, scenario, motion_radius=radius, motion_key=motion_key, **FLY, **static

@@ -141,4 +141,4 @@ def cost_terms(nodes, start, goal, threats, H, zmin, zmax, drone_size=1.0, dange
 
 def weighted_cost(terms, weights=(5.0, 1.0, 10.0, 1.0)):
     """Overall cost of MyCost.m: b1*J1 + b2*J2 + b3*J3 + b4*J4."""
-    return float(sum(w * t for w, t in zip(weights, terms)))
+    return float(sum(w * t for w, t in zip(weights, terms, strict=True)))

@@ -17,6 +17,7 @@ def _reason(longrepr) -> str:
 
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_makereport(item, call):
+    """Turns the skip of a test not marked ``optional`` into a failure (xfails stay as they are)."""
     report = yield
     if (
         report.skipped
@@ -32,6 +33,7 @@ def pytest_runtest_makereport(item, call):
 
 @pytest.hookimpl(wrapper=True)
 def pytest_make_collect_report(collector):
+    """Turns a skip at collection (a whole module skipped) into a failure."""
     report = yield
     if report.skipped:
         report.outcome = "failed"

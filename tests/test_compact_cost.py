@@ -34,7 +34,7 @@ def test_reference_rows_term_by_term(christmas, reference_rows):
 
 
 def test_random_paths_pinned_nodes_and_moving_threats_cost_as_the_kernel_does(christmas):
-    """Zero steps, repeated nodes, rounded grid nodes, no threats, pinned nodes, predicted centres."""
+    """Zero steps, repeated nodes, rounded grid nodes, no threats, pinned nodes, moving threats."""
     rng = np.random.default_rng(7)
     heights = np.asarray(christmas.heights)
     batched = jax.jit(jax.vmap(compact_cost_terms, in_axes=(0, None)))

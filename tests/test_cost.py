@@ -149,7 +149,7 @@ def test_kernel_matches_loop_port_on_random_paths(christmas):
             n, threats, start, goal, paths = _random_case(rng, heights)
             scenario = make_scenario(terrain, start, goal, threats, validate=False)
             ours = np.asarray(kernel(jnp.asarray(paths), scenario))
-            for path, terms in zip(paths, ours):
+            for path, terms in zip(paths, ours, strict=True):
                 expected = reference_loop.cost_terms(
                     path[1:-1], start, goal, threats, heights, 100.0, 200.0
                 )
@@ -320,5 +320,6 @@ def test_sin_cos_within_1e_7_of_float64():
     with jax.enable_x64(True):
         wide = jnp.asarray(exact)
         assert all(
-            np.array_equal(a, b) for a, b in zip(sin_cos(wide), (jnp.sin(wide), jnp.cos(wide)))
+            np.array_equal(a, b)
+            for a, b in zip(sin_cos(wide), (jnp.sin(wide), jnp.cos(wide)), strict=True)
         )

@@ -27,11 +27,13 @@ CHECKPOINTS = FLY["n_waypoints"] - 2
 
 @pytest.fixture(scope="module")
 def scenario():
+    """The base case on the synthetic map."""
     return paper_scenario(synthetic_terrain(), "base")
 
 
 @pytest.fixture(scope="module")
 def flight(scenario):
+    """One SPSO-DPP flight on the small budget of tests/flights.py, motion radius 100."""
     return fly()(jax.random.key(0), jax.random.key(1), 100.0, scenario)
 
 
@@ -115,7 +117,8 @@ def test_batched_flight_equals_the_single_one(scenario):
     assert study._cache_size() == compiled == 1
 
 
-@pytest.mark.slow  # a flight program per optimiser; the fast tier flies SPSO (above) and the ladders below
+# slow: a flight program per optimiser; the fast tier flies SPSO (above) and the ladders below
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
 def test_every_optimiser_flies(scenario, name):
     flight = jax.jit(
@@ -206,7 +209,8 @@ def test_an_enclosed_uav_holds_position_and_reports_what_it_flew():
         np.asarray(flight.waypoints[:4]), np.broadcast_to(enclosed.start, (4, 3))
     )
     assert np.isinf(np.asarray(flight.checkpoint_costs)).all()
-    # holding is the last resort: the final segment to the goal, flown without a plan, crosses the ring
+    # holding is the last resort: the final segment to the goal, flown without a plan, crosses the
+    # ring
     assert int(flight.collisions) == 1 and not bool(flight.feasible)
     assert (
         int(flight.evaluations) >= 3 * 3 * FLY["population"] * FLY["iterations"]

@@ -1,5 +1,5 @@
-"""The figures' worker process: its share drawn byte for byte as this process draws it, and a dead worker's
-share drawn here."""
+"""The figures' worker process: its share drawn byte for byte as this process draws it, and a dead
+worker's share drawn here."""
 
 import os
 import signal
@@ -33,7 +33,7 @@ def test_the_worker_draws_its_share_as_this_process_would(tmp_path):
         == [path.name for path in alone]
         == [f"convergence_test{i}.png" for i in range(3)]
     )
-    assert all(a.read_bytes() == b.read_bytes() for a, b in zip(alone, shared))
+    assert all(a.read_bytes() == b.read_bytes() for a, b in zip(alone, shared, strict=True))
 
 
 def test_a_dead_workers_share_is_drawn_here(tmp_path):

@@ -12,6 +12,7 @@ from spso_jax.problem.geometry import point_segment_distance
 
 @pytest.fixture(scope="module")
 def scenario():
+    """The paper's scenario on the synthetic map."""
     return paper_scenario(synthetic_terrain())
 
 
@@ -58,7 +59,8 @@ def test_invariants_over_thousands_of_steps(scenario, radius):
 
 
 def test_candidates_are_uniform_in_the_disc():
-    # one small threat alone in the middle of the map: every candidate is valid, so the first is taken
+    # one small threat alone in the middle of the map: every candidate is valid, so the first is
+    # taken
     scenario = paper_scenario(synthetic_terrain(), threats=[(500.0, 450.0, 100.0, 5.0)])
     uav = jnp.array([100.0, 100.0])
     keys = jax.random.split(jax.random.key(0), 4000)

@@ -8,8 +8,7 @@ it).
 
 Nearly all of the run time is XLA compiling the notebook's four programs (static plan, dynamic
 flight, study, weight sweep), so the kernel also gets :data:`FAST_COMPILE` in ``XLA_FLAGS``: less
-LLVM optimisation of the CPU code, which compiles about a third faster and computes the same
-thing.
+LLVM optimisation of the CPU code, which compiles faster and computes the same thing.
 """
 
 import ast
@@ -32,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 NOTEBOOK = NOTEBOOKS / "quickstart.ipynb"
 TWIN = NOTEBOOKS / "quickstart.py"
-CELL_TIMEOUT = 300  # seconds per cell; the whole notebook takes about 40 s on 2 idle cores
+CELL_TIMEOUT = 300  # seconds per cell: ample, so that a busy machine's slow compiles still pass
 QUICK_WEIGHTS = 4  # N_WEIGHTS under SPSO_JAX_QUICK=1 (the notebook's budget cell)
 FIGURES = 5  # 3-D path, checkpoint panels, convergence, mean costs, weight sweep
 FAST_COMPILE = "--xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true"
@@ -40,10 +39,12 @@ INTERPRETER_PROBE = "import sys; print('interpreter:', sys.executable)"
 
 
 def code_cells(notebook):
+    """The notebook's code cells, in order."""
     return [cell for cell in notebook.cells if cell.cell_type == "code"]
 
 
 def stream_text(cell) -> str:
+    """Everything the cell printed (its stream outputs), joined."""
     return "".join(out.get("text", "") for out in cell.outputs if out.output_type == "stream")
 
 

@@ -3,7 +3,7 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
-import numpy_spso  # benchmarks/numpy_spso.py: pytest's `pythonpath` (pyproject.toml) holds benchmarks/
+import numpy_spso  # benchmarks/numpy_spso.py, on pytest's `pythonpath` (pyproject.toml)
 import pytest
 
 from spso_jax import cost_terms, decode_spherical, paper_scenario, spherical_search_box

@@ -16,7 +16,11 @@ MAP_FILES = {
 
 
 def _build(kind, source, out):
-    """Builds a ``kind`` ("sdist" or "wheel") of the project in ``source`` into ``out``; its path."""
+    """Builds a ``kind`` ("sdist" or "wheel") of the project in ``source`` into ``out``.
+
+    Returns:
+      The path of the built archive.
+    """
     script = f"from setuptools import build_meta; print(build_meta.build_{kind}({str(out)!r}))"
     done = subprocess.run(
         [sys.executable, "-c", script], cwd=source, capture_output=True, text=True, timeout=600

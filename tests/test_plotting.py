@@ -28,6 +28,7 @@ BLANK = 1e-4  # pixel variance below which a PNG counts as blank
 
 @pytest.fixture(scope="module")
 def scenario():
+    """A small synthetic map (60 x 80 cells) with the module's threats."""
     terrain = synthetic_terrain(seed=0, shape=(60, 80))
     return make_scenario(
         terrain, (5, 5, 150), (75, 55, 150), THREATS, drone_size=DRONE, danger_distance=DANGER
@@ -80,14 +81,17 @@ def fake_flight(scenario, checkpoints, costs=None):
 
 
 def lines(ax):
+    """The axes' lines by label."""
     return {line.get_label(): line for line in ax.lines}
 
 
 def xy(line):
+    """(n, 2) x, y data of a line."""
     return np.column_stack(line.get_data())
 
 
 def png_variance(path):
+    """Variance of a PNG's RGB values in [0, 1]: 0 for a blank image."""
     return float(mpimg.imread(path)[..., :3].var())
 
 

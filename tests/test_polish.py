@@ -19,6 +19,7 @@ from spso_jax.optimizers.polish import bilinear_ground, polish, smooth_cost
 
 @pytest.fixture(scope="module")
 def scenario():
+    """The base case on the synthetic map."""
     return paper_scenario(synthetic_terrain(), "base")
 
 

@@ -1,4 +1,4 @@
-"""The predictive planner: velocity estimates, the predicted threat cost, and the flights it plans."""
+"""The predictive planner: velocity estimates, the predicted threat cost, the flights it plans."""
 
 import functools
 
@@ -26,6 +26,7 @@ SPEED = 12.5
 
 @pytest.fixture(scope="module")
 def scenario():
+    """The synthetic map with :data:`OPEN_THREATS`, from corner to corner."""
     return paper_scenario(
         synthetic_terrain(),
         start=(100.0, 100.0, 150.0),
@@ -127,7 +128,7 @@ def test_polish_never_worsens_a_predictive_plan(scenario):
 
 @pytest.fixture(scope="module")
 def flights(scenario):
-    """``planner -> DynamicResult``: one drifting flight per planner, each flown when first asked for."""
+    """``planner -> DynamicResult``: one drifting flight a planner, flown when first asked for."""
     settings = dict(
         population=16,
         iterations=4,
@@ -147,7 +148,8 @@ def flights(scenario):
     return flight
 
 
-@pytest.mark.slow  # a predictive flight program; the fast tier tests the estimates and the predicted cost
+# slow: a predictive flight program; the fast tier tests the estimates and the predicted cost
+@pytest.mark.slow
 def test_predictive_plans_see_the_estimated_motion(scenario, flights):
     predictive = flights("predictive")
     # the scenario's own layout is the observation before the first move, so checkpoint 1 already
@@ -206,6 +208,7 @@ def test_bad_prediction_settings(scenario):
         )
     with pytest.raises(
         ValueError,
-        match=r"threat_velocities must have shape \(3, 2\), or \(0, 2\) for standing threats, got \(2, 2\)",
+        match=r"threat_velocities must have shape \(3, 2\), or \(0, 2\) for standing threats, "
+        r"got \(2, 2\)",
     ):
         validate_scenario(scenario._replace(threat_velocities=jnp.zeros((2, 2))))

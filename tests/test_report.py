@@ -1,4 +1,4 @@
-"""spso-jax-report over multiruns: every job of the sweep accounted for, killed and cluster sweeps included."""
+"""spso-jax-report over multiruns: every job of a sweep accounted for, killed and cluster too."""
 
 import os
 import signal
@@ -29,7 +29,7 @@ TINY_PLAN = (
 
 
 def _fake_sweep(directory: Path, task: list[str], params=None) -> Path:
-    """A sweep folder as Hydra leaves it: multirun.yaml, then job folders that each know their number."""
+    """A sweep folder as Hydra leaves it: multirun.yaml, then job folders that know their number."""
     directory.mkdir(parents=True, exist_ok=True)
     OmegaConf.save(
         OmegaConf.create({"hydra": {"overrides": {"task": task}, "sweeper": {"params": params}}}),
@@ -71,7 +71,8 @@ def test_sweep_jobs_are_hydras_jobs_in_hydras_order(tmp_path, task, params):
 def test_unfinished_jobs_are_those_without_complete_results_wherever_their_folders_are(tmp_path):
     first = _fake_sweep(tmp_path / "16-00", ["seed=0,1,2"])
     second = _fake_sweep(tmp_path / "17-00", ["seed=7,8"])
-    # job 1 of the first sweep died after starting; job 2 never started; folder names need not be numbers
+    # job 1 of the first sweep died after starting; job 2 never started; folder names need not be
+    # numbers
     finished = [
         _fake_job(first, "0", 0),
         _fake_job(first, "seed_2", 2),
@@ -147,7 +148,7 @@ def test_report_names_the_job_a_killed_multirun_did_not_finish(tmp_path):
 
 @pytest.mark.slow
 def test_the_slurm_launchers_settings_run_a_multirun_on_submitits_local_executor(tmp_path):
-    """The cluster route up to the scheduler: the SLURM config's resources, submitit's local executor."""
+    """The cluster route up to the scheduler: the SLURM config's resources, submitit's local run."""
     with initialize_config_module(config_module="spso_jax.configs", version_base="1.3"):
         slurm = compose(
             config_name="config", overrides=["hydra/launcher=slurm"], return_hydra_config=True

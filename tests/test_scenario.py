@@ -1,4 +1,7 @@
-"""Scenario construction, its one tree structure, the paper's cases and the value checks (eager and checkify)."""
+"""Scenario construction, its one tree structure, the paper's cases and the value checks.
+
+The checks run eagerly and, under jit, through checkify.
+"""
 
 import re
 
@@ -23,6 +26,7 @@ from spso_jax.problem.scenario import PAPER_THREATS
 
 @pytest.fixture(scope="module")
 def terrain():
+    """The synthetic map."""
     return synthetic_terrain()
 
 
@@ -90,9 +94,10 @@ def _routes(terrain):
 def test_every_route_builds_one_structure_and_one_trace(terrain):
     routes = _routes(terrain)
     reference = routes["paper_scenario"]
-    signature = lambda scenario: [
-        (np.shape(leaf), jnp.result_type(leaf)) for leaf in jax.tree.leaves(scenario)
-    ]
+
+    def signature(scenario):
+        return [(np.shape(leaf), jnp.result_type(leaf)) for leaf in jax.tree.leaves(scenario)]
+
     for name, scenario in routes.items():
         assert jax.tree.structure(scenario) == jax.tree.structure(reference), name
         assert signature(scenario) == signature(reference), name
@@ -115,9 +120,10 @@ def test_stacked_scenarios_vmap_along_every_leaf(terrain):
         paper_scenario(terrain, "safer", start=(150, 100, 150)),
     )
     stacked = jax.tree.map(lambda *leaves: jnp.stack(leaves), first, second)
-    path = lambda scenario: jnp.stack(
-        [scenario.start, jnp.asarray([500.0, 300.0, 150.0]), scenario.goal]
-    )
+
+    def path(scenario):
+        return jnp.stack([scenario.start, jnp.asarray([500.0, 300.0, 150.0]), scenario.goal])
+
     batched = jax.vmap(lambda scenario: path_cost(path(scenario), scenario))(stacked)
     np.testing.assert_array_equal(
         batched, [path_cost(path(first), first), path_cost(path(second), second)]

@@ -20,10 +20,15 @@ SCRIPT = textwrap.dedent("""
     sharded, count = spread_over_devices((keys, radii))
     assert count == 3 and sharded[1].shape == (4,)  # padded to a multiple of the devices
     assert len(sharded[1].sharding.device_set) == 2
-    flights = run_flights(keys, motion, radii, weights, scenario, n_waypoints=5, population=10, iterations=3)
+    flights = run_flights(
+        keys, motion, radii, weights, scenario, n_waypoints=5, population=10, iterations=3
+    )
     assert flights.checkpoint_costs.shape == (3, 3)
-    single = jax.jit(lambda k, m, r: plan_dynamic(k, scenario, motion_key=m, motion_radius=r, n_waypoints=5,
-                                                  population=10, iterations=3))
+    single = jax.jit(
+        lambda k, m, r: plan_dynamic(
+            k, scenario, motion_key=m, motion_radius=r, n_waypoints=5, population=10, iterations=3
+        )
+    )
     for i in range(3):
         alone = single(keys[i], motion[i], radii[i])
         np.testing.assert_allclose(flights.checkpoint_costs[i], alone.checkpoint_costs, rtol=1e-5)
@@ -31,7 +36,9 @@ SCRIPT = textwrap.dedent("""
     # static plans too, here the GA's (sorts and gathers: each device runs its own shard)
     from spso_jax import ga
     from spso_jax.batching.study import run_plans
-    plans = run_plans(keys, weights, scenario, optimizer="ga", n_nodes=4, population=10, iterations=3)
+    plans = run_plans(
+        keys, weights, scenario, optimizer="ga", n_nodes=4, population=10, iterations=3
+    )
     for i in range(3):
         alone = ga(keys[i], scenario, n_nodes=4, population=10, iterations=3)
         np.testing.assert_allclose(plans.best_cost[i], alone.best_cost, rtol=1e-5)

@@ -12,6 +12,7 @@ from spso_jax.optimizers.shared_swarm import SHARED, shared_program, spso_or_pso
 
 @pytest.fixture(scope="module")
 def scenario():
+    """The base case on the synthetic map."""
     return paper_scenario(synthetic_terrain(), "base")
 
 

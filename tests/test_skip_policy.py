@@ -1,4 +1,4 @@
-"""The suite's skip policy (tests/skip_policy.py): a skip fails unless the test is marked optional."""
+"""The suite's skip policy (tests/skip_policy.py): a skip fails unless the test is optional."""
 
 from pathlib import Path
 

@@ -13,10 +13,12 @@ from spso_jax.batching.study import _flights, run_study
 
 @pytest.fixture(scope="module")
 def scenario():
+    """The base case on the synthetic map."""
     return paper_scenario(synthetic_terrain(), "base")
 
 
-@pytest.mark.slow  # a study program of its own; the fast tier runs the study's plan programs (test_cli.py)
+# slow: a study program of its own; the fast tier runs the study's plan programs (test_cli.py)
+@pytest.mark.slow
 def test_member_equals_its_flight_and_compiles_once(scenario):
     key, motion = jax.random.key(0), jax.random.key(1)
     study = run_study(
@@ -74,9 +76,10 @@ def test_same_motion_key_gives_every_optimiser_the_same_first_move(scenario):
     np.testing.assert_array_equal(layouts[0][0], layouts[1][0])
     assert np.abs(np.asarray(layouts[0][0] - scenario.threats)).max() > 1.0
     # the next move draws from the same key for both and differs only through each UAV's segment:
-    # it is move_threats from that key, with the flight's own way-point 2 and the segment it flies next
+    # it is move_threats from that key, with the flight's own way-point 2 and the segment it flies
+    # next
     second_key = jax.random.split(jax.random.split(motion, 1)[0], TINY["n_waypoints"] - 2)[0]
-    for flight, layout in zip(flights, layouts):
+    for flight, layout in zip(flights, layouts, strict=True):
         here = scenario._replace(threats=layout[0])
         plan = flight.plans[0, 0, 0, 0]
         np.testing.assert_array_equal(

@@ -1,4 +1,4 @@
-"""The spso-jax application: Hydra config, command line, experiment runner, results files, tables, figures.
+"""The spso-jax application: Hydra config, command line, experiment runner, results, figures.
 
 The library (``spso_jax``) never imports this package; this package imports the library.
 """

@@ -1,4 +1,4 @@
-"""Figures of costs: convergence over iterations and mean cost by checkpoint, beside the published means."""
+"""Figures of costs: convergence over iterations, and mean cost by checkpoint beside the paper's."""
 
 from __future__ import annotations
 
@@ -39,10 +39,10 @@ def plot_convergence(histories: Mapping[str, object]) -> Figure:
     fig = Figure(figsize=(4.2 * len(arrays), 3.6))
     axes = fig.subplots(1, len(arrays), squeeze=False)[0]
     fixed_margins(fig, **PANEL_MARGINS)
-    for ax, (name, curves) in zip(axes, arrays.items()):
+    for ax, (name, curves) in zip(axes, arrays.items(), strict=True):
         colors = checkpoint_colors(curves.shape[0])
         iterations = np.arange(1, curves.shape[1] + 1)
-        for k, (curve, color) in enumerate(zip(curves, colors)):
+        for k, (curve, color) in enumerate(zip(curves, colors, strict=True)):
             finite = np.isfinite(curve)
             label = f"checkpoint {k + 1}" + ("" if finite.any() else " (never feasible)")
             ax.plot(iterations[finite], curve[finite], color=color, lw=1.3, label=label)
@@ -134,7 +134,9 @@ def plot_mean_costs(
 
 
 def _finite_stats(costs: np.ndarray):
-    """Mean, sample std and count of the finite values over runs (:func:`~spso_jax.app.tables.summarize_costs`).
+    """Mean, sample std and count of the finite values over runs.
+
+    The same statistics as :func:`~spso_jax.app.tables.summarize_costs`.
 
     Args:
       costs: (G, runs, C).

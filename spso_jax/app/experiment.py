@@ -1,12 +1,13 @@
 """Experiments: tests of flights or plans, run once per algorithm, as JSON-ready run records.
 
-About 280 lines: the named steps of :func:`run_experiment` (phases, lowering, compiling, running,
-records) and the types they pass between them.
+The named steps of :func:`run_experiment` (phases, lowering, compiling, running, records) and the
+types they pass between them.
 """
 
 from __future__ import annotations
 
 import itertools
+import operator
 import os
 import time
 from collections.abc import Callable
@@ -114,6 +115,7 @@ class Phase(NamedTuple):
 
     @property
     def what(self) -> str:
+        """What the phase runs, for the progress lines: e.g. ``"30 flights"``."""
         return f"{len(self.jobs)} {'flights' if self.variant.kind == 'dynamic' else 'plans'}"
 
 
@@ -132,7 +134,10 @@ def _test_variant(test: ExperimentTest, motion_model: str) -> Variant:
 
 
 def _run_entries(test: ExperimentTest, seed: int, motion_seed: int):
-    """Every run of ``test``: cases x radii x runs, run r with seeds ``seed + r``, ``motion_seed + r``."""
+    """Every run of ``test``: cases x radii x runs.
+
+    Run r has the optimiser seed ``seed + r`` and the motion seed ``motion_seed + r``.
+    """
     radii = (None,) if test.kind == "plan" else test.motion_radii
     for case, weights in test.cases:
         for radius in radii:
@@ -184,8 +189,11 @@ def _lower(
     program_cache,
     **protocol,
 ) -> Lowered:
-    """Traces and lowers a phase's batch (keys, radii and weights of its jobs), or reads it from ``program_cache``."""
-    weights, radii, seeds, motion_seeds = (list(column) for column in zip(*phase.jobs))
+    """Traces and lowers a phase's batch (keys, radii and weights of its jobs).
+
+    The traced program is read from ``program_cache`` where it holds it.
+    """
+    weights, radii, seeds, motion_seeds = (list(column) for column in zip(*phase.jobs, strict=True))
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds))
     if phase.variant.kind == "plan":
         batch = lower_plans(
@@ -225,9 +233,9 @@ def _records(phase: Phase, outcome, scenario) -> tuple[list[dict], dict]:
     else:
         outcomes = plan_records(outcome, scenario, indices)
     records, examples = [], {}
-    for entry, index, result in zip(phase.entries, indices, outcomes):
+    for entry, index, result in zip(phase.entries, indices, outcomes, strict=True):
         if (entry.test, phase.algorithm) not in examples:
-            one = jax.tree_util.tree_map(lambda leaf: leaf[index], outcome)
+            one = jax.tree_util.tree_map(operator.itemgetter(index), outcome)
             examples[(entry.test, phase.algorithm)] = (np.asarray(entry.weights), one)
         records.append(
             dict(
@@ -270,12 +278,12 @@ def run_experiment(
     Runs that several tests share (same kind, planner, motion model, seeds, radius and weights)
     are computed once. For each algorithm there is one program for the static plans and one for
     the dynamic flights of each planner and motion model (:func:`experiment_phases`); SPSO's and
-    PSO's batches of the same sizes are one program (:mod:`~spso_jax.optimizers.shared_swarm`), compiled
-    once. Each program starts compiling in a thread as soon as it is traced, while the next one
-    is traced; once all are traced, they run one after another, each as soon as it is compiled,
-    while the later ones compile (the last compile alone leaves a core idle). The timing's
-    ``compile_s`` runs until the last program is compiled, ``run_s`` sums the programs' runs:
-    with an empty compilation cache the two overlap.
+    PSO's batches of the same sizes are one program (:mod:`~spso_jax.optimizers.shared_swarm`),
+    compiled once. Each program starts compiling in a thread as soon as it is traced, while the
+    next one is traced; once all are traced, they run one after another, each as soon as it is
+    compiled, while the later ones compile (the last compile alone leaves a core idle). The
+    timing's ``compile_s`` runs until the last program is compiled, ``run_s`` sums the programs'
+    runs: with an empty compilation cache the two overlap.
 
     Args:
       scenario: the problem; each case replaces its weights.
@@ -289,15 +297,16 @@ def run_experiment(
         that name none.
       prediction_window: observations of the predictive planner's velocity estimate.
       motion_at_start, warm_start: the dynamic protocol (see :func:`~spso_jax.plan_dynamic`).
-      progress: called with one line per phase (tracing, compiling, running); ``None`` for silence.
+      progress: called with one line per phase (tracing, compiling, running); ``None`` for
+        silence.
       checkpoint_progress: also a line per checkpoint of the flights, through ``progress``. Those
         reports are host callbacks inside the flights' programs, which keep the programs out of
         JAX's persistent compilation cache: off by default, so that a second run loads them.
       compile_threads: programs compiled at once (XLA releases Python's lock while it
         compiles); default one a CPU.
       program_cache: None, or a folder that keeps each phase's traced program
-        (:mod:`spso_jax.batching.program_cache`): a later run with the same shapes and settings skips
-        tracing. Programs with checkpoint reports are traced every time.
+        (:mod:`spso_jax.batching.program_cache`): a later run with the same shapes and settings
+        skips tracing. Programs with checkpoint reports are traced every time.
 
     Returns:
       An :class:`ExperimentOutcome`; each record holds test, algorithm, case, weights,
@@ -324,11 +333,8 @@ def run_experiment(
         return compiled
 
     report_checkpoints = checkpoint_progress and progress is not None
-    lowered, compiling, programs = (
-        [],
-        [],
-        {},
-    )  # programs: a batch's program -> (its first phase, its compile)
+    # programs: a batch's program -> (its first phase, its compile)
+    lowered, compiling, programs = [], [], {}
     records, examples = [], {}
     with ThreadPoolExecutor(max_workers=compile_threads or os.cpu_count() or 1) as pool:
         for phase in phases:
@@ -347,15 +353,14 @@ def run_experiment(
                 )
             )
             program = lowered[-1].batch.program
-            if (
-                program in programs
-            ):  # SPSO's and PSO's flights, for example (spso_jax.optimizers.shared_swarm)
+            # SPSO's and PSO's flights, for example, share one (spso_jax.optimizers.shared_swarm)
+            if program in programs:
                 say(f"{phase.label}: the program of {programs[program][0].label}")
             else:
                 say(f"{phase.label}: compiling ...")
                 programs[program] = (phase, pool.submit(compile_program, lowered[-1]))
             compiling.append(programs[program][1])
-        for (phase, batch, report), compiled in zip(lowered, compiling):
+        for (phase, batch, report), compiled in zip(lowered, compiling, strict=True):
             program = batch.runner(compiled.result())  # re-raises a compile error here
             say(f"{phase.label}: running {phase.what} ...")
             run_started = time.perf_counter()

@@ -23,10 +23,10 @@ class FigureWorker:
     """A spawned process that imports matplotlib while the experiment runs, then draws figures.
 
     Matplotlib draws on one core; the experiment's figures are independent jobs, so two processes
-    draw them in about half the time. The worker is spawned (not forked: JAX's threads are
-    running), which takes seconds of imports; started at the beginning of a run, they overlap
-    the tracing and the flights. Use as a context manager; a worker that died leaves its jobs
-    to this process.
+    share them, each drawing its part at the same time as the other. The worker is spawned (not
+    forked: JAX's threads are running), which takes seconds of imports; started at the beginning
+    of a run, they overlap the tracing and the flights. Use as a context manager; a worker that
+    died leaves its jobs to this process.
     """
 
     def __init__(self):
@@ -50,7 +50,7 @@ class FigureWorker:
         files = {i: jobs[i].draw(*jobs[i].arguments, directory) for i in mine}
         if theirs:
             try:
-                files.update(zip(theirs, drawn.result()))
+                files.update(zip(theirs, drawn.result(), strict=True))
             except BrokenProcessPool:
                 files.update((i, jobs[i].draw(*jobs[i].arguments, directory)) for i in theirs)
         return [path for i in range(len(jobs)) for path in files[i]]

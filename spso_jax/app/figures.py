@@ -70,7 +70,9 @@ def mean_cost_figures(
 
 
 class FigureJob(NamedTuple):
-    """Figures drawn by one call, ``draw(*arguments, directory)`` (picklable: another process may draw them).
+    """Figures drawn by one call, ``draw(*arguments, directory)``.
+
+    Picklable, so that another process may draw them.
 
     Attributes:
       draw: a function of this module (or a partial of one); returns the files it wrote.
@@ -95,8 +97,8 @@ def experiment_figures(
 
     Args:
       records: the experiment's run records.
-      examples: (test, algorithm) -> (weights, outcome), as :func:`~spso_jax.app.experiment.run_experiment`
-        returns them.
+      examples: (test, algorithm) -> (weights, outcome), as
+        :func:`~spso_jax.app.experiment.run_experiment` returns them.
       scenario: the experiment's scenario (its weights are replaced by each example's).
       directory: the output folder.
       worker: None, or a :class:`~spso_jax.app.figure_worker.FigureWorker` that draws about half

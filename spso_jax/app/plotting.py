@@ -1,7 +1,7 @@
 """Figures of flights: checkpoint panels, 3-D views and GIFs, and the colours every figure shares.
 
-About 290 lines: the three flight figures share the map relief, the threat drawing, the legend and
-the input checks, which stay beside them.
+One module: the three flight figures share the map relief, the threat drawing, the legend and the
+input checks, which stay beside them.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ TITLE_Y = 1.0
 
 
 def method_colors(names: Sequence[str]) -> dict[str, str]:
-    """Colour of each method: :data:`METHOD_COLORS` (case-insensitive), then unused tab10 colours."""
+    """Colour of each method: :data:`METHOD_COLORS` (case-insensitive), then spare tab10 ones."""
     spare = itertools.cycle(
         [to_hex(c) for c in colormaps["tab10"].colors if to_hex(c) not in METHOD_COLORS.values()]
     )
@@ -47,7 +47,7 @@ def method_colors(names: Sequence[str]) -> dict[str, str]:
 
 
 def checkpoint_colors(count: int) -> list[str]:
-    """``count`` colours, checkpoint 1 first, sampled from :data:`CHECKPOINT_CMAP` (dark to light)."""
+    """``count`` colours, checkpoint 1 first, from :data:`CHECKPOINT_CMAP` (dark to light)."""
     cmap = colormaps[CHECKPOINT_CMAP]
     return [to_hex(cmap(v)) for v in np.linspace(0.0, 0.85, max(count, 1))][:count]
 
@@ -60,7 +60,8 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: int = DPI) -> Path
     Returns:
       The path written.
     """
-    # zlib level 3: 2.5 times as fast as PIL's default 6 on a map figure, 4% larger
+    # zlib level 3 rather than PIL's default 6: a map figure compresses much faster for a file
+    # only slightly larger (see benchmarks/bench_figures.py)
     return write_atomic_with(
         path,
         lambda temporary: fig.savefig(
@@ -245,7 +246,7 @@ def checked_array(values, name: str, shape: tuple) -> np.ndarray:
     """``values`` as float64, checked against ``shape`` (None: any size)."""
     array = np.asarray(values, np.float64)
     if array.ndim != len(shape) or any(
-        s is not None and s != a for s, a in zip(shape, array.shape)
+        s is not None and s != a for s, a in zip(shape, array.shape, strict=True)
     ):
         wanted = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
         raise ValueError(f"{name} must have shape {wanted}, got {array.shape}")
@@ -258,7 +259,8 @@ def _one_flight(result):
     if plans.ndim != 3 or plans.shape[-1] != 3:
         raise ValueError(
             f"result must be one flight with plans of shape (C, W, 3), got {plans.shape}; index a "
-            "study result first, e.g. jax.tree_util.tree_map(lambda a: a[case, radius, run], result)"
+            "study result first, "
+            "e.g. jax.tree_util.tree_map(lambda a: a[case, radius, run], result)"
         )
     layouts = np.asarray(result.threat_layouts, np.float64)
     costs = np.asarray(result.checkpoint_costs, np.float64)
@@ -298,8 +300,8 @@ def fixed_margins(
     """Places the figure's subplot grid with margins and gaps (width, height) given in inches.
 
     The figures are laid out once, by hand: a layout engine measures every tick label again at
-    each draw (each GIF frame, and twice when a figure is saved), which made the checkpoint
-    panels take 1.3 times as long and the GIF 1.6 times (benchmarks/README.md).
+    each draw (each GIF frame, and twice when a figure is saved), which slows the checkpoint
+    panels and, most, the GIF (see benchmarks/bench_figures.py).
     """
     width, height = fig.get_size_inches()
     rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
@@ -354,10 +356,14 @@ def _draw_map(ax, relief: np.ndarray, scenario: Scenario) -> None:
 
 
 def _draw_checkpoint(ax, k: int, plan, threats, cost, scenario: Scenario) -> list:
-    """Threats and the three path parts of checkpoint k (0-based) on a map axes; returns the artists."""
+    """Threats and the three path parts of checkpoint k (0-based) on a map axes.
+
+    Returns:
+      The artists drawn.
+    """
     drone, danger = float(scenario.drone_size), float(scenario.danger_distance)
     # add_artist, not add_patch: the map fixes the limits, and add_patch would measure each
-    # circle's Bezier curves to widen them (a third of the panels' drawing time)
+    # circle's Bezier curves to widen them (a large share of the panels' drawing time)
     artists = []
     for x, y, _, radius in threats:
         if danger > 0:

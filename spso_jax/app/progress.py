@@ -17,6 +17,7 @@ class Timing:
     evaluations: int = 0
 
     def as_dict(self) -> dict:
+        """Seconds (to the ms), evaluations and evaluations a second, as JSON-ready numbers."""
         rate = self.evaluations / self.run_s if self.run_s > 0 else 0.0
         return dict(
             compile_s=round(self.compile_s, 3),

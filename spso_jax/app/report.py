@@ -1,4 +1,4 @@
-"""spso-jax-report DIR: merges the results.json files under DIR (a multirun) into DIR/tables.md and figures."""
+"""spso-jax-report DIR: merges a multirun's results.json files into DIR/tables.md and figures."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from .tables import render_tables
 
 
 class SweepJob(NamedTuple):
-    """One job of a Hydra multirun: its sweep's folder, its number and the overrides that make it."""
+    """One job of a Hydra multirun: its sweep's folder, its number and the overrides making it."""
 
     sweep: Path
     number: int
@@ -82,7 +82,8 @@ class Merged(NamedTuple):
       records: the merged run records.
       merged: the ``results.json`` files merged.
       skipped: (file, reason) of the incomplete files left out.
-      unfinished: the multirun's jobs with no complete ``results.json`` (named in the tables' header).
+      unfinished: the multirun's jobs with no complete ``results.json`` (named in the tables'
+        header).
     """
 
     markdown: str
@@ -121,10 +122,13 @@ def merge(directory: str | Path) -> Merged:
         f"`{path.parent.relative_to(directory)}` ({document['experiment']}, "
         f"{'/'.join(sorted({r['algorithm'] for r in document['runs']}))}, "
         f"{document['config']['population']} x {document['config']['iterations']})"
-        for path, document in zip(merged, documents)
+        for path, document in zip(merged, documents, strict=True)
     )
     terrain = documents[0]["terrain"]
-    header = f"Merged from {len(documents)} jobs on the {terrain['source']} terrain {tuple(terrain['shape'])}: {jobs}."
+    header = (
+        f"Merged from {len(documents)} jobs on the {terrain['source']} terrain "
+        f"{tuple(terrain['shape'])}: {jobs}."
+    )
     unfinished = unfinished_jobs(directory, merged)
     if unfinished:
         header += " Not finished, so not in these tables: " + "; ".join(map(str, unfinished)) + "."
@@ -167,8 +171,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"spso-jax-report: {job} did not finish", file=sys.stderr)
     if unfinished and not arguments.partial:
         print(
-            f"spso-jax-report: {len(unfinished)} of the multirun's jobs did not finish; their results are "
-            "missing from the tables (--partial accepts that)",
+            f"spso-jax-report: {len(unfinished)} of the multirun's jobs did not finish; "
+            "their results are missing from the tables (--partial accepts that)",
             file=sys.stderr,
         )
         return 1

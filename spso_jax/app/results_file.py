@@ -1,4 +1,4 @@
-"""The ``results.json`` document (schema ``spso_jax.results/3``): building, checking, reading, writing."""
+"""The ``results.json`` document (schema ``spso_jax.results/3``): build, check, read, write."""
 
 from __future__ import annotations
 
@@ -69,7 +69,8 @@ def check_results(document: dict) -> None:
     """
     if not isinstance(document, dict) or document.get("schema") != SCHEMA:
         raise ValueError(
-            f"not a {SCHEMA} document (schema: {document.get('schema') if isinstance(document, dict) else None!r})"
+            f"not a {SCHEMA} document "
+            f"(schema: {document.get('schema') if isinstance(document, dict) else None!r})"
         )
     for section, keys in (
         ("", TOP_LEVEL),

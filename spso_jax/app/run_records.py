@@ -28,7 +28,15 @@ def _step_lengths(waypoints) -> list:
 
 
 def flight_records(flights, indices) -> list[dict]:
-    """Records of members ``indices`` of a batch of flights (a :class:`~spso_jax.DynamicResult`, NumPy leaves)."""
+    """Records of members ``indices`` of a batch of flights.
+
+    Args:
+      flights: a :class:`~spso_jax.DynamicResult` with NumPy leaves, each leading with (F,).
+      indices: the members to record, each in [0, F).
+
+    Returns:
+      One JSON-ready dict a member: costs, terms, way-points (grid units, metres), clearance.
+    """
     records = []
     steps = _step_lengths(flights.waypoints)
     for index in indices:
@@ -52,7 +60,16 @@ def flight_records(flights, indices) -> list[dict]:
 
 
 def plan_records(plans, scenario: Scenario, indices) -> list[dict]:
-    """Records of members ``indices`` of a batch of static plans (a :class:`~spso_jax.PlanResult`), as one-checkpoint flights."""
+    """Records of members ``indices`` of a batch of static plans, as one-checkpoint flights.
+
+    Args:
+      plans: a :class:`~spso_jax.PlanResult` whose leaves lead with (F,).
+      scenario: the problem the plans were made for (its threats give the clearances).
+      indices: the members to record, each in [0, F).
+
+    Returns:
+      One JSON-ready dict a member, with the fields of :func:`flight_records`.
+    """
     points = plans.best_points  # (F, M, 3)
     layouts = jnp.broadcast_to(scenario.threats, (points.shape[1] - 1,) + scenario.threats.shape)
     clearances = np.asarray(

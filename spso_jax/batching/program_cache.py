@@ -1,4 +1,4 @@
-"""Traced programs kept on disk as serialized ``jax.export`` modules, so that a later run skips tracing."""
+"""Traced programs kept on disk as serialized ``jax.export`` modules: a later run skips tracing."""
 
 from __future__ import annotations
 
@@ -59,19 +59,22 @@ def library_digest(root: Path = LIBRARY) -> str:
 
 
 def _plain(value) -> bool:
-    """Whether ``value`` is made of strings, numbers, booleans and None only (so its repr is its identity)."""
+    """Whether ``value`` is made of strings, numbers, booleans and None only.
+
+    Such a value's repr is its identity, so it can go into a cache key.
+    """
     if isinstance(value, (tuple, list)):
         return all(_plain(item) for item in value)
     return isinstance(value, _PLAIN)
 
 
 def program_key(name: str, static: dict, arguments: tuple) -> str | None:
-    """The cache key of ``name`` traced with ``static`` settings on ``arguments``; None if uncacheable.
+    """The cache key of ``name`` traced with ``static`` settings on ``arguments``.
 
-    The key holds the library's sources (not ``app/``), JAX's version and configuration, the devices, the
-    static settings, and each argument's tree structure, shape, dtype and sharding (not its
-    values: a traced program does not depend on them). A static setting that is not plain data
-    (a callable, an array) makes the program uncacheable.
+    The key holds the library's sources (not ``app/``), JAX's version and configuration, the
+    devices, the static settings, and each argument's tree structure, shape, dtype and sharding
+    (not its values: a traced program does not depend on them). A static setting that is not
+    plain data (a callable, an array) makes the program uncacheable: the key is then None.
     """
     if not _plain(tuple(static.values())):
         return None
@@ -107,11 +110,11 @@ def lower_cached(
     """``function.lower(*arguments, **static)``, through a traced program kept in ``directory``.
 
     The first call traces ``function`` with ``jax.export``, writes the serialized program to
-    ``directory / NAME-KEY.jaxexport`` (NAME the function's; atomically) and lowers it; a later call with the same key
-    reads it back and lowers it without tracing. Either way the same module is lowered, so that
-    JAX's persistent compilation cache holds it for the next run. Without a directory, for an
-    uncacheable key, or where the program cannot be exported or read, ``function`` is lowered as
-    usual: the cache never stops a run.
+    ``directory / NAME-KEY.jaxexport`` (NAME the function's; atomically) and lowers it; a later
+    call with the same key reads it back and lowers it without tracing. Either way the same
+    module is lowered, so that JAX's persistent compilation cache holds it for the next run.
+    Without a directory, for an uncacheable key, or where the program cannot be exported or
+    read, ``function`` is lowered as usual: the cache never stops a run.
 
     Args:
       function: a ``jax.jit`` function taking ``*arguments`` and ``**static``; its name names

@@ -1,7 +1,7 @@
 """Batched studies: many dynamic flights (or static plans) as one jit-compiled computation.
 
-About 270 lines: each batch (flights, plans) has its run, lower and compile entry points, which
-share one argument check.
+Each batch (flights, plans) has its run, lower and compile entry points, which share one argument
+check.
 """
 
 from __future__ import annotations
@@ -65,10 +65,10 @@ def run_flights(
     Flight f uses optimiser key ``keys[f]``, motion key ``motion_keys[f]``, motion radius
     ``motion_radii[f]`` and weights ``weights[f]``. The computation is compiled once per
     optimiser, settings and F; new keys, radii, weights or threat layouts reuse it, and SPSO and
-    PSO with the same sizes share it (:mod:`~spso_jax.optimizers.shared_swarm`: their encoding and numeric
-    coefficients are its arguments). With several
-    local devices the flights are split across them (:func:`~spso_jax.batching.sharding.spread_over_devices`) and each
-    device flies its own share, with no communication (``jax.shard_map``).
+    PSO with the same sizes share it (:mod:`~spso_jax.optimizers.shared_swarm`: their encoding
+    and numeric coefficients are its arguments). With several local devices the flights are split
+    across them (:func:`~spso_jax.batching.sharding.spread_over_devices`) and each device flies
+    its own share, with no communication (``jax.shard_map``).
 
     Args:
       keys, motion_keys: (F,) PRNG keys.
@@ -100,7 +100,8 @@ class LoweredBatch(NamedTuple):
 
     XLA releases Python's lock while it compiles, so several batches compile in parallel in
     threads (one a core): :func:`~spso_jax.run_experiment` does that. Batches with the same
-    ``program`` (SPSO's and PSO's of the same sizes, :mod:`~spso_jax.optimizers.shared_swarm`) need one compile.
+    ``program`` (SPSO's and PSO's of the same sizes, :mod:`~spso_jax.optimizers.shared_swarm`)
+    need one compile.
 
     Attributes:
       lowered: the lowered program.
@@ -128,7 +129,7 @@ class LoweredBatch(NamedTuple):
 def _lowered_batch(
     function, static: dict, arguments: tuple, count: int, program_cache
 ) -> LoweredBatch:
-    """``function`` lowered on ``arguments`` (through ``program_cache``), with its program's identity."""
+    """``function`` lowered on ``arguments`` through ``program_cache``, and what identifies it."""
     program = (function.__name__, tuple(sorted(static.items())), argument_signature(arguments))
     return LoweredBatch(
         lower_cached(function, static, arguments, program_cache, PYTREES), arguments, count, program
@@ -150,8 +151,8 @@ def lower_flights(
     """Checks the inputs of :func:`run_flights` and lowers its program, to compile later.
 
     ``program_cache``: None, or a folder where the traced program is kept
-    (:func:`~spso_jax.batching.program_cache.lower_cached`): the same batch shapes and settings in a later
-    run are lowered without tracing.
+    (:func:`~spso_jax.batching.program_cache.lower_cached`): the same batch shapes and settings
+    in a later run are lowered without tracing.
     """
     arguments, static, count = _flight_arguments(
         keys,

@@ -1,1 +1,1 @@
-"""The planning problem: terrain, scenario and its checks, geometry, path encodings, cost kernels."""
+"""The planning problem: terrain, scenario, its checks, geometry, path encodings, cost kernels."""

@@ -20,7 +20,9 @@ def is_concrete(*arrays) -> bool:
 
 
 def moving_threats(scenario: Scenario) -> bool:
-    """Whether the threats move (``threat_velocities`` (K, 2)) or stand (0, 2); static, so also under jit.
+    """Whether the threats move (``threat_velocities`` (K, 2)) or stand (0, 2).
+
+    Decided from the shapes alone, which are static, so it also answers under jit.
 
     Raises:
       ValueError: velocities of any other shape.
@@ -29,7 +31,8 @@ def moving_threats(scenario: Scenario) -> bool:
     shape = jnp.shape(scenario.threat_velocities)
     if shape not in ((count, 2), (0, 2)):
         raise ValueError(
-            f"threat_velocities must have shape ({count}, 2), or (0, 2) for standing threats, got {shape}"
+            f"threat_velocities must have shape ({count}, 2), or (0, 2) for standing threats, "
+            f"got {shape}"
         )
     return count > 0 and shape[0] > 0
 
@@ -106,7 +109,9 @@ def _check_shapes(scenario: Scenario) -> None:
 
 
 def _value_rules(scenario: Scenario, xp) -> Iterator[tuple]:
-    """Every value rule as (ok, message template, values), in checking order, with ``xp`` numpy or jnp.
+    """Every value rule as (ok, message template, values), in checking order.
+
+    ``xp`` is numpy (the eager check) or jnp (the check under jit).
 
     Lazy, so that the eager check stops at the first failure before computing the next rule.
     """
@@ -133,7 +138,8 @@ def _value_rules(scenario: Scenario, xp) -> Iterator[tuple]:
     for axis, name in enumerate("xy"):
         yield (
             (1 <= lower[axis]) & (lower[axis] < upper[axis]) & (upper[axis] <= map_high[axis]),
-            f"{name} bounds must satisfy 1 <= {name}min < {name}max <= {map_high[axis]}, got [{{low:g}}, {{high:g}}]",
+            f"{name} bounds must satisfy 1 <= {name}min < {name}max <= {map_high[axis]}, "
+            "got [{low:g}, {high:g}]",
             {"low": lower[axis], "high": upper[axis]},
         )
     weights = leaf(scenario.weights)

@@ -1,13 +1,13 @@
 """The reference's cost terms of a single path as whole-array operations: a small program.
 
-:func:`~spso_jax.problem.cost.cost_terms` unrolls its kernel over every threat-segment pair and every
-point, so that XLA fuses the whole cost of a batch of paths into one loop: right for the swarms'
-thousands of paths, but each unrolled copy is thousands of instructions to trace and compile. A
-plan's or a flight's single paths (a warm start's known path, the best path's terms, the flown
-path) need none of that: here the threats and segments are array axes, and the sums follow the
-kernel's pairwise order, so the program is about one block long. The values are the kernel's
-within float32 rounding (the same operations, fused differently; the kernel's own layouts differ
-as much), infinite exactly where the kernel's are (tests/test_compact_cost.py).
+:func:`~spso_jax.problem.cost.cost_terms` unrolls its kernel over every threat-segment pair and
+every point, so that XLA fuses the whole cost of a batch of paths into one loop: right for the
+swarms' thousands of paths, but each unrolled copy is thousands of instructions to trace and
+compile. A plan's or a flight's single paths (a warm start's known path, the best path's terms,
+the flown path) need none of that: here the threats and segments are array axes, and the sums
+follow the kernel's pairwise order, so the program is about one block long. The values are the
+kernel's within float32 rounding (the same operations, fused differently; the kernel's own layouts
+differ as much), infinite exactly where the kernel's are (tests/test_compact_cost.py).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def _filled_from(nonzero: jax.Array, forward: bool) -> jax.Array:
 
 
 def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
-    """J1..J4 of one path, the values of :func:`~spso_jax.cost_terms` in a program of a few operations.
+    """J1..J4 of one path: the values of :func:`~spso_jax.cost_terms`, in a few operations.
 
     Args:
       points: (M, 3) one path of M >= 2 points, start and goal included (x, y grid units, z above
@@ -56,7 +56,8 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
       scenario: the problem (pinned nodes, threats and their velocities as in the kernel).
 
     Returns:
-      (4,) J1 length, J2 threats, J3 altitude, J4 smoothness; +inf marks a collision or a node below ground.
+      (4,) J1 length, J2 threats, J3 altitude, J4 smoothness; +inf marks a collision or a node
+      below ground.
     """
     dtype = points.dtype
     x, y, above_ground = points[:, 0], points[:, 1], points[:, 2]
@@ -117,7 +118,7 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
         neutral = (1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0)
         point = tuple(
             jnp.where(counted, value, fill)
-            for value, fill in zip((*before, dz[:-1], *after, dz[1:]), neutral)
+            for value, fill in zip((*before, dz[:-1], *after, dz[1:]), neutral, strict=True)
         )
         j4 = _pairwise_sum(_point_smoothness(point, ()))
     else:

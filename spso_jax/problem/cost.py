@@ -1,13 +1,14 @@
 """The path cost of the reference implementation (MyCost): length, threat, altitude, smoothness.
 
-One module of about 330 lines on purpose: the fused kernel and the reference's four terms it reproduces
-bit for bit are read together, so that their order of operations can be checked in one place.
+One module on purpose: the fused kernel and the reference's four terms it reproduces bit for bit
+are read together, so that their order of operations can be checked in one place.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+import operator
 
 import jax
 import jax.numpy as jnp
@@ -39,7 +40,9 @@ def _sum_rows(values):
     """
     values = list(values)
     while len(values) > 1:
-        values = [a + b for a, b in zip(values[::2], values[1::2])] + values[len(values) & ~1 :]
+        # an odd count leaves the last row unpaired: it is carried over by the slice after zip
+        pairs = zip(values[::2], values[1::2], strict=False)
+        values = [a + b for a, b in pairs] + values[len(values) & ~1 :]
     return values[0]
 
 
@@ -63,8 +66,8 @@ _TAN_PI_8 = float(np.tan(np.pi / 8))
 def _angle_deg(y: jax.Array, x: jax.Array) -> jax.Array:
     """``atan2(y, x)`` in degrees for y >= 0, in plain arithmetic that vectorises.
 
-    XLA on CPU evaluates ``jnp.arctan2`` with a scalar library call per element (about 20 ns, most
-    of the kernel's time); this octant reduction and polynomial runs in the SIMD loop. Same
+    XLA on CPU evaluates ``jnp.arctan2`` with a scalar library call per element, which would take
+    most of the kernel's time; this octant reduction and polynomial runs in the SIMD loop. Same
     special values as atan2 for y >= 0, including atan2(0, -0.0) = 180 and atan2(0, 0) = 0, and
     exactly 45 for y = |x| (the octant offsets are whole degrees).
     """
@@ -93,7 +96,9 @@ def _sum_blocks(block, stacked, shared):
     fusions, which XLA compiles very slowly.
     """
     count = jax.tree.leaves(stacked)[0].shape[0]
-    return _sum_rows([block(jax.tree.map(lambda a: a[k], stacked), shared) for k in range(count)])
+    return _sum_rows(
+        [block(jax.tree.map(operator.itemgetter(k), stacked), shared) for k in range(count)]
+    )
 
 
 @_sum_blocks.defjvp
@@ -115,7 +120,9 @@ def _forward_fill(nonzero, rows):
     """Each segment's rows replaced by the nearest non-zero one's at or before it, or the first."""
     out = [rows[0]]
     for s in range(1, len(rows)):
-        out.append(tuple(jnp.where(nonzero[s], r, o) for r, o in zip(rows[s], out[-1])))
+        out.append(
+            tuple(jnp.where(nonzero[s], r, o) for r, o in zip(rows[s], out[-1], strict=True))
+        )
     return out
 
 
@@ -123,7 +130,9 @@ def _backward_fill(nonzero, rows):
     """Each segment's rows replaced by the nearest non-zero one's at or after it, or the last."""
     out = [rows[-1]]
     for s in range(len(rows) - 2, -1, -1):
-        out.append(tuple(jnp.where(nonzero[s], r, o) for r, o in zip(rows[s], out[-1])))
+        out.append(
+            tuple(jnp.where(nonzero[s], r, o) for r, o in zip(rows[s], out[-1], strict=True))
+        )
     return out[::-1]
 
 
@@ -137,7 +146,7 @@ def _threat_offsets(threat, xs, ys, ahead):
     tx, ty = threat[0], threat[1]
     if len(threat) == 4:
         ex, ey = [tx - a for a in xs], [ty - b for b in ys]  # threat - each point
-        to_point_sq = [a * a + b * b for a, b in zip(ex, ey)]
+        to_point_sq = [a * a + b * b for a, b in zip(ex, ey, strict=True)]
         return [(ex[j], ey[j], to_point_sq[j], to_point_sq[j + 1]) for j in range(len(xs) - 1)]
     vx, vy = threat[4], threat[5]
     offsets = []
@@ -221,7 +230,10 @@ def terms_of_rows(xs, ys, zs, scenario: Scenario) -> tuple[jax.Array, ...]:
       than 8 rows is a loop of its own, and so is each of its rows).
     """
     dtype = xs[0].dtype
-    z_abs = [z + ground_height(scenario.terrain, a, b).astype(dtype) for a, b, z in zip(xs, ys, zs)]
+    z_abs = [
+        z + ground_height(scenario.terrain, a, b).astype(dtype)
+        for a, b, z in zip(xs, ys, zs, strict=True)
+    ]
     return _terms_of_rows(list(xs), list(ys), list(zs), z_abs, scenario)
 
 
@@ -242,10 +254,10 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
     dx = [xs[j + 1] - xs[j] for j in range(m - 1)]
     dy = [ys[j + 1] - ys[j] for j in range(m - 1)]
     dz = [zs[j + 1] - zs[j] for j in range(m - 1)]
-    length_sq = [a * a + b * b for a, b in zip(dx, dy)]
+    length_sq = [a * a + b * b for a, b in zip(dx, dy, strict=True)]
 
     # J1: 3-D length with absolute altitudes.
-    j1 = _sum_rows([_safe_sqrt(h + c * c) for h, c in zip(length_sq, dz)])
+    j1 = _sum_rows([_safe_sqrt(h + c * c) for h, c in zip(length_sq, dz, strict=True)])
 
     # J2: 2-D distance from each threat centre to each segment, banded cost.
     threats = scenario.threats.astype(dtype)
@@ -279,30 +291,35 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
     # non-zero projection at or before the segment into the point, "after" at or after the one
     # out of it; the climbs keep the point's own dz.
     if m > 2:
-        nonzero = [(a != 0) | (b != 0) for a, b in zip(dx, dy)]
-        segments = list(zip(dx, dy, [_safe_sqrt(h) for h in length_sq]))
+        nonzero = [(a != 0) | (b != 0) for a, b in zip(dx, dy, strict=True)]
+        segments = list(zip(dx, dy, [_safe_sqrt(h) for h in length_sq], strict=True))
         before, after = _forward_fill(nonzero, segments)[:-1], _backward_fill(nonzero, segments)[1:]
         # a pinned point gets straight, level neighbours: no turn, no climb change, no cost
         neutral = (1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0)
         points = [
             tuple(
                 jnp.where(i + 1 > pinned, value, fill)
-                for value, fill in zip((*b, b_dz, *a, a_dz), neutral)
+                for value, fill in zip((*b, b_dz, *a, a_dz), neutral, strict=True)
             )
-            for i, (b, a, b_dz, a_dz) in enumerate(zip(before, after, dz[:-1], dz[1:]))
+            for i, (b, a, b_dz, a_dz) in enumerate(zip(before, after, dz[:-1], dz[1:], strict=True))
         ]
-        j4 = _sum_blocks(_point_smoothness, tuple(jnp.stack(rows) for rows in zip(*points)), ())
+        stacked = tuple(jnp.stack(rows) for rows in zip(*points, strict=True))
+        j4 = _sum_blocks(_point_smoothness, stacked, ())
     else:
         j4 = jnp.zeros_like(j1)
     return j1, j2, j3, j4
 
 
 def _checked_triples(values, name: str = "points", count: str = "M", minimum: int = 2) -> jax.Array:
-    """(..., count, 3) ``values`` (``count >= minimum``) as a float array, or a clear error for any other shape."""
+    """(..., count, 3) ``values`` (``count >= minimum``) as a float array.
+
+    Any other shape raises a ``ValueError`` that names the argument and the shape it needs.
+    """
     values = jnp.asarray(values)
     if values.ndim < 2 or values.shape[-1] != 3 or values.shape[-2] < minimum:
         raise ValueError(
-            f"{name} must have shape (..., {count}, 3) with {count} >= {minimum}, got {values.shape}"
+            f"{name} must have shape (..., {count}, 3) with {count} >= {minimum}, "
+            f"got {values.shape}"
         )
     if not jnp.issubdtype(values.dtype, jnp.floating):
         values = values.astype(jnp.result_type(float))
@@ -317,10 +334,10 @@ def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, 
     """Checks (..., M, 3) points and returns their 4 terms, each (...).
 
     For at least :data:`ROWS_FROM_PATHS` paths each point's row is read straight from the
-    points' layout into the kernel's loop, with the terrain lookup fused into it: about 1.3 times
-    as fast at 50 000 paths as through :func:`terms_by_axis`'s (M, ...) arrays, which need the
-    points transposed first. Fewer paths take the arrays, which compile faster (a smaller call's
-    time is mostly its compilation and launch).
+    points' layout into the kernel's loop, with the terrain lookup fused into it, which saves
+    transposing the points into :func:`terms_by_axis`'s (M, ...) arrays first (see
+    ``benchmarks/compare_revisions.py --cost``). Fewer paths take the arrays, which compile faster
+    (a smaller call's time is mostly its compilation and launch).
     """
     points = _checked_triples(points)
     if math.prod(points.shape[:-2]) >= ROWS_FROM_PATHS:
@@ -355,7 +372,8 @@ def _weighted_rows(terms, weights: jax.Array) -> jax.Array:
     """
     weights = weights.astype(terms[0].dtype)
     finite = [jnp.isfinite(term) for term in terms]
-    total = _sum_rows([jnp.where(f, t, 0.0) * w for f, t, w in zip(finite, terms, weights)])
+    weighted = zip(finite, terms, weights, strict=True)
+    total = _sum_rows([jnp.where(f, t, 0.0) * w for f, t, w in weighted])
     # a non-finite weight (possible only unchecked, under a caller's jit) gives +inf, never NaN
     return jnp.where(
         finite[0] & finite[1] & finite[2] & finite[3] & jnp.isfinite(total), total, jnp.inf
@@ -396,9 +414,9 @@ def path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
 def spherical_path_cost(omega: jax.Array, scenario: Scenario) -> jax.Array:
     """``path_cost(decode_spherical(omega, scenario), scenario)`` in one loop over the paths.
 
-    The decoder's rows go straight into the cost kernel, as inside the swarm: 1.6 to 1.9 times as
-    fast as the two calls for 500 to 50 000 paths on CPU (``benchmarks/README.md``), where the
-    decoded (..., N + 2, 3) points are written out and read back. Equal to the two calls within float32
+    The decoder's rows go straight into the cost kernel, as inside the swarm, so the decoded
+    (..., N + 2, 3) points are never written out and read back as they are between the two calls
+    (see ``benchmarks/compare_revisions.py --spherical``). Equal to the two calls within float32
     rounding (the same operations, fused differently), infinite exactly where they are.
 
     Args:

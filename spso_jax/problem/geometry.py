@@ -9,7 +9,7 @@ import jax.numpy as jnp
 def distance_sq_from_parts(
     along: jax.Array, cross: jax.Array, length_sq: jax.Array, start_sq: jax.Array, end_sq: jax.Array
 ) -> jax.Array:
-    """Squared distance from a point x to the segment from a to b, as the reference's DistP2S decides it.
+    """Squared distance from a point x to the segment from a to b, decided as DistP2S decides it.
 
     The perpendicular distance when its foot falls inside the segment (the reference's
     ``dot1 * dot2 >= 0``, with dot1 = |b - a|^2 - dot2, is 0 <= dot2 <= |b - a|^2), else the
@@ -32,10 +32,11 @@ def distance_sq_from_parts(
 
 
 def point_segment_distance(point: jax.Array, a: jax.Array, b: jax.Array) -> jax.Array:
-    """Horizontal distance from points to segments (:func:`distance_sq_from_parts`, the reference's rule).
+    """Horizontal distance from points to segments, by the reference's rule.
 
-    A zero distance is raised to the square root of the smallest normal float, so that the
-    gradient stays finite everywhere (the gradient polish differentiates it).
+    The rule is that of :func:`distance_sq_from_parts`. A zero distance is raised to the square
+    root of the smallest normal float, so that the gradient stays finite everywhere (the gradient
+    polish differentiates it).
 
     Args:
       point: (..., 2) x, y of the points (grid units).

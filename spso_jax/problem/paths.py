@@ -102,13 +102,13 @@ def spherical_search_box(
 
     r in [0, 2 |start - goal| / N] (3-D distance with z above ground), the elevation psi in
     [-angle_range, angle_range] and the azimuth phi within ``azimuth_range`` (default
-    ``angle_range``) of phi0, the direction to the goal. With ``azimuth_window="bearing"`` phi0 = atan2(dx, dy), the bearing in the
-    decoder's convention (x uses sin(phi)); ``"reference"`` uses the MATLAB program's
-    atan2(dy, dx), which mixes the conventions. With ``scenario.pinned_nodes`` = p the first p
-    steps are fixed at r = 0 (the nodes stay on the start) and r_max uses the N - p free nodes.
-    ``step_floor`` > 0 raises the lower bound of r to that fraction of the even spacing
-    |start - goal| / (N - p) (r_max / 2), so that no free step is (nearly) zero: the reference's
-    box is 0.
+    ``angle_range``) of phi0, the direction to the goal. With ``azimuth_window="bearing"``
+    phi0 = atan2(dx, dy), the bearing in the decoder's convention (x uses sin(phi));
+    ``"reference"`` uses the MATLAB program's atan2(dy, dx), which mixes the conventions. With
+    ``scenario.pinned_nodes`` = p the first p steps are fixed at r = 0 (the nodes stay on the
+    start) and r_max uses the N - p free nodes. ``step_floor`` > 0 raises the lower bound of r to
+    that fraction of the even spacing |start - goal| / (N - p) (r_max / 2), so that no free step
+    is (nearly) zero: the reference's box is 0.
 
     Args:
       scenario: the problem; its ``start`` is where the plan begins.
@@ -182,8 +182,8 @@ def decode_spherical(omega: jax.Array, scenario: Scenario) -> jax.Array:
     omega = jnp.asarray(omega)
     # One trigonometric pass in the input's layout, then one transpose into node-major rows. Fed
     # straight into the chain of clamps, the trigonometry would be recomputed for every node of
-    # the output (XLA's concatenation fusion evaluates its operands row by row): 14 times the
-    # flops, measured.
+    # the output (XLA's concatenation fusion evaluates its operands row by row), multiplying the
+    # flops.
     steps = jnp.moveaxis(
         jnp.stack(_steps(omega[..., 0], omega[..., 1], omega[..., 2])), -1, 1
     )  # (3, N, ...)
@@ -195,8 +195,9 @@ def decode_by_axis(omega, scenario: Scenario) -> list[list[jax.Array]]:
     """:func:`decode_spherical` by axis and node, without the ends: steps r, psi, phi (3 arrays
     (N, ...)) to the x, y and z rows of the N free nodes, each row (...).
 
-    The swarm's layout: :func:`path_rows` makes the rows that :func:`~spso_jax.problem.cost.terms_of_rows`
-    takes, :func:`path_arrays` the arrays of :func:`~spso_jax.problem.cost.terms_by_axis`.
+    The swarm's layout: :func:`path_rows` makes the rows that
+    :func:`~spso_jax.problem.cost.terms_of_rows` takes, :func:`path_arrays` the arrays of
+    :func:`~spso_jax.problem.cost.terms_by_axis`.
     """
     return _clamped_nodes(_steps(*omega), scenario)
 
@@ -240,7 +241,8 @@ def spherical_rows(omega: jax.Array, scenario: Scenario) -> tuple[list[jax.Array
         *(
             _steps(omega[..., i, 0], omega[..., i, 1], omega[..., i, 2])
             for i in range(omega.shape[-2])
-        )
+        ),
+        strict=True,
     )
     return path_rows(_clamped_nodes([list(axis) for axis in steps], scenario), scenario)
 

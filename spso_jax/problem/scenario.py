@@ -79,7 +79,7 @@ class Scenario(_ScenarioFields):
         flies that segment, one segment a checkpoint (the predictive planner,
         :func:`~spso_jax.plan_dynamic`). Standing threats have an empty array rather than zeros
         because moving threats need every segment's own offsets: zeros would give the same
-        costs at a much slower kernel (see the README's "Decisions").
+        costs at a much slower kernel, one that offsets every segment from every threat.
     """
 
     __slots__ = ()
@@ -120,7 +120,7 @@ class Scenario(_ScenarioFields):
         )
 
     def _replace(self, **changes) -> Scenario:
-        """A copy with ``changes``, built through the constructor (``None`` velocities: standing)."""
+        """A copy with ``changes``, made by the constructor (``None`` velocities: standing)."""
         return type(self)(**{**self._asdict(), **changes})
 
 
