@@ -26,17 +26,22 @@ from spso_jax.batching import sharding, study
 
 def measure(scenario, optimizer: str, runs: int, iterations: int, repeats: int) -> list[dict]:
     """Rows for the partitioner's program and the shard_map one, timed alternately."""
-    flights = study._vmapped_flights(
-        optimizer, 10, (("iterations", iterations), ("population", 500))
-    )
     keys, motion_keys = (
         jax.random.split(jax.random.key(0), runs),
         jax.random.split(jax.random.key(1), runs),
     )
-    batch, _ = sharding.spread_over_devices(
-        (keys, motion_keys, jnp.full((runs,), 50.0), jnp.tile(scenario.weights, (runs, 1)))
+    # the flights' arguments and static settings as study.run_flights builds them
+    arguments, static, _ = study._flight_arguments(
+        keys,
+        motion_keys,
+        jnp.full((runs,), 50.0),
+        jnp.tile(scenario.weights, (runs, 1)),
+        scenario,
+        optimizer,
+        10,
+        dict(iterations=iterations, population=500),
     )
-    arguments = (*batch, sharding.replicated(scenario))
+    flights = study._vmapped_flights(static["optimizer"], 10, static["settings"])
     programs, compile_s, results = {}, {}, {}
     for name, function in (
         ("automatic partitioner", flights),

@@ -6,14 +6,21 @@
 # reproduction: the settings page, the paper's experiment (10 and 30 runs), the step-floor and
 #   azimuth sweeps, the predictive experiment and the static plans, written into docs/ (tables
 #   as Markdown, figures as PNG), each file headed by the command, date, commit and machine.
-# performance: the commands of docs/performance.md, each output kept in benchmarks/results/
-#   (git-ignored) for the page to quote; the scaling figure is redrawn into docs/scaling.png.
-#   BASELINE (default HEAD) is the revision compare_revisions.py runs beside the working tree.
+# performance: runs the benchmarks and writes docs/performance.md whole from their outputs (each
+#   command, its stamp and its tables as printed), the full outputs kept in benchmarks/results/
+#   (git-ignored); the scaling figure is redrawn into docs/scaling.png. BASELINE (default HEAD)
+#   is the revision compare_revisions.py runs beside the working tree. At the end the page gets
+#   the time the run took. QUICK=1 (performance only) checks the stage end to end: every command
+#   with tiny arguments, the page and figure into a temporary folder, docs/ untouched.
 # Run on a quiet machine: the figures are wall times. Ends with `git diff --stat -- docs`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export JAX_PLATFORMS="${JAX_PLATFORMS:-}"
 stages="${*:-reproduction performance}"
+if [[ -n ${QUICK:-} && " $stages " == *" reproduction "* ]]; then
+  echo "QUICK=1 checks the performance stage only: QUICK=1 bash $0 performance" >&2
+  exit 2
+fi
 work="$(mktemp -d)"
 export SPSO_JAX_CACHE="${SPSO_JAX_CACHE:-$work/cache}"  # one cache for the runs below
 commit="$(git describe --always --dirty)"
@@ -160,46 +167,103 @@ EOF
 fi
 
 if [[ " $stages " == *" performance "* ]]; then
-  results="benchmarks/results/regenerated-$(date -u +%Y%m%d-%H%M%S)"
-  mkdir -p "$results"
+  performance_started=$(date +%s)
   baseline="${BASELINE:-HEAD}"
+  baseline_commit="$(git rev-parse --short "$baseline")"
+  # the page's line that the end of the script replaces with the time the run took
+  placeholder="Regenerating every table (both stages) took N s on this machine: \
+\`bash benchmarks/regenerate_docs.sh\`."
   devices="XLA_FLAGS=--xla_force_host_platform_device_count=$(nproc)"
+  if [[ -n ${QUICK:-} ]]; then
+    # a check of the stage end to end: every command with tiny arguments, docs/ left alone
+    results="$work/results"
+    page="$work/performance.md"
+    figure="$work/scaling.png"
+    kernel=(--batch 2000 --repeats 1)
+    single=(--population 20 --iterations 3 --repeats 1)
+    many=4
+    few=2
+    flights=(--population 20 --iterations 2)
+    many_repeats=1
+    few_repeats=1
+    scaling=(--runs 1 4 --population 20 --iterations 2 --repeats 1)
+    sharded=(--runs 4 --population 20 --iterations 2 --repeats 1)
+    sharding=(--runs 4 --iterations 2 --repeats 1)
+    workarounds=(--runs 2 --repeats 1)
+    paper=(population=20 iterations=3 runs=2)
+    pairs=1
+  else
+    results="benchmarks/results/regenerated-$(date -u +%Y%m%d-%H%M%S)"
+    page=docs/performance.md
+    figure=docs/scaling.png
+    kernel=(--repeats 7)
+    single=(--iterations 200 --repeats 7)
+    many=50
+    few=30
+    flights=(--iterations 50)
+    many_repeats=5
+    few_repeats=7
+    scaling=(--runs 1 10 30 100 --iterations 20)
+    sharded=(--runs 30 --iterations 20 --repeats 5)
+    sharding=()
+    workarounds=(--repeats 7)
+    paper=()
+    pairs=3
+  fi
+  mkdir -p "$results"
   echo "$stamp" > "$results/machine.txt"
-  # measure NAME COMMAND...: runs the command, its output in $results/NAME.md and on stdout
+  # measure NAME COMMAND...: runs the command (its VAR=value words first), its output in
+  # $results/NAME.txt and on stdout; the command in NAME.command, its start in NAME.start
   measure() {
     local name="$1"
     shift
-    { echo "\`$*\` on $stamp"; echo; env "$@"; } 2>&1 | tee "$results/$name.md"
+    echo "$*" > "$results/$name.command"
+    date -u +%H:%M > "$results/$name.start"
+    env "$@" 2>&1 | tee "$results/$name.txt"
   }
-  measure decode_cost PYTHONPATH=. python benchmarks/compare_revisions.py "$baseline" \
-    --kernel --repeats 7
-  measure spherical_cost PYTHONPATH=. python benchmarks/compare_revisions.py "$baseline" \
-    --spherical --repeats 7
-  measure one_plan PYTHONPATH=. python benchmarks/compare_revisions.py "$baseline" \
-    --single --iterations 200 --repeats 7
+  # revisions NAME [VAR=value...] ARGUMENTS...: compare_revisions.py beside $baseline, with
+  # those variables, its JSON as NAME.json
+  revisions() {
+    local name="$1" variables=()
+    shift
+    while [[ ${1:-} == *=* && ${1:-} != -* ]]; do
+      variables+=("$1")
+      shift
+    done
+    measure "$name" "${variables[@]}" PYTHONPATH=. python benchmarks/compare_revisions.py \
+      "$baseline" "$@" --json "$results/$name.json"
+  }
+  revisions decode_cost --kernel "${kernel[@]}"
+  revisions spherical_cost --spherical "${kernel[@]}"
+  revisions one_plan --single "${single[@]}"
   for optimizer in spso pso ga; do
-    measure "flights_$optimizer" "$devices" PYTHONPATH=. python benchmarks/compare_revisions.py \
-      "$baseline" --flights --optimizer "$optimizer" --runs 50 --iterations 50 --repeats 5
+    revisions "flights_$optimizer" "$devices" --flights --optimizer "$optimizer" --runs "$many" \
+      "${flights[@]}" --repeats "$many_repeats"
   done
-  measure flights_spso_30 "$devices" PYTHONPATH=. python benchmarks/compare_revisions.py \
-    "$baseline" --flights --runs 30 --iterations 50 --repeats 7
-  measure scaling python benchmarks/bench_dynamic.py --runs 1 10 30 100 --iterations 20 \
-    --json "$results/scaling.json" --figure docs/scaling.png
-  measure sharded "$devices" python benchmarks/bench_dynamic.py --runs 30 --iterations 20 \
-    --repeats 5 --json "$results/sharded.json"
-  measure sharding "$devices" python benchmarks/bench_sharding.py --json "$results/sharding.json"
-  # The paper experiment: three pairs of a run with an empty cache and one with it warm.
+  revisions flights_spso_few "$devices" --flights --runs "$few" "${flights[@]}" \
+    --repeats "$few_repeats"
+  measure scaling python benchmarks/bench_dynamic.py "${scaling[@]}" \
+    --json "$results/scaling.json" --figure "$figure"
+  measure sharded "$devices" python benchmarks/bench_dynamic.py "${sharded[@]}" \
+    --json "$results/sharded.json"
+  measure sharding "$devices" python benchmarks/bench_sharding.py "${sharding[@]}" \
+    --json "$results/sharding.json"
+  measure xla_workarounds python benchmarks/bench_xla_workarounds.py "${workarounds[@]}" \
+    --json "$results/xla_workarounds.json"
+  # The paper experiment: pairs of a run with an empty cache and one with it warm.
+  echo "SPSO_JAX_CACHE=DIR spso-jax hydra.run.dir=OUT ${paper[*]}" | sed 's/ $//' \
+    > "$results/paper_experiment.command"
+  date -u +%H:%M > "$results/paper_experiment.start"
   {
-    echo "spso-jax hydra.run.dir=OUT, SPSO_JAX_CACHE a fresh folder a pair, on $stamp"
-    echo
     echo "| pair | cache | wall s | compile s | run s | tables.md as docs/paper_tables.md |"
     echo "|---|---|---|---|---|---|"
-    for pair in 1 2 3; do
-      cache="$(mktemp -d)"
+    for pair in $(seq "$pairs"); do
+      cache="$work/timed_cache_$pair"
+      mkdir -p "$cache"
       for state in empty warm; do
         out="$work/timed_${pair}_$state"
         begin=$(date +%s.%N)
-        SPSO_JAX_CACHE="$cache" spso-jax hydra.run.dir="$out" > /dev/null
+        SPSO_JAX_CACHE="$cache" spso-jax hydra.run.dir="$out" "${paper[@]}" > /dev/null
         end=$(date +%s.%N)
         timing=$(python -c "import json, sys; t = json.load(open(sys.argv[1]))['timing']; \
 print(t['compile_s'], '|', t['run_s'])" "$out/results.json")
@@ -209,9 +273,214 @@ print(t['compile_s'], '|', t['run_s'])" "$out/results.json")
         echo "| $pair | $state | $(python -c "print(f'{$end - $begin:.1f}')") | $timing | $same |"
       done
     done
-  } | tee "$results/paper_experiment.md"
-  echo "performance outputs in $results"
+  } | tee "$results/paper_experiment.txt"
+
+  # The page, from the outputs above.
+  read -r jax_version backend dtype < <(python -c 'import jax, jax.numpy as jnp
+print(jax.__version__, jax.default_backend(), jnp.zeros(()).dtype)')
+  memory="$(awk '/^MemTotal:/ { printf ", %.0f GiB of memory", $2 / 1048576 }' /proc/meminfo \
+    2>/dev/null || true)"
+  # shown NAME: a measurement as the page shows it: its command, when and where it ran, its work
+  # (compare_revisions.py's JSON), then its tables and summary line as printed, progress left out
+  shown() {
+    printf '```bash\n%s\n```\n\n' "$(cat "$results/$1.command")"
+    printf 'Measured on %s, from %s UTC.\n\n' "$stamp" "$(cat "$results/$1.start")"
+    if [[ -f "$results/$1.json" ]]; then
+      python -c 'import json, sys
+document = json.load(open(sys.argv[1]))
+if isinstance(document, dict) and "what" in document:
+    print("Work: " + document["what"] + ".\n")' "$results/$1.json"
+    fi
+    awk '/^\|/ { print; table = 1; next }
+      /^checkout [0-9.]+x as fast as / { if (table) print ""; print; table = 0 }' \
+      "$results/$1.txt"
+    echo
+  }
+  {
+    echo "# Performance"
+    echo
+    if [[ -n ${QUICK:-} ]]; then
+      printf '%s\n\n' "> A check of the script (\`QUICK=1\`): every command with tiny arguments; \
+these figures say nothing about the code's speed."
+    fi
+    cat <<'EOF'
+Written whole by `bash benchmarks/regenerate_docs.sh performance` from the outputs of the
+commands it shows: edit the script, not this page. How the figures came to be is in
+[CHANGELOG.md](../CHANGELOG.md) and git; the scripts are described in
+[benchmarks/README.md](../benchmarks/README.md).
+
+EOF
+    printf '%s\n' "Every figure below was measured in one run of the script, on $stamp\
+$memory; jax $jax_version, backend $backend, $dtype. Wall times are medians over \
+repeated calls after a warm-up, compile time reported apart, unless a table says otherwise. \
+A machine's speed drifts within an hour, so compare only figures measured side by side: the \
+rows of one table, whose calls alternate in one process."
+    if [[ $backend == gpu || $backend == cuda || $backend == rocm ]]; then
+      echo "These are the figures of JAX's $backend backend, on the GPU of the machine above."
+    else
+      echo "JAX ran on the CPU: there are no GPU figures here; the scripts run unchanged on a GPU."
+    fi
+    echo
+    echo "$placeholder"
+    echo
+    printf '%s\n\n' "\`compare_revisions.py\` runs the checkout beside the git revision \
+\`BASELINE\` (here \`$baseline\`, commit $baseline_commit when the run began) in one process: \
+its tables have a row for each, then their ratio and whether every output is bitwise the same. \
+The outputs in full are in \`$results/\` (git-ignored)."
+
+    cat <<'EOF'
+## The main job: the paper's experiment
+
+`spso-jax` with its defaults: Tests 1, 2 and 3, SPSO-DPP, PSO and GA, figures included. Wall
+time is the whole command; compile and run are `results.json`'s `timing` (compile until the last
+program is compiled, overlapping the flying of the earlier ones; run the programs' flying
+summed). Each pair runs once with a fresh cache folder (empty cache), then again with it warm:
+with an empty cache the programs are traced and compiled while the earlier ones fly; with it
+warm they are read back ([cli.md](cli.md#caching)). The last column says whether the run wrote
+`docs/paper_tables.md` exactly (from its first table on: the header names the command).
+
+EOF
+    shown paper_experiment
+    python - "$results/paper_experiment.txt" "$work/timed_1_empty/results.json" <<'EOF'
+"""The medians of the pairs' wall times, and what one run of the experiment computes."""
+
+import json
+import statistics
+import sys
+
+walls = {}
+for line in open(sys.argv[1]):
+    cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+    if len(cells) == 6 and cells[1] in ("empty", "warm"):
+        walls.setdefault(cells[1], []).append(float(cells[2]))
+medians = ", ".join(
+    f"{statistics.median(times):.1f} s with the cache {state}" for state, times in walls.items()
+)
+pairs = len(walls["empty"])
+print(f"Median wall time over {'the pair' if pairs == 1 else f'the {pairs} pairs'}: {medians}.")
+document = json.load(open(sys.argv[2]))
+config, timing = document["config"], document["timing"]
+print(
+    f"Each command records {len(document['runs'])} runs (every test, case, radius and "
+    f"optimiser), {config['population']} x {config['iterations']} a plan, "
+    f"{timing['evaluations']:,} cost evaluations.\n"
+)
+EOF
+
+    cat <<'EOF'
+## SPSO-DPP flights
+
+Batched SPSO-DPP flights in one call, and the same with PSO and GA as the planner: base weights,
+one motion radius, `compare_revisions.py`'s default population and the iterations of the
+command, on one CPU device per core (`XLA_FLAGS`), compile apart. SPSO and PSO fly one compiled
+program (the encoding is its argument).
+
+EOF
+    for optimizer in spso pso ga; do
+      printf '### %s flights, %s\n\n' "$many" "${optimizer^^}"
+      shown "flights_$optimizer"
+    done
+    printf '### %s flights, SPSO\n\n' "$few"
+    shown flights_spso_few
+
+    cat <<'EOF'
+## One plan
+
+One unbatched SPSO plan (`--single`) on the paper's map with its base weights, the population
+and iterations as the command sets them.
+
+EOF
+    shown one_plan
+
+    cat <<'EOF'
+## The cost kernel
+
+Decode + cost, `jax.jit(lambda o: path_cost(decode_spherical(o, scenario), scenario))`, on a
+batch of random spherical paths on the paper's map (`--kernel`), then `spherical_path_cost`,
+which reads the decoder's rows straight into the kernel (`--spherical`; a revision without it
+runs decode + cost in its row). The evaluation rate is paths a second. `bench_cost.py` and
+`bench_limit.py` give the kernel at other batch sizes and against the machine's peak flop rate
+and bandwidth; this page does not run them.
+
+### Decode + cost
+
+EOF
+    shown decode_cost
+    printf '### spherical_path_cost\n\n'
+    shown spherical_cost
+
+    cat <<'EOF'
+## Scaling
+
+Batched SPSO-DPP flights (`run_flights`) on one CPU device against the number of flights in one
+call (`bench_dynamic.py`): compile time, the median wall time of a call, that time over a
+flight's plans and their iterations (ms / iteration), and the cost evaluations a second. One XLA
+CPU device runs its program on about one core. The figure is drawn from the same run.
+
+EOF
+    shown scaling
+    printf '![Batched SPSO-DPP flights against the number of flights in one call, %s](%s)\n\n' \
+      "one CPU device" "$(basename "$figure")"
+
+    cat <<'EOF'
+## Sharding
+
+The same flights on one CPU device per core, as `spso-jax` makes them: each device flies its
+share of the batch. Compare with the row of as many flights on one device above (the same run,
+not side by side).
+
+EOF
+    shown sharded
+    cat <<'EOF'
+Each device vmaps its own share inside `jax.shard_map` (as `run_flights` does);
+`bench_sharding.py` times that against leaving the same flights to XLA's automatic partitioner,
+calls alternating, and stops if their checkpoint costs differ.
+
+EOF
+    shown sharding
+
+    cat <<'EOF'
+## XLA workarounds
+
+`spso_jax/_xla.py`'s `stored` (a division by a 1 XLA cannot fold) and `kept_apart` (a
+conditional XLA cannot decide) keep XLA:CPU from copying cheap producers into each loop that
+reads them. `bench_xla_workarounds.py` builds each work twice in one process, once as the
+package has it and once with the swarm's two helpers replaced by `jax.lax.optimization_barrier`,
+checks whether their outputs are bitwise the same and times their calls alternating: SPSO-DPP
+flights, one unbatched plan, and one `update_groups=1` plan, where the conditional serves. The
+rule: a workaround is kept only where it is faster than the barrier in this table.
+
+EOF
+    shown xla_workarounds
+  } > "$page"
+  echo "performance outputs in $results; the page: $page"
 fi
 
-echo "regenerated ($stages) in $(($(date +%s) - started)) s; the runs' folders are in $work"
+elapsed=$(($(date +%s) - started))
+if [[ " $stages " == *" performance "* ]]; then
+  # the page's placeholder line becomes the time this run took
+  if [[ " $stages " == *" reproduction "* ]]; then
+    line="Regenerating every table (both stages) took $elapsed s on this machine: \
+\`bash benchmarks/regenerate_docs.sh\`."
+  else
+    line="This page alone (the \`performance\` stage, without the reproduction pages) took \
+$(($(date +%s) - performance_started)) s on this machine: \
+\`bash benchmarks/regenerate_docs.sh performance\`."
+  fi
+  python - "$page" "$placeholder" "$line" <<'EOF'
+"""Replaces the page's placeholder line, which must be there once."""
+
+import sys
+from pathlib import Path
+
+page, placeholder, line = Path(sys.argv[1]), sys.argv[2], sys.argv[3]
+text = page.read_text()
+assert text.count(placeholder + "\n") == 1, f"{page}: no placeholder line to replace"
+page.write_text(text.replace(placeholder + "\n", line + "\n"))
+EOF
+fi
+echo "regenerated ($stages) in $elapsed s; the runs' folders are in $work"
+if [[ -n ${QUICK:-} ]]; then
+  echo "QUICK: the page is $page"
+fi
 git diff --stat -- docs
