@@ -91,7 +91,7 @@ def update_comparison(terrain, seeds: int, groups_to_compare, report: dict) -> N
     """
     labels = {
         1: "1 (synchronous)",
-        50: "50 (default)",
+        10: "10 (the default for 500: groups of 50)",
         500: "500 (reference, particle by particle)",
     }
     print(f"\nGlobal-best update, reference weights, {seeds} seeds (key 99) in groups of 10\n")
