@@ -15,7 +15,7 @@ from ..problem.paths import SearchBox, decode_spherical, spherical_search_box, s
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_plan_sizes
 from .driver import Algorithm, checked_warm_start, run_algorithm
-from .options import ITERATIONS, N_NODES, POPULATION, check_setting, resolve
+from .options import ITERATIONS, N_NODES, POPULATION, resolve
 from .polish import smooth_cost
 from .population import finite_or_inf, warm_start_member
 from .result import PlanResult
@@ -127,7 +127,6 @@ def evosax_plan(
     check_plan_sizes(n_nodes, population, iterations, 1)
     if options["azimuth_range"] is None:
         options["azimuth_range"] = options["angle_range"]
-        check_setting("evosax", "azimuth_range", options["azimuth_range"])
     validate_scenario(scenario)
     check_choice("strategy", options["strategy"], strategy_names())  # last: it imports evosax
     dtype = jnp.result_type(float)

@@ -119,8 +119,10 @@ def plan_with_swarm(
     ``encoding`` selects what a particle is: ``"spherical"`` steps (SPSO) or ``"cartesian"``
     nodes (PSO), or a () bool array (true: spherical) read at run time, so that one compiled
     program plans with either (:data:`~spso_jax.optimizers.swarm.SWITCHED`; no polish). See
-    :func:`spso_jax.spso` for the settings (``settings``: any of SPSO's, the others at their
-    defaults); the Cartesian search ignores ``angle_range``, ``azimuth_range``,
+    :func:`spso_jax.spso` for the settings (``settings``: any of SPSO's, as
+    :func:`~spso_jax.optimizers.options.resolve` checked them, the others at their defaults;
+    the sizes and coefficients are checked here again, as their own builders check them); the
+    Cartesian search ignores ``angle_range``, ``azimuth_range``,
     ``azimuth_window``, ``step_floor`` and the polish (spherical steps only). An
     ``inertia_schedule`` is evaluated here, eagerly, at iterations 0..T-1: its values are
     traced, so a new schedule object does not recompile.
@@ -144,8 +146,6 @@ def plan_with_swarm(
     )
     check_int("iterations", iterations, 1)  # (swarm_settings checked the other sizes)
     params = swarm_params(spherical=spherical, **{name: settings[name] for name in COEFFICIENTS})
-    check_setting("spso", "polish_steps", settings["polish_steps"])
-    check_setting("spso", "polish_learning_rate", settings["polish_learning_rate"])
     validate_scenario(scenario)
     inertia_weights = None
     if inertia_schedule is not None:
