@@ -28,3 +28,5 @@ plots: true           # figures (PNG, and one GIF) next to results.json
 progress: true        # a line per phase: tracing, compiling, running
 checkpoint_progress: false  # also a line per checkpoint, from inside the flights (keeps their programs out of the compilation cache)
 compilation_cache: true  # keep traced and compiled programs in the user cache folder for later runs
+chunk_size: null      # runs computed at once (null: 8 a core on a CPU, as many as half the free memory holds on a GPU)
+resume: false         # go on with the finished chunks of a stopped run in this run directory (hydra.run.dir=...)

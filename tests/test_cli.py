@@ -135,9 +135,9 @@ def test_paper_experiment_writes_results_tables_and_summary(tmp_path, environmen
         assert f"wrote {tmp_path / name}" in done.stdout
     assert np.asarray(imread(tmp_path / "mean_costs_averaged.png")).std() > 0.05  # not blank
     assert (
-        "spso: tracing 10 flights" in done.stdout and "spso: compiling" in done.stdout
-    )  # by phase
-    assert "planning checkpoint" not in done.stdout  # by checkpoint only when asked (next test)
+        "spso: tracing 10 flights" in done.stderr and "spso: compiling" in done.stderr
+    )  # by phase, on stderr
+    assert "planning checkpoint" not in done.stderr  # by checkpoint only when asked (next test)
 
 
 @pytest.mark.slow
@@ -168,7 +168,7 @@ def test_flight_programs_reach_the_compilation_cache_unless_checkpoints_report(t
         assert done.returncode == 0, done.stderr
         reported = [
             line.split()[3]
-            for line in done.stdout.splitlines()
+            for line in done.stderr.splitlines()
             if line.startswith("spso: planning checkpoint")
         ]
         cached = list((cache / "jax").glob("jit__flights-*"))
@@ -221,7 +221,7 @@ def test_predictive_experiment_compares_planners_on_both_motion_models(tmp_path,
     assert sorted(row.split("|")[1].strip() for row in rows) == sorted(
         f"{model}_{planner}" for model in MOTION_MODELS for planner in PLANNERS
     )
-    assert "spso predictive drifting: tracing 2 flights" in done.stdout
+    assert "spso predictive drifting: tracing 2 flights" in done.stderr
 
 
 @pytest.mark.slow
@@ -375,7 +375,7 @@ def test_run_in_process_on_the_packaged_map(tmp_path, capsys):
         and "| base | - | SPSO | 2 |" in tables
     )
     assert f"wrote {tmp_path / 'tables.md'}" in printed and "plan base" in printed
-    assert "spso" in capsys.readouterr().out  # progress lines
+    assert "spso" in capsys.readouterr().err  # progress lines, on stderr
     # spso-jax-report merges the run's results again (one job)
     assert report_main([str(tmp_path)]) == 0
     assert "Merged from 1 jobs on the christmas terrain" in (tmp_path / "tables.md").read_text()

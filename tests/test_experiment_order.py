@@ -1,13 +1,37 @@
 """The experiment's programs: each runs as soon as it is compiled, while the later ones compile."""
 
 import threading
-from types import SimpleNamespace
+from typing import NamedTuple
 
 import numpy as np
 from hydra import compose, initialize_config_module
 
 from spso_jax.app import experiment
 from spso_jax.app.cli import experiment_algorithms, experiment_tests
+
+
+class Outcome(NamedTuple):  # a chunk's result, as far as the run loop looks
+    evaluations: np.ndarray
+
+
+def _one_chunk(phase, batch):
+    """A phase whose jobs are one chunk, run by ``batch``'s program."""
+    jobs = len(phase.jobs)
+    return experiment.Lowered(phase, batch, (np.zeros(jobs),), jobs, None)
+
+
+def _evaluations(member, count):
+    """A chunk's evaluations: ``count`` in all."""
+    return Outcome(np.where(np.arange(len(member)) == 0, count, 0))
+
+
+def _no_records(monkeypatch):
+    monkeypatch.setattr(
+        experiment,
+        "_job_records",
+        lambda phase, outcome, scenario: [{}] * len(outcome.evaluations),
+    )
+    monkeypatch.setattr(experiment, "_records", lambda phase, records, examples: ([], {}))
 
 
 def test_each_program_runs_as_soon_as_it_is_compiled_while_the_next_compiles(monkeypatch):
@@ -17,20 +41,17 @@ def test_each_program_runs_as_soon_as_it_is_compiled_while_the_next_compiles(mon
 
     class Batch:  # stands for a traced phase: compiling phase 2 and later waits for phase 1's run
         def __init__(self, index):
-            self.index, self.arguments, self.program, self.lowered = index, (), index, self
-
-        def runner(self, compiled):
-            return compiled
+            self.index, self.shared, self.program, self.lowered = index, (), index, self
 
         def compile(self):
             if self.index > 0:
                 first_ran.wait(timeout=60)  # never set if the runs waited for every compile
                 events.append(("compiled", self.index, first_ran.is_set()))
 
-            def program():
+            def program(member):
                 events.append(("ran", self.index))
                 first_ran.set()
-                return SimpleNamespace(evaluations=np.int64(7))
+                return _evaluations(member, 7)
 
             return program
 
@@ -38,11 +59,9 @@ def test_each_program_runs_as_soon_as_it_is_compiled_while_the_next_compiles(mon
     monkeypatch.setattr(
         experiment,
         "_lower",
-        lambda phase, *a, **k: (
-            lowered.append(phase) or experiment.Lowered(phase, Batch(len(lowered) - 1), None)
-        ),
+        lambda phase, *a, **k: lowered.append(phase) or _one_chunk(phase, Batch(len(lowered) - 1)),
     )
-    monkeypatch.setattr(experiment, "_records", lambda phase, outcome, scenario: ([], {}))
+    _no_records(monkeypatch)
     outcome = experiment.run_experiment(
         None,
         experiment_tests(config),
@@ -64,23 +83,18 @@ def test_batches_of_one_program_compile_it_once_and_each_runs_its_own_arguments(
 
     class Batch:  # SPSO's and PSO's flights stand for one program, the GA's for another
         def __init__(self, phase):
-            self.arguments = (phase.algorithm,)
+            self.shared = (phase.algorithm,)  # each batch runs with its own arguments
             self.program = "swarm" if phase.algorithm in ("spso", "pso") else phase.algorithm
             self.lowered = self
 
         def compile(self):
             compiles.append(self.program)
-            return lambda name: (
-                runs.append((self.program, name)) or SimpleNamespace(evaluations=np.int64(1))
-            )
-
-        def runner(self, compiled):
-            return compiled
+            return lambda member, name: runs.append((self.program, name)) or _evaluations(member, 1)
 
     monkeypatch.setattr(
-        experiment, "_lower", lambda phase, *a, **k: experiment.Lowered(phase, Batch(phase), None)
+        experiment, "_lower", lambda phase, *a, **k: _one_chunk(phase, Batch(phase))
     )
-    monkeypatch.setattr(experiment, "_records", lambda phase, outcome, scenario: ([], {}))
+    _no_records(monkeypatch)
     lines = []
     experiment.run_experiment(
         None,

@@ -18,9 +18,11 @@ from .. import configs  # noqa: F401  (registers the typed schema)
 from ..optimizers.options import SETTINGS
 from ..optimizers.swarm_plan import default_update_groups
 from ..validation import check_choice
+from .chunk_store import ChunkStore
 from .config import check_config
 from .experiment import ExperimentTest, run_experiment
 from .figure_worker import FigureWorker
+from .interrupts import StopOnSignals, StudyStopped
 
 
 def load_terrain(terrain_config):
@@ -113,6 +115,29 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
     return algorithms
 
 
+# settings that change what a run writes or shows, not its outcomes: a resumed run may change them
+OUTPUT_SETTINGS = ("plots", "progress", "checkpoint_progress", "compilation_cache", "resume")
+
+
+def study_fingerprint(config: DictConfig) -> dict:
+    """What decides a study's outcomes: the resolved config but for :data:`OUTPUT_SETTINGS`,
+    the library's sources, and JAX's version, backend and precision (a resumed run must match)."""
+    import jax
+
+    from ..batching.program_cache import library_digest
+
+    settings = OmegaConf.to_container(config, resolve=True)
+    for name in OUTPUT_SETTINGS:
+        settings.pop(name, None)
+    return dict(
+        config=settings,
+        library=library_digest(),
+        jax=jax.__version__,
+        backend=jax.default_backend(),
+        x64=bool(jax.config.jax_enable_x64),
+    )
+
+
 def summary(document: dict, files: list[Path]) -> str:
     """The one-screen summary printed at the end of a run."""
     import numpy as np
@@ -151,6 +176,10 @@ def summary(document: dict, files: list[Path]) -> str:
 def run(config: DictConfig, output_dir: Path) -> str:
     """Runs the configured experiment and writes its outputs into ``output_dir``.
 
+    Each finished chunk of runs is kept in ``output_dir/chunks`` until ``results.json`` is
+    written; with ``resume=true`` the chunks already there are taken instead of run. SIGINT and
+    SIGTERM stop the run between chunks (:class:`~spso_jax.app.interrupts.StudyStopped`).
+
     Returns:
       The one-screen summary of :func:`summary`.
     """
@@ -180,24 +209,32 @@ def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWor
     scenario = build_scenario(config, terrain)
     tests = experiment_tests(config)
     algorithms = experiment_algorithms(config)
-    say = (lambda line: print(line, flush=True)) if config.progress else None
-    records, timing, examples = run_experiment(
-        scenario,
-        tests,
-        algorithms,
-        seed=int(config.seed),
-        motion_seed=None if config.motion_seed is None else int(config.motion_seed),
-        n_nodes=int(config.n_nodes),
-        n_waypoints=int(config.n_waypoints),
-        motion_model=str(config.motion_model),
-        prediction_window=int(config.prediction_window),
-        motion_at_start=bool(config.motion_at_start),
-        warm_start=bool(config.warm_start),
-        progress=say,
-        checkpoint_progress=bool(config.checkpoint_progress),
-        compile_threads=usable_cores(),
-        program_cache=program_cache,
-    )
+    say = (lambda line: print(line, file=sys.stderr, flush=True)) if config.progress else None
+    store = ChunkStore(output_dir, study_fingerprint(config), resume=bool(config.resume))
+    if store.resumed and say:
+        say(f"resuming: taking the finished chunks in {store.folder}")
+    with StopOnSignals() as stop:
+        outcome = run_experiment(
+            scenario,
+            tests,
+            algorithms,
+            seed=int(config.seed),
+            motion_seed=None if config.motion_seed is None else int(config.motion_seed),
+            n_nodes=int(config.n_nodes),
+            n_waypoints=int(config.n_waypoints),
+            motion_model=str(config.motion_model),
+            prediction_window=int(config.prediction_window),
+            motion_at_start=bool(config.motion_at_start),
+            warm_start=bool(config.warm_start),
+            progress=say,
+            checkpoint_progress=bool(config.checkpoint_progress),
+            compile_threads=usable_cores(),
+            program_cache=program_cache,
+            chunk_size=config.chunk_size,
+            store=store,
+            stop=stop,
+        )
+    records, timing, examples = outcome
     sha256 = heights_sha256(terrain)
     document = dict(
         schema=SCHEMA,
@@ -216,6 +253,7 @@ def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWor
     )
     output_dir.mkdir(parents=True, exist_ok=True)
     files = [write_results(output_dir / "results.json", document)]
+    store.remove()  # the records are in results.json
     header = (
         f"Experiment `{document['experiment']}` on the {config.terrain.source} terrain "
         f"{tuple(terrain.heights.shape)}; {config.population} x {config.iterations} per plan."
@@ -241,8 +279,25 @@ def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWor
 def _hydra_main(config: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
+    output_dir = Path(HydraConfig.get().runtime.output_dir)
     with _reported_errors():
-        print(run(config, Path(HydraConfig.get().runtime.output_dir)))
+        try:
+            print(run(config, output_dir))
+        except StudyStopped as stopped:
+            overrides = [
+                item
+                for item in HydraConfig.get().overrides.task
+                if not item.startswith(("resume=", "hydra.run.dir="))
+            ]
+            command = " ".join(
+                ["spso-jax", *overrides, "resume=true", f"hydra.run.dir={output_dir}"]
+            )
+            print(
+                f"spso-jax: {stopped}: the finished chunks are kept in {output_dir / 'chunks'}; "
+                f"to go on: {command}",
+                file=sys.stderr,
+            )
+            sys.exit(128 + stopped.signal_number)
 
 
 def usable_cores() -> int:

@@ -83,6 +83,8 @@ class Config:
     progress: bool = True
     checkpoint_progress: bool = False
     compilation_cache: bool = True
+    chunk_size: int | None = None
+    resume: bool = False
 
 
 def register() -> None:
@@ -148,6 +150,8 @@ def check_config(config) -> None:
     check_int("iterations", config.iterations, 1)
     check_int("n_nodes", config.n_nodes, 1)
     check_int("n_waypoints", config.n_waypoints, 3)
+    if config.chunk_size is not None:
+        check_int("chunk_size", config.chunk_size, 1)
     weights = list(config.case.weights)
     if len(weights) != 4 or not all(math.isfinite(w) and w >= 0 for w in weights):
         raise ValueError(f"case.weights must be 4 finite values >= 0 (b1..b4), got {weights}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 import operator
 import os
+import signal
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -19,9 +20,22 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..batching.study import LoweredBatch, lower_flights, lower_plans
+from ..batching.chunks import Chunk, chunk_bounds, chunk_members, run_chunks
+from ..batching.study import (
+    LoweredBatch,
+    flight_chunk_size,
+    flight_members,
+    lower_flights,
+    lower_plans,
+    plan_chunk_size,
+    plan_members,
+)
+from ..flight.dynamic import DynamicResult
+from ..optimizers.result import PlanResult
 from ..problem.scenario import Scenario
-from .progress import CheckpointProgress, Timing
+from .chunk_store import ChunkStore
+from .interrupts import StudyStopped
+from .progress import CheckpointProgress, ChunkProgress, Timing
 from .run_records import flight_records, plan_records
 
 KINDS = ("plan", "dynamic")
@@ -120,10 +134,20 @@ class Phase(NamedTuple):
 
 
 class Lowered(NamedTuple):
-    """A phase traced and lowered, with the progress callback its flights report to."""
+    """A phase's first chunk traced and lowered, with what runs its other chunks.
+
+    Attributes:
+      phase: the phase.
+      batch: its first chunk, lowered (the program every chunk runs).
+      members: the per-member inputs of all the phase's jobs (keys, radii, weights).
+      chunk_size: members a chunk.
+      report: the checkpoint progress callback its flights report to, or None.
+    """
 
     phase: Phase
     batch: LoweredBatch
+    members: tuple
+    chunk_size: int
     report: CheckpointProgress | None
 
 
@@ -187,31 +211,40 @@ def _lower(
     n_nodes: int,
     n_waypoints: int,
     program_cache,
+    chunk_size: int | None,
     **protocol,
 ) -> Lowered:
-    """Traces and lowers a phase's batch (keys, radii and weights of its jobs).
+    """Checks a phase's inputs (keys, radii and weights of its jobs), then traces and lowers the
+    program of its first chunk.
 
     The traced program is read from ``program_cache`` where it holds it.
     """
     weights, radii, seeds, motion_seeds = (list(column) for column in zip(*phase.jobs, strict=True))
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds))
+    count = len(phase.jobs)
     if phase.variant.kind == "plan":
+        members = plan_members(keys, np.asarray(weights), scenario)
+        size = plan_chunk_size(chunk_size, count, dict(settings, n_nodes=n_nodes))
         batch = lower_plans(
-            keys,
-            np.asarray(weights),
+            *chunk_members(members, Chunk(0, 0, min(size, count)), size),
             scenario,
             optimizer=phase.algorithm,
             n_nodes=n_nodes,
             program_cache=program_cache,
             **settings,
         )
-        return Lowered(phase, batch, None)
+        return Lowered(phase, batch, members, size, None)
     report = CheckpointProgress(say, phase.label, n_waypoints - 2) if progress else None
-    batch = lower_flights(
+    members = flight_members(
         keys,
         jax.vmap(jax.random.key)(jnp.asarray(motion_seeds)),
         np.asarray(radii),
         np.asarray(weights),
+        scenario,
+    )
+    size = flight_chunk_size(chunk_size, count, n_waypoints, settings)
+    batch = lower_flights(
+        *chunk_members(members, Chunk(0, 0, min(size, count)), size),
         scenario,
         optimizer=phase.algorithm,
         n_waypoints=n_waypoints,
@@ -222,21 +255,33 @@ def _lower(
         **protocol,
         **settings,
     )
-    return Lowered(phase, batch, report)
+    return Lowered(phase, batch, members, size, report)
 
 
-def _records(phase: Phase, outcome, scenario) -> tuple[list[dict], dict]:
-    """The phase's run records, and the full outcome of each test's first run (for the figures)."""
-    indices = [phase.index[entry.job] for entry in phase.entries]
+def _job_records(phase: Phase, outcome, scenario) -> list[dict]:
+    """One JSON-ready outcome record per member of a chunk's ``outcome`` (NumPy leaves)."""
+    members = range(len(outcome.evaluations))
     if phase.variant.kind == "dynamic":
-        outcomes = flight_records(outcome, indices)
-    else:
-        outcomes = plan_records(outcome, scenario, indices)
-    records, examples = [], {}
-    for entry, index, result in zip(phase.entries, indices, outcomes, strict=True):
-        if (entry.test, phase.algorithm) not in examples:
-            one = jax.tree_util.tree_map(operator.itemgetter(index), outcome)
-            examples[(entry.test, phase.algorithm)] = (np.asarray(entry.weights), one)
+        return flight_records(outcome, members)
+    return plan_records(outcome, scenario, members)
+
+
+def _example_jobs(phase: Phase) -> set[int]:
+    """The jobs of each test's first run: the runs the figures draw in full."""
+    first = {}
+    for entry in phase.entries:
+        first.setdefault(entry.test, phase.index[entry.job])
+    return set(first.values())
+
+
+def _records(phase: Phase, job_records: list[dict], examples: dict) -> tuple[list[dict], dict]:
+    """The phase's run records, from the records of its jobs, and the full outcome of each test's
+    first run (``examples``: job -> outcome) keyed by (test, algorithm)."""
+    records, drawn = [], {}
+    for entry in phase.entries:
+        index = phase.index[entry.job]
+        if (entry.test, phase.algorithm) not in drawn:
+            drawn[(entry.test, phase.algorithm)] = (np.asarray(entry.weights), examples[index])
         records.append(
             dict(
                 test=entry.test,
@@ -249,10 +294,107 @@ def _records(phase: Phase, outcome, scenario) -> tuple[list[dict], dict]:
                 run=entry.run,
                 seed=entry.seed,
                 motion_seed=entry.motion_seed,
-                **result,
+                **job_records[index],
             )
         )
-    return records, examples
+    return records, drawn
+
+
+def _nominal_evaluations(phase: Phase, settings: dict, n_waypoints: int) -> float:
+    """The cost evaluations of a phase's jobs without fallback searches or redraws."""
+    population, iterations = settings.get("population", 1), settings.get("iterations", 1)
+    plans = n_waypoints - 2 if phase.variant.kind == "dynamic" else 1
+    return float(len(phase.jobs)) * plans * population * (iterations + 1)
+
+
+def _chunk_bytes(compiled) -> int | None:
+    """The bytes a run of ``compiled`` holds (XLA's memory analysis), if the backend says."""
+    try:
+        analysis = compiled.memory_analysis()
+        return int(
+            analysis.temp_size_in_bytes
+            + analysis.argument_size_in_bytes
+            + analysis.output_size_in_bytes
+        )
+    except Exception:  # some backends have no analysis
+        return None
+
+
+def _finished(store: ChunkStore, phase_number: int, phase: Lowered) -> bool:
+    """Whether every chunk of the phase is in ``store``."""
+    chunks = chunk_bounds(len(phase.phase.jobs), phase.chunk_size)
+    return all(store.has(phase_number, chunk.index) for chunk in chunks)
+
+
+def _run_phase(
+    phase_number: int,
+    lowered: Lowered,
+    compiled,
+    scenario,
+    say,
+    timing: Timing,
+    *,
+    store: ChunkStore | None,
+    stop,
+    evaluations: float,
+) -> tuple[list[dict], dict]:
+    """Runs (or takes from ``store``) every chunk of a phase; its records and examples."""
+    phase, size = lowered.phase, lowered.chunk_size
+    chunks = chunk_bounds(len(phase.jobs), size)
+    wanted = _example_jobs(phase)
+    job_records: list[dict | None] = [None] * len(phase.jobs)
+    examples: dict[int, object] = {}
+    result_type = DynamicResult if phase.variant.kind == "dynamic" else PlanResult
+    todo = []
+    for chunk in chunks:
+        saved = store.load(phase_number, chunk.index, (chunk.start, chunk.stop)) if store else None
+        if saved is None:
+            todo.append(chunk)
+            continue
+        job_records[chunk.start : chunk.stop] = saved[0]
+        for job, fields in saved[1].items():
+            examples[job] = result_type(**fields)
+    done = len(phase.jobs) - sum(chunk.stop - chunk.start for chunk in todo)
+    what = "flights" if phase.variant.kind == "dynamic" else "plans"
+    report = ChunkProgress(say, phase.label, what, len(phase.jobs), done)
+    if todo:
+        program = compiled.result()  # re-raises a compile error here
+        report.begin(
+            len(todo),
+            size,
+            evaluations * (len(phase.jobs) - done) / len(phase.jobs),
+            _chunk_bytes(program),
+        )
+        if lowered.report is not None:
+            lowered.report.started = time.perf_counter()
+        run_started = time.perf_counter()
+        for chunk, outcome in run_chunks(
+            program, lowered.batch.shared, lowered.members, size, todo, stop
+        ):
+            outcome = jax.tree.map(np.asarray, outcome)
+            records = _job_records(phase, outcome, scenario)
+            mine = {
+                job: jax.tree.map(operator.itemgetter(job - chunk.start), outcome)
+                for job in wanted
+                if chunk.start <= job < chunk.stop
+            }
+            if store is not None:
+                store.save(
+                    phase_number,
+                    chunk.index,
+                    (chunk.start, chunk.stop),
+                    records,
+                    {job: one._asdict() for job, one in mine.items()},
+                )
+            job_records[chunk.start : chunk.stop] = records
+            examples.update(mine)
+            chunk_evaluations = int(np.sum(outcome.evaluations, dtype=np.int64))
+            timing.evaluations += chunk_evaluations
+            report.chunk_done(chunk.stop - chunk.start, chunk_evaluations)
+        timing.run_s += time.perf_counter() - run_started
+        if stop is not None and stop():
+            raise StudyStopped(getattr(stop, "received", None) or signal.SIGINT)
+    return _records(phase, job_records, examples)
 
 
 def run_experiment(
@@ -272,8 +414,12 @@ def run_experiment(
     checkpoint_progress: bool = False,
     compile_threads: int | None = None,
     program_cache: str | os.PathLike | None = None,
+    chunk_size: int | None = None,
+    store: ChunkStore | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> ExperimentOutcome:
-    """Runs every test with every algorithm; each algorithm's flights are one compiled call.
+    """Runs every test with every algorithm; each algorithm's flights are one compiled program,
+    run in chunks.
 
     Runs that several tests share (same kind, planner, motion model, seeds, radius and weights)
     are computed once. For each algorithm there is one program for the static plans and one for
@@ -283,7 +429,9 @@ def run_experiment(
     next one is traced; once all are traced, they run one after another, each as soon as it is
     compiled, while the later ones compile (the last compile alone leaves a core idle). The
     timing's ``compile_s`` runs until the last program is compiled, ``run_s`` sums the programs'
-    runs: with an empty compilation cache the two overlap.
+    runs: with an empty compilation cache the two overlap. Each program runs its jobs
+    ``chunk_size`` at a time (:mod:`~spso_jax.batching.chunks`), with a progress line per chunk
+    (at most one every few seconds) and, with a ``store``, each finished chunk kept on disk.
 
     Args:
       scenario: the problem; each case replaces its weights.
@@ -307,6 +455,12 @@ def run_experiment(
       program_cache: None, or a folder that keeps each phase's traced program
         (:mod:`spso_jax.batching.program_cache`): a later run with the same shapes and settings
         skips tracing. Programs with checkpoint reports are traced every time.
+      chunk_size: jobs a chunk, >= 1; None: the machine's default
+        (:func:`~spso_jax.batching.chunks.resolve_chunk_size`).
+      store: None, or where finished chunks are kept, and those already there are taken
+        instead of run (:class:`~spso_jax.app.chunk_store.ChunkStore`).
+      stop: None, or a callable asked before each chunk; once it is true the chunks running
+        are finished and kept, and :class:`~spso_jax.app.interrupts.StudyStopped` is raised.
 
     Returns:
       An :class:`ExperimentOutcome`; each record holds test, algorithm, case, weights,
@@ -349,40 +503,40 @@ def run_experiment(
                     n_nodes=n_nodes,
                     n_waypoints=n_waypoints,
                     program_cache=program_cache,
+                    chunk_size=chunk_size,
                     **protocol,
                 )
             )
             program = lowered[-1].batch.program
             # SPSO's and PSO's flights, for example, share one (spso_jax.optimizers.shared_swarm)
+            if store is not None and _finished(store, len(lowered) - 1, lowered[-1]):
+                say(f"{phase.label}: every chunk finished before")
+                compiling.append(None)
+                continue
             if program in programs:
                 say(f"{phase.label}: the program of {programs[program][0].label}")
             else:
                 say(f"{phase.label}: compiling ...")
                 programs[program] = (phase, pool.submit(compile_program, lowered[-1]))
             compiling.append(programs[program][1])
-        for (phase, batch, report), compiled in zip(lowered, compiling, strict=True):
-            program = batch.runner(compiled.result())  # re-raises a compile error here
-            say(f"{phase.label}: running {phase.what} ...")
-            run_started = time.perf_counter()
-            if report is not None:
-                report.started = run_started  # checkpoint times count from the start of the run
-            outcome = jax.block_until_ready(program(*batch.arguments))
-            seconds = time.perf_counter() - run_started
-            evaluations = int(np.sum(np.asarray(outcome.evaluations, np.int64)))
-            timing.run_s += seconds
-            timing.evaluations += evaluations
-            say(
-                f"{phase.label}: {phase.what} in {seconds:.1f} s "
-                f"({evaluations / max(seconds, 1e-9) / 1e6:.2f}M evaluations/s)"
-            )
-            phase_records, phase_examples = _records(
-                phase, jax.tree_util.tree_map(np.asarray, outcome), scenario
+        for phase_number, (phase_lowered, compiled) in enumerate(
+            zip(lowered, compiling, strict=True)
+        ):
+            phase_records, phase_examples = _run_phase(
+                phase_number,
+                phase_lowered,
+                compiled,
+                scenario,
+                say,
+                timing,
+                store=store,
+                stop=stop,
+                evaluations=_nominal_evaluations(
+                    phase_lowered.phase, algorithms[phase_lowered.phase.algorithm], n_waypoints
+                ),
             )
             records += phase_records
-            for (
-                test_algorithm,
-                example,
-            ) in phase_examples.items():  # the first phase's stays: figures follow its order
-                examples.setdefault(test_algorithm, example)
+            for test_algorithm, example in phase_examples.items():
+                examples.setdefault(test_algorithm, example)  # the first phase's: figures' order
     timing.compile_s = max(compiled_at, default=0.0)
     return ExperimentOutcome(records, timing, examples)

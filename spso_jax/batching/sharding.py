@@ -33,7 +33,10 @@ def spread_over_devices(batch):
         return batch, count
     padding = (-count) % devices
     padded = jax.tree_util.tree_map(
-        lambda leaf: jnp.concatenate([leaf, jnp.repeat(leaf[:1], padding, axis=0)]), batch
+        lambda leaf: (
+            jnp.concatenate([leaf, jnp.repeat(leaf[:1], padding, axis=0)]) if padding else leaf
+        ),
+        batch,
     )
     sharding = jax.sharding.NamedSharding(_mesh(), jax.sharding.PartitionSpec("batch"))
     return jax.device_put(padded, sharding), count

@@ -12,8 +12,10 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ..flight.dynamic import DynamicResult, plan_dynamic
+from ..optimizers.options import ITERATIONS, N_NODES, POPULATION
 from ..optimizers.registry import OPTIMIZERS, get_optimizer
 from ..optimizers.result import PlanResult
 from ..optimizers.shared_swarm import program_optimizer, shared_program
@@ -21,6 +23,7 @@ from ..problem.checks import validate_scenario
 from ..problem.scenario import WEIGHT_CASES, Scenario
 from ..problem.terrain import Terrain
 from ..validation import check_choice, check_int, check_range
+from .chunks import Chunk, chunk_members, concatenated, member_bytes, resolve_chunk_size, run_chunks
 from .program_cache import argument_signature, lower_cached
 from .sharding import drop_padding, per_device, replicated, spread_over_devices
 
@@ -44,8 +47,8 @@ def case_weights(cases) -> list[tuple[float, ...]]:
 
 
 def _check_weights(scenario, weights) -> None:
-    """Validates the scenario with each row of ``weights`` (F, 4) in place of its own."""
-    for row in weights:
+    """Validates the scenario with each distinct row of ``weights`` (F, 4) in place of its own."""
+    for row in np.unique(np.asarray(weights, np.float64).reshape(-1, 4), axis=0):
         validate_scenario(scenario._replace(weights=jnp.asarray(row, scenario.start.dtype)))
 
 
@@ -58,17 +61,20 @@ def run_flights(
     *,
     optimizer: str = "spso",
     n_waypoints: int = 10,
+    chunk_size: int | None = None,
     **optimizer_settings,
 ) -> DynamicResult:
-    """Flies F independent dynamic flights as one jitted computation.
+    """Flies F independent dynamic flights, in chunks through one jitted computation.
 
     Flight f uses optimiser key ``keys[f]``, motion key ``motion_keys[f]``, motion radius
-    ``motion_radii[f]`` and weights ``weights[f]``. The computation is compiled once per
-    optimiser, settings and F; new keys, radii, weights or threat layouts reuse it, and SPSO and
-    PSO with the same sizes share it (:mod:`~spso_jax.optimizers.shared_swarm`: their encoding
-    and numeric coefficients are its arguments). With several local devices the flights are split
-    across them (:func:`~spso_jax.batching.sharding.spread_over_devices`) and each device flies
-    its own share, with no communication (``jax.shard_map``).
+    ``motion_radii[f]`` and weights ``weights[f]``. The flights run ``chunk_size`` at a time
+    (:mod:`~spso_jax.batching.chunks`), every chunk through one program compiled once per
+    optimiser, settings and chunk size; new keys, radii, weights or threat layouts reuse it, and
+    SPSO and PSO with the same sizes share it (:mod:`~spso_jax.optimizers.shared_swarm`: their
+    encoding and numeric coefficients are its arguments). A flight's outcome is the same bitwise
+    whatever the chunk size. With several local devices each chunk is split across them
+    (:func:`~spso_jax.batching.sharding.spread_over_devices`) and each device flies its own
+    share, with no communication (``jax.shard_map``).
 
     Args:
       keys, motion_keys: (F,) PRNG keys.
@@ -77,22 +83,72 @@ def run_flights(
       scenario: the problem; its weights are replaced by each flight's.
       optimizer: a name of :data:`~spso_jax.OPTIMIZERS`, static.
       n_waypoints: W, static.
+      chunk_size: flights run at once, >= 1; None: the machine's default
+        (:func:`~spso_jax.batching.chunks.resolve_chunk_size`).
       **optimizer_settings: passed to the optimiser (hashable values), static.
 
     Returns:
       A :class:`~spso_jax.DynamicResult` whose fields lead with (F,).
     """
-    arguments, static, count = _flight_arguments(
-        keys,
-        motion_keys,
-        motion_radii,
-        weights,
+    _check_optimizer(optimizer)
+    check_int("n_waypoints", n_waypoints, 3)
+    members = flight_members(keys, motion_keys, motion_radii, weights, scenario)
+    size = flight_chunk_size(chunk_size, len(keys), n_waypoints, optimizer_settings)
+    arguments, static, _ = _flight_arguments(
+        *chunk_members(members, Chunk(0, 0, min(size, len(keys))), size),
         scenario,
         optimizer,
         n_waypoints,
         optimizer_settings,
     )
-    return drop_padding(_flights(*arguments, **static), count)
+    return _run_in_chunks(functools.partial(_flights, **static), arguments[4:], members, size)
+
+
+def _run_in_chunks(program: Callable, shared: tuple, members: tuple, chunk_size: int):
+    """Every chunk of ``members`` through ``program`` (a jitted function: compiled once per
+    process), the results joined as JAX arrays."""
+    return concatenated([result for _, result in run_chunks(program, shared, members, chunk_size)])
+
+
+def flight_members(keys, motion_keys, motion_radii, weights, scenario) -> tuple:
+    """The per-flight inputs of :func:`run_flights`, checked, radii and weights in the
+    scenario's dtype: what :func:`~spso_jax.batching.chunks.run_chunks` slices."""
+    check_int("flights", len(keys), 1)
+    radii = np.asarray(motion_radii, np.float64)
+    if radii.size and not np.all(radii >= 0):
+        check_range("motion_radius", float(np.min(np.where(radii >= 0, np.inf, radii))), 0, np.inf)
+    _check_weights(scenario, weights)
+    dtype = scenario.start.dtype
+    return keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype)
+
+
+def _sizes(settings: dict) -> tuple[int, int]:
+    return int(settings.get("population", POPULATION)), int(settings.get("iterations", ITERATIONS))
+
+
+def flight_chunk_size(chunk_size, count: int, n_waypoints: int, settings: dict) -> int:
+    """:func:`~spso_jax.batching.chunks.resolve_chunk_size` for flights with these settings."""
+    population, iterations = _sizes(settings)
+    checkpoints = max(int(n_waypoints) - 2, 1)
+    per_flight = member_bytes(
+        population=population,
+        nodes=checkpoints,
+        iterations=iterations,
+        plans=checkpoints,
+    )
+    return resolve_chunk_size(chunk_size, count, per_flight)
+
+
+def plan_chunk_size(chunk_size, count: int, settings: dict) -> int:
+    """:func:`~spso_jax.batching.chunks.resolve_chunk_size` for static plans with these
+    settings."""
+    population, iterations = _sizes(settings)
+    per_plan = member_bytes(
+        population=population,
+        nodes=int(settings.get("n_nodes", N_NODES)),
+        iterations=iterations,
+    )
+    return resolve_chunk_size(chunk_size, count, per_plan)
 
 
 class LoweredBatch(NamedTuple):
@@ -109,12 +165,19 @@ class LoweredBatch(NamedTuple):
       count: the batch's real members (the rest is padding).
       program: what identifies the compiled program (hashable): the function, its static
         settings and the arguments' types and shardings.
+      members: how many of ``arguments`` lead with the batch axis (the rest are shared).
     """
 
     lowered: Any
     arguments: tuple
     count: int
     program: tuple = ()
+    members: int = 0
+
+    @property
+    def shared(self) -> tuple:
+        """The arguments every member shares (replicated scenario and coefficients)."""
+        return self.arguments[self.members :]
 
     def compile(self) -> Callable:
         """Compiles the program; returns ``run`` with ``run(*arguments)`` the batch's result."""
@@ -127,13 +190,12 @@ class LoweredBatch(NamedTuple):
 
 
 def _lowered_batch(
-    function, static: dict, arguments: tuple, count: int, program_cache
+    function, static: dict, arguments: tuple, count: int, program_cache, members: int
 ) -> LoweredBatch:
     """``function`` lowered on ``arguments`` through ``program_cache``, and what identifies it."""
     program = (function.__name__, tuple(sorted(static.items())), argument_signature(arguments))
-    return LoweredBatch(
-        lower_cached(function, static, arguments, program_cache, PYTREES), arguments, count, program
-    )
+    lowered = lower_cached(function, static, arguments, program_cache, PYTREES)
+    return LoweredBatch(lowered, arguments, count, program, members)
 
 
 def lower_flights(
@@ -164,7 +226,7 @@ def lower_flights(
         n_waypoints,
         optimizer_settings,
     )
-    return _lowered_batch(_flights, static, arguments, count, program_cache)
+    return _lowered_batch(_flights, static, arguments, count, program_cache, 4)
 
 
 def compile_flights(
@@ -202,12 +264,8 @@ def _flight_arguments(
 ):
     _check_optimizer(optimizer)
     check_int("n_waypoints", n_waypoints, 3)
-    for radius in motion_radii:
-        check_range("motion_radius", radius, 0.0, float("inf"))
-    _check_weights(scenario, weights)
-    dtype = scenario.start.dtype
     batch, count = spread_over_devices(
-        (keys, motion_keys, jnp.asarray(motion_radii, dtype), jnp.asarray(weights, dtype))
+        flight_members(keys, motion_keys, motion_radii, weights, scenario)
     )
     program, settings, coefficients = shared_program(optimizer, settings)
     static = dict(
@@ -258,24 +316,40 @@ def run_plans(
     scenario: Scenario,
     *,
     optimizer: str = "spso",
+    chunk_size: int | None = None,
     **optimizer_settings,
 ) -> PlanResult:
-    """Runs F independent static plans as one jitted computation.
+    """Runs F independent static plans, in chunks through one jitted computation (as
+    :func:`run_flights` does).
 
     Args:
       keys: (F,) PRNG keys.
       weights: (F, 4) b1..b4 of each plan.
       scenario: the problem; its weights are replaced by each plan's.
       optimizer: a name of :data:`~spso_jax.OPTIMIZERS`, static.
+      chunk_size: plans run at once, >= 1; None: the machine's default.
       **optimizer_settings: passed to the optimiser (``n_nodes``, ``population``, ...), static.
 
     Returns:
       A :class:`~spso_jax.PlanResult` whose fields lead with (F,).
     """
-    arguments, static, count = _plan_arguments(
-        keys, weights, scenario, optimizer, optimizer_settings
+    _check_optimizer(optimizer)
+    members = plan_members(keys, weights, scenario)
+    size = plan_chunk_size(chunk_size, len(keys), optimizer_settings)
+    arguments, static, _ = _plan_arguments(
+        *chunk_members(members, Chunk(0, 0, min(size, len(keys))), size),
+        scenario,
+        optimizer,
+        optimizer_settings,
     )
-    return drop_padding(_plans(*arguments, **static), count)
+    return _run_in_chunks(functools.partial(_plans, **static), arguments[2:], members, size)
+
+
+def plan_members(keys, weights, scenario) -> tuple:
+    """The per-plan inputs of :func:`run_plans`, checked, weights in the scenario's dtype."""
+    check_int("plans", len(keys), 1)
+    _check_weights(scenario, weights)
+    return keys, jnp.asarray(weights, scenario.start.dtype)
 
 
 def lower_plans(
@@ -286,7 +360,7 @@ def lower_plans(
     arguments, static, count = _plan_arguments(
         keys, weights, scenario, optimizer, optimizer_settings
     )
-    return _lowered_batch(_plans, static, arguments, count, program_cache)
+    return _lowered_batch(_plans, static, arguments, count, program_cache, 2)
 
 
 def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_settings):
@@ -301,8 +375,7 @@ def compile_plans(keys, weights, scenario, *, optimizer="spso", **optimizer_sett
 
 def _plan_arguments(keys, weights, scenario, optimizer, settings):
     _check_optimizer(optimizer)
-    _check_weights(scenario, weights)
-    batch, count = spread_over_devices((keys, jnp.asarray(weights, scenario.start.dtype)))
+    batch, count = spread_over_devices(plan_members(keys, weights, scenario))
     program, settings, coefficients = shared_program(optimizer, settings)
     static = dict(optimizer=program, settings=tuple(sorted(settings.items())))
     return (*batch, replicated(scenario), replicated(coefficients)), static, count
@@ -332,14 +405,17 @@ def run_study(
     runs: int = 10,
     motion_key: jax.Array | None = None,
     n_waypoints: int = 10,
+    chunk_size: int | None = None,
     **optimizer_settings,
 ) -> DynamicResult:
-    """Flies ``runs`` dynamic flights for every weight case and motion radius, in one jitted call.
+    """Flies ``runs`` dynamic flights for every weight case and motion radius, through one
+    jitted program.
 
     Run i uses the i-th optimiser key and the i-th motion key in every case and radius (common
     random numbers), and the same ``motion_key`` gives every optimiser the same motion keys (the
-    paper's fixed-motion test). The flights go to :func:`run_flights` as one flat batch, compiled
-    once per optimiser (SPSO and PSO share a program), settings and batch size.
+    paper's fixed-motion test). The flights go to :func:`run_flights` as one flat batch, run in
+    chunks through a program compiled once per optimiser (SPSO and PSO share a program),
+    settings and chunk size.
 
     Args:
       key: PRNG key of the optimisers.
@@ -350,6 +426,7 @@ def run_study(
       runs: flights per case and radius, >= 1.
       motion_key: PRNG key of the motion; default derived from ``key``.
       n_waypoints: W, static.
+      chunk_size: flights run at once (see :func:`run_flights`).
       **optimizer_settings: passed to the optimiser (hashable values: ints, floats, strings).
 
     Returns:
@@ -374,6 +451,7 @@ def run_study(
         scenario,
         optimizer=optimizer,
         n_waypoints=n_waypoints,
+        chunk_size=chunk_size,
         **optimizer_settings,
     )
     return jax.tree_util.tree_map(lambda leaf: leaf.reshape(shape + leaf.shape[1:]), flights)
