@@ -6,7 +6,7 @@ The same F flights (paper's map, base weights, radii 50, 100 and 200 in turn) ru
 must give the same flights bitwise (checked against the first).
 
 Run: XLA_FLAGS=--xla_force_host_platform_device_count=2 python benchmarks/bench_chunks.py \\
-     [--flights 400] [--chunks 8 16 32 64 128 400] [--population 500] [--iterations 20] \\
+     [--flights 400] [--chunks 8 16 32 64 128] [--population 500] [--iterations 20] \\
      [--repeats 3] [--json OUT]
 """
 
@@ -30,7 +30,7 @@ def main(argv=None) -> list[dict]:
     """Times the study at each chunk size; prints a Markdown table and returns its rows."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--flights", type=int, default=400)
-    parser.add_argument("--chunks", type=int, nargs="+", default=[8, 16, 32, 64, 128, 400])
+    parser.add_argument("--chunks", type=int, nargs="+", default=[8, 16, 32, 64, 128])
     parser.add_argument("--population", type=int, default=500)
     parser.add_argument("--iterations", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=3)

@@ -192,6 +192,10 @@ if [[ " $stages " == *" performance "* ]]; then
     workarounds=(--runs 2 --repeats 1)
     paper=(population=20 iterations=3 runs=2)
     pairs=1
+    chunked=(--flights 8 --chunks 4 8 --population 20 --iterations 2 --repeats 1)
+    studies=(--runs 4 8 --iterations 2 --extra population=20)
+    curve=(--runs 8 16 --iterations 1 --extra population=20)
+    large=(--runs 16 --iterations 2 --extra population=20)
   else
     results="benchmarks/results/regenerated-$(date -u +%Y%m%d-%H%M%S)"
     page=docs/performance.md
@@ -209,6 +213,10 @@ if [[ " $stages " == *" performance "* ]]; then
     workarounds=(--repeats 7)
     paper=()
     pairs=3
+    chunked=()
+    studies=(--runs 50 200 800 2000 --iterations 20)
+    curve=(--runs 2000 20000 100000 --iterations 1)
+    large=(--runs 20000 --iterations 5)
   fi
   mkdir -p "$results"
   echo "$stamp" > "$results/machine.txt"
@@ -250,30 +258,54 @@ if [[ " $stages " == *" performance "* ]]; then
     --json "$results/sharding.json"
   measure xla_workarounds python benchmarks/bench_xla_workarounds.py "${workarounds[@]}" \
     --json "$results/xla_workarounds.json"
-  # The paper experiment: pairs of a run with an empty cache and one with it warm.
-  echo "SPSO_JAX_CACHE=DIR spso-jax hydra.run.dir=OUT ${paper[*]}" | sed 's/ $//' \
-    > "$results/paper_experiment.command"
-  date -u +%H:%M > "$results/paper_experiment.start"
-  {
-    echo "| pair | cache | wall s | compile s | run s | tables.md as docs/paper_tables.md |"
-    echo "|---|---|---|---|---|---|"
-    for pair in $(seq "$pairs"); do
-      cache="$work/timed_cache_$pair"
+  # The baseline revision as a package of its own (its configs where the package looks for
+  # them), for the command-line runs beside it.
+  baseline_package="$work/baseline"
+  mkdir -p "$baseline_package"
+  git archive "$baseline" | tar -x -C "$baseline_package"
+  ln -s ../configs "$baseline_package/spso_jax/configs"
+  # Studies of any size: the chunk size, the command line at growing sizes beside the baseline,
+  # and the peak memory against flights.
+  measure chunks "$devices" python benchmarks/bench_chunks.py "${chunked[@]}" \
+    --json "$results/chunks.json"
+  measure studies python benchmarks/study_scaling.py "${studies[@]}" --json "$results/studies.json"
+  measure studies_baseline python benchmarks/study_scaling.py "${studies[@]}" \
+    --package "$baseline_package" --json "$results/studies_baseline.json"
+  measure memory_curve python benchmarks/study_scaling.py "${curve[@]}" \
+    --json "$results/memory_curve.json"
+  measure large_study python benchmarks/study_scaling.py "${large[@]}" \
+    --json "$results/large_study.json"
+  # The paper experiment: pairs of a run with an empty cache and one with it warm, for the
+  # checkout (paper_experiment) and the baseline (paper_experiment_baseline), pairs alternating.
+  for name in paper_experiment paper_experiment_baseline; do
+    echo "SPSO_JAX_CACHE=DIR spso-jax hydra.run.dir=OUT ${paper[*]}" | sed 's/ $//' \
+      > "$results/$name.command"
+    date -u +%H:%M > "$results/$name.start"
+    printf '%s\n' "| pair | cache | wall s | compile s | run s | tables.md as docs/paper_tables.md |" \
+      "|---|---|---|---|---|---|" > "$results/$name.txt"
+  done
+  for pair in $(seq "$pairs"); do
+    for name in paper_experiment paper_experiment_baseline; do
+      package=""
+      [[ $name == paper_experiment_baseline ]] && package="$baseline_package"
+      cache="$work/timed_cache_${name}_$pair"
       mkdir -p "$cache"
       for state in empty warm; do
-        out="$work/timed_${pair}_$state"
+        out="$work/timed_${name}_${pair}_$state"
         begin=$(date +%s.%N)
-        SPSO_JAX_CACHE="$cache" spso-jax hydra.run.dir="$out" "${paper[@]}" > /dev/null
+        SPSO_JAX_CACHE="$cache" PYTHONPATH="$package" python -m spso_jax hydra.run.dir="$out" \
+          "${paper[@]}" > /dev/null 2>&1
         end=$(date +%s.%N)
         timing=$(python -c "import json, sys; t = json.load(open(sys.argv[1]))['timing']; \
 print(t['compile_s'], '|', t['run_s'])" "$out/results.json")
         # the regenerated tables carry a provenance header: compare from their first table on
         same=$(cmp -s <(sed -n '/^## /,$p' "$out/tables.md") \
           <(sed -n '/^## /,$p' docs/paper_tables.md) && echo yes || echo no)
-        echo "| $pair | $state | $(python -c "print(f'{$end - $begin:.1f}')") | $timing | $same |"
+        echo "| $pair | $state | $(python -c "print(f'{$end - $begin:.1f}')") | $timing | $same |" \
+          | tee -a "$results/$name.txt"
       done
     done
-  } | tee "$results/paper_experiment.txt"
+  done
 
   # The page, from the outputs above.
   read -r jax_version backend dtype < <(python -c 'import jax, jax.numpy as jnp
@@ -341,24 +373,41 @@ warm they are read back ([cli.md](cli.md#caching)). The last column says whether
 
 EOF
     shown paper_experiment
-    python - "$results/paper_experiment.txt" "$work/timed_1_empty/results.json" <<'EOF'
+    printf '%s\n\n' "The same pairs with the baseline revision \`$baseline\` (commit \
+$baseline_commit, run as \`PYTHONPATH=BASELINE python -m spso_jax ...\`), each of its pairs right \
+after the checkout's:"
+    shown paper_experiment_baseline
+    python - "$results/paper_experiment.txt" "$results/paper_experiment_baseline.txt" \
+      "$work/timed_paper_experiment_1_empty/results.json" <<'EOF'
 """The medians of the pairs' wall times, and what one run of the experiment computes."""
 
 import json
 import statistics
 import sys
 
-walls = {}
-for line in open(sys.argv[1]):
-    cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
-    if len(cells) == 6 and cells[1] in ("empty", "warm"):
-        walls.setdefault(cells[1], []).append(float(cells[2]))
-medians = ", ".join(
-    f"{statistics.median(times):.1f} s with the cache {state}" for state, times in walls.items()
+
+def medians(table: str) -> tuple[dict, int]:
+    """Cache state -> the median wall time of a pairs table, and its number of pairs."""
+    walls = {}
+    for line in open(table):
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) == 6 and cells[1] in ("empty", "warm"):
+            walls.setdefault(cells[1], []).append(float(cells[2]))
+    return {state: statistics.median(times) for state, times in walls.items()}, len(walls["empty"])
+
+
+checkout, pairs = medians(sys.argv[1])
+baseline, _ = medians(sys.argv[2])
+print(
+    f"Median wall time over {'the pair' if pairs == 1 else f'the {pairs} pairs'}: "
+    + ", ".join(
+        f"{checkout[state]:.1f} s with the cache {state} (baseline {baseline[state]:.1f} s, "
+        f"{baseline[state] / checkout[state]:.2f}x)"
+        for state in checkout
+    )
+    + "."
 )
-pairs = len(walls["empty"])
-print(f"Median wall time over {'the pair' if pairs == 1 else f'the {pairs} pairs'}: {medians}.")
-document = json.load(open(sys.argv[2]))
+document = json.load(open(sys.argv[3]))
 config, timing = document["config"], document["timing"]
 print(
     f"Each command records {len(document['runs'])} runs (every test, case, radius and "
@@ -366,6 +415,41 @@ print(
     f"{timing['evaluations']:,} cost evaluations.\n"
 )
 EOF
+
+    cat <<'EOF'
+## Studies of any size
+
+A study runs its flights in chunks through one compiled program (`chunk_size`, default 8
+flights a CPU device; [cli.md](cli.md#studies-of-any-size)). First the chunk size itself: the
+same 400 flights (paper's map, 500 x 20, radii 50, 100 and 200) through `run_flights` on one CPU
+device per core at each chunk size, compile apart (`bench_chunks.py`); every chunk size gives the
+same flights bitwise (last column). Small chunks stay in the caches and rarely wait for a
+fallback search that only one flight of the chunk needs (under `vmap` a fallback search, and an
+initial population's redraw, runs for the whole chunk while any member needs it).
+
+EOF
+    shown chunks
+    cat <<'EOF'
+Then the command line as a user runs it, `spso-jax experiment=dynamic runs=N iterations=20
+plots=false`, one run at each size in a fresh directory under `/usr/bin/time -v`: the run
+phase's evaluations a second (`results.json`'s timing, compile apart) and the peak resident
+memory of the whole process (`study_scaling.py`). First the checkout, then the baseline
+revision, which flew every study as one batch:
+
+EOF
+    shown studies
+    shown studies_baseline
+    cat <<'EOF'
+Peak memory against the size of the study, at one iteration a plan (the memory of a chunk does
+not depend on the study; what grows is the records kept for `results.json`):
+
+EOF
+    shown memory_curve
+    cat <<'EOF'
+And a large study, `runs=20000 iterations=5`:
+
+EOF
+    shown large_study
 
     cat <<'EOF'
 ## SPSO-DPP flights

@@ -80,6 +80,9 @@ SETTINGS = [
         ("motion_model must be one of random_walk, drifting, got 'zigzag'",),
     ),
     (("terrain=file",), ("terrain.path must name a GeoTIFF file",)),
+    (("chunk_size=0",), ("chunk_size must be >= 1, got 0",)),
+    (("chunk_size=1000000000",), ("chunk_size must be at most", "more than the")),
+    (("population=100000000",), ("population, n_nodes, iterations: one run needs about",)),
 ]
 
 

@@ -211,7 +211,7 @@ def _lower(
     n_nodes: int,
     n_waypoints: int,
     program_cache,
-    chunk_size: int | None,
+    chunk_size: int,
     **protocol,
 ) -> Lowered:
     """Checks a phase's inputs (keys, radii and weights of its jobs), then traces and lowers the
@@ -224,7 +224,7 @@ def _lower(
     count = len(phase.jobs)
     if phase.variant.kind == "plan":
         members = plan_members(keys, np.asarray(weights), scenario)
-        size = plan_chunk_size(chunk_size, count, dict(settings, n_nodes=n_nodes))
+        size = chunk_size
         batch = lower_plans(
             *chunk_members(members, Chunk(0, 0, min(size, count)), size),
             scenario,
@@ -242,7 +242,7 @@ def _lower(
         np.asarray(weights),
         scenario,
     )
-    size = flight_chunk_size(chunk_size, count, n_waypoints, settings)
+    size = chunk_size
     batch = lower_flights(
         *chunk_members(members, Chunk(0, 0, min(size, count)), size),
         scenario,
@@ -256,6 +256,13 @@ def _lower(
         **settings,
     )
     return Lowered(phase, batch, members, size, report)
+
+
+def _phase_chunk_size(phase: Phase, chunk_size, settings: dict, n_nodes: int, n_waypoints: int):
+    """The jobs a chunk of ``phase`` (:func:`~spso_jax.batching.chunks.resolve_chunk_size`)."""
+    if phase.variant.kind == "plan":
+        return plan_chunk_size(chunk_size, len(phase.jobs), dict(settings, n_nodes=n_nodes))
+    return flight_chunk_size(chunk_size, len(phase.jobs), n_waypoints, settings)
 
 
 def _job_records(phase: Phase, outcome, scenario) -> list[dict]:
@@ -367,7 +374,7 @@ def _run_phase(
         )
         if lowered.report is not None:
             lowered.report.started = time.perf_counter()
-        run_started = time.perf_counter()
+        run_started, finished = time.perf_counter(), 0
         for chunk, outcome in run_chunks(
             program, lowered.batch.shared, lowered.members, size, todo, stop
         ):
@@ -391,8 +398,9 @@ def _run_phase(
             chunk_evaluations = int(np.sum(outcome.evaluations, dtype=np.int64))
             timing.evaluations += chunk_evaluations
             report.chunk_done(chunk.stop - chunk.start, chunk_evaluations)
+            finished += 1
         timing.run_s += time.perf_counter() - run_started
-        if stop is not None and stop():
+        if finished < len(todo):  # stopped before the phase's last chunk
             raise StudyStopped(getattr(stop, "received", None) or signal.SIGINT)
     return _records(phase, job_records, examples)
 
@@ -475,6 +483,11 @@ def run_experiment(
     protocol = dict(
         prediction_window=prediction_window, motion_at_start=motion_at_start, warm_start=warm_start
     )
+    # every program's chunk checked against the memory before anything is traced
+    sizes = [
+        _phase_chunk_size(phase, chunk_size, algorithms[phase.algorithm], n_nodes, n_waypoints)
+        for phase in phases
+    ]
     timing = Timing()
     started = time.perf_counter()
 
@@ -491,7 +504,7 @@ def run_experiment(
     lowered, compiling, programs = [], [], {}
     records, examples = [], {}
     with ThreadPoolExecutor(max_workers=compile_threads or os.cpu_count() or 1) as pool:
-        for phase in phases:
+        for phase, size in zip(phases, sizes, strict=True):
             say(f"{phase.label}: tracing {phase.what} ...")
             lowered.append(
                 _lower(
@@ -503,7 +516,7 @@ def run_experiment(
                     n_nodes=n_nodes,
                     n_waypoints=n_waypoints,
                     program_cache=program_cache,
-                    chunk_size=chunk_size,
+                    chunk_size=size,
                     **protocol,
                 )
             )
