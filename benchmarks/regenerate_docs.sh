@@ -293,8 +293,9 @@ if [[ " $stages " == *" performance "* ]]; then
       for state in empty warm; do
         out="$work/timed_${name}_${pair}_$state"
         begin=$(date +%s.%N)
-        SPSO_JAX_CACHE="$cache" PYTHONPATH="$package" python -m spso_jax hydra.run.dir="$out" \
-          "${paper[@]}" > /dev/null 2>&1
+        # from $work: in the checkout, `python -m` would import its package before PYTHONPATH's
+        (cd "$work" && SPSO_JAX_CACHE="$cache" PYTHONPATH="$package" python -m spso_jax \
+          hydra.run.dir="$out" "${paper[@]}" > /dev/null 2>&1)
         end=$(date +%s.%N)
         timing=$(python -c "import json, sys; t = json.load(open(sys.argv[1]))['timing']; \
 print(t['compile_s'], '|', t['run_s'])" "$out/results.json")

@@ -42,7 +42,9 @@ def one_study(runs: int, iterations: int, package: str | None, extra: list[str])
             *extra,
         ]
         started = time.perf_counter()
-        done = subprocess.run(command, capture_output=True, text=True, env=environment)
+        # run in the empty folder: from a checkout, `python -m` would import the checkout's
+        # package before the one on PYTHONPATH
+        done = subprocess.run(command, capture_output=True, text=True, env=environment, cwd=folder)
         wall = time.perf_counter() - started
         if done.returncode:
             raise SystemExit(f"runs={runs} failed:\n{done.stderr[-3000:]}")

@@ -18,9 +18,9 @@ import numpy as np
 from ..validation import check_int
 from .sharding import spread_over_devices
 
-# Flights a CPU device runs at once by default: 8, 16 and 32 a device were measured against each
-# other (docs/performance.md, "Chunks"); more leave the caches and wait on the batch's slowest
-# fallback search.
+# Flights a CPU device runs at once by default: 4 to 64 a device were measured against each
+# other (docs/performance.md, "Studies of any size"); more leave the caches and wait on the
+# chunk's slowest fallback search.
 CPU_MEMBERS_PER_DEVICE = 8
 # At most this many members an accelerator by default, so that progress lines and resumable
 # chunks still come every few seconds; memory usually allows fewer.
