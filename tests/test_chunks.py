@@ -62,6 +62,7 @@ def test_flights_are_bitwise_the_same_whatever_the_chunk_size(scenario):
     assert np.unique(np.asarray(whole.flown_cost)).size == FLIGHTS  # five different flights
 
 
+@pytest.mark.slow  # two plan programs of their own; the fast tier has the flights' check
 def test_plans_are_bitwise_the_same_whatever_the_chunk_size(scenario):
     keys, weights = _inputs(scenario, 7)[::3]
     whole = run_plans(keys, weights, scenario, chunk_size=7, **PLAN)
@@ -89,6 +90,7 @@ def test_a_chunk_that_cannot_fit_is_refused_naming_the_setting(monkeypatch):
         resolve_chunk_size(0, 10, per_member)
 
 
+@pytest.mark.slow  # a program compiled for this check only
 def test_the_memory_estimate_covers_what_xla_allocates_for_a_chunk(scenario):
     """The estimate per flight is at least XLA's own analysis of the compiled chunk."""
     from spso_jax.batching.study import lower_flights

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 
 import jax
@@ -31,7 +32,8 @@ def default_update_groups(population: int) -> int:
     moves almost as often as in the reference's particle-by-particle update
     (benchmarks/flight_groups.py measures plan quality and rate by grouping).
     """
-    divisors = [d for d in range(1, population + 1) if population % d == 0]
+    small = [d for d in range(1, math.isqrt(population) + 1) if population % d == 0]
+    divisors = sorted(set(small + [population // d for d in small]))
     return min(divisors, key=lambda groups: (abs(population / groups - GROUP_SIZE), groups))
 
 
