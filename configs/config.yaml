@@ -5,6 +5,7 @@ defaults:
   - terrain: christmas   # the paper's map, packaged; terrain=synthetic for quick runs
   - case: base
   - algorithm: spso
+  - suite: default     # the leaderboard's instances and budgets (experiment=leaderboard)
   - _self_
   - experiment: paper
 

@@ -91,5 +91,8 @@ from .problem.terrain import load_geotiff as load_geotiff
 from .problem.terrain import open_terrain as open_terrain
 from .problem.terrain import synthetic_terrain as synthetic_terrain
 from .problem.terrain import terrain_from_array as terrain_from_array
+from .suite.instances import stack_instances as stack_instances
+from .suite.instances import suite_instances as suite_instances
+from .suite.leaderboard import run_leaderboard as run_leaderboard
 
 __version__ = "0.1.0"

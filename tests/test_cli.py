@@ -535,7 +535,7 @@ def test_every_config_group_is_packaged():
         str(p.parent.relative_to(ROOT / "configs")).replace("/", ".")
         for p in (ROOT / "configs").rglob("*.yaml")
     }
-    assert groups == {".", "algorithm", "case", "experiment", "terrain", "hydra.launcher"}
+    assert groups == {".", "algorithm", "case", "experiment", "suite", "terrain", "hydra.launcher"}
     groups.discard(".")
     for group in groups:
         assert f"spso_jax.configs.{group}" in setup["packages"], group

@@ -8,7 +8,7 @@ import spso_jax
 
 PACKAGE = Path(spso_jax.__file__).resolve().parent
 # Lower layers never import upper ones; the top-level utilities import no subpackage.
-LAYERS = ("problem", "optimizers", "flight", "batching", "app")
+LAYERS = ("problem", "optimizers", "flight", "batching", "suite", "app")
 UTILITIES = ("_xla", "validation", "files")
 FACADE = ("__init__", "__main__")  # spso_jax itself re-exports every layer
 # spso_jax.configs, the Hydra configs' package (configs/ in a checkout), registers the app's schema

@@ -188,9 +188,24 @@ def run(config: DictConfig, output_dir: Path) -> str:
     # is not news to a user
     logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)
     check_config(config)
+    if config.experiment.name == "leaderboard":
+        return _run_leaderboard(config, output_dir)
     # a second process for the figures, its imports overlapping the experiment's tracing and flights
     with FigureWorker() if config.plots else contextlib.nullcontext() as worker:
         return _run(config, output_dir, started, worker)
+
+
+def _run_leaderboard(config: DictConfig, output_dir: Path) -> str:
+    """:func:`run` of ``experiment=leaderboard``."""
+    import jax
+
+    from ..problem.terrain import default_cache_dir
+    from .leaderboard_command import run_leaderboard_command
+
+    if config.compilation_cache:
+        jax.config.update("jax_compilation_cache_dir", str(default_cache_dir() / "jax"))
+    say = (lambda line: print(line, file=sys.stderr, flush=True)) if config.progress else None
+    return run_leaderboard_command(config, output_dir, say)
 
 
 def _run(config: DictConfig, output_dir: Path, started: float, worker: FigureWorker | None) -> str:

@@ -33,6 +33,20 @@ class CaseConf:
 class AlgorithmConf:
     name: str = "spso"
     settings: dict[str, Any] = field(default_factory=dict)
+    target: str | None = None  # algorithm=custom: the planner, module:function
+
+
+@dataclass
+class SuiteConf:
+    instances: Any = "default"  # a suite name, a yaml file, or a list of instance names
+    seeds: int = 30
+    population: int = 500
+    evaluations: int = 100500
+    dynamic_instances: list[str] = field(default_factory=list)
+    dynamic_seeds: int = 10
+    dynamic_population: int = 100
+    dynamic_evaluations: int = 5100
+    motion_radius: list[float] = field(default_factory=lambda: [50.0, 100.0, 200.0])
 
 
 @dataclass
@@ -66,6 +80,7 @@ class Config:
     case: CaseConf = field(default_factory=CaseConf)
     algorithm: AlgorithmConf = field(default_factory=AlgorithmConf)
     experiment: ExperimentConf = field(default_factory=ExperimentConf)
+    suite: SuiteConf = field(default_factory=SuiteConf)
     seed: int = 0
     motion_seed: int | None = None
     runs: int = 10
@@ -155,6 +170,11 @@ def check_config(config) -> None:
     weights = list(config.case.weights)
     if len(weights) != 4 or not all(math.isfinite(w) and w >= 0 for w in weights):
         raise ValueError(f"case.weights must be 4 finite values >= 0 (b1..b4), got {weights}")
+    if config.experiment.name == "leaderboard":
+        _check_suite(config.suite)
+        return
+    if config.algorithm.name == "custom":
+        raise ValueError("algorithm=custom runs with experiment=leaderboard only")
     if config.algorithm.name == "evosax":
         get_optimizer("evosax")  # names the extra when evosax is missing
     check_choice("algorithm", config.algorithm.name, list(OPTIMIZERS))
@@ -185,6 +205,18 @@ def check_config(config) -> None:
     check_range("experiment.step_floor", config.experiment.step_floor, 0.0, 2.0)
     for radius in config.motion_radius:
         check_range("motion_radius", radius, 0.0, math.inf)
+
+
+def _check_suite(suite) -> None:
+    """The leaderboard's counts and radii (its names and budgets are checked as it starts)."""
+    check_int("suite.seeds", suite.seeds, 1)
+    check_int("suite.dynamic_seeds", suite.dynamic_seeds, 1)
+    check_int("suite.population", suite.population, 2)
+    check_int("suite.dynamic_population", suite.dynamic_population, 2)
+    if suite.dynamic_instances and not suite.motion_radius:
+        raise ValueError("suite.motion_radius must list at least one radius")
+    for radius in suite.motion_radius:
+        check_range("suite.motion_radius", radius, 0.0, math.inf)
 
 
 def _check_settings(algorithm: str, settings) -> None:

@@ -1,0 +1,10 @@
+# The paper's map in its four weight cases, at the paper's budget, both tracks.
+instances: paper
+seeds: 30
+population: 500       # particles (GA: individuals) of a static plan
+evaluations: 100500
+dynamic_instances: [paper-base, paper-safer, paper-shorter, paper-safest]
+dynamic_seeds: 10
+dynamic_population: 100
+dynamic_evaluations: 5100
+motion_radius: [50.0, 100.0, 200.0]

@@ -1,0 +1,1 @@
+"""The benchmark suite: instances, tracks, the leaderboard and its statistics."""

@@ -1,0 +1,205 @@
+"""The suite's instances by name: the paper's, the generated, a quick set, a yaml file's."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..files import write_atomic_with
+from ..problem.scenario import WEIGHT_CASES, Scenario, make_scenario, paper_scenario
+from ..problem.terrain import christmas_terrain, default_cache_dir, open_terrain, terrain_from_array
+from . import generator
+
+SUITES = ("default", "paper", "generated", "quick")
+PAPER_CASES = ("base", "safer", "shorter", "safest")
+GENERATED_COUNT = 2 * generator.TERRAINS
+# The quick set: two of the paper's cases and six generated instances on three terrains, both
+# threat counts (instances i and i + 28 share terrain i).
+QUICK = ("paper-base", "paper-safest", "gen01", "gen02", "gen03", "gen29", "gen30", "gen31")
+# Bumped whenever the generator's output changes, so that a cache never serves stale terrains.
+GENERATOR_VERSION = 1
+# An inert threat, padding a smaller threat list when instances are stacked: far off every map
+# with a radius of 1, it never moves (no valid centre is near it) and adds exactly 0 to J2.
+INERT_THREAT = (-1.0e6, -1.0e6, 0.0, 1.0)
+
+
+def generated_name(index: int) -> str:
+    """``gen01`` .. ``gen56``."""
+    return f"gen{index:02d}"
+
+
+def paper_instances() -> dict[str, Scenario]:
+    """The paper's Christmas map in its four weight cases, ``paper-base`` .. ``paper-safest``."""
+    terrain = christmas_terrain()
+    return {f"paper-{case}": paper_scenario(terrain, case) for case in PAPER_CASES}
+
+
+def generated_instances(indices: Sequence[int] | None = None) -> dict[str, Scenario]:
+    """Generated instances (:mod:`~spso_jax.suite.generator`) by index, 1..56 (default: all).
+
+    A terrain takes seconds to generate: each is kept in the user's cache folder
+    (:func:`~spso_jax.problem.terrain.default_cache_dir`) after its first use.
+    """
+    indices = range(1, GENERATED_COUNT + 1) if indices is None else indices
+    for index in indices:
+        if not 1 <= index <= GENERATED_COUNT:
+            raise ValueError(f"generated instance must be in 1..{GENERATED_COUNT}, got {index}")
+    terrains: dict[int, np.ndarray] = {}
+    instances = {}
+    for index in indices:
+        terrain = (index - 1) % generator.TERRAINS + 1
+        if terrain not in terrains:
+            terrains[terrain] = cached_terrain_heights(terrain)
+        instances[generated_name(index)] = generator.generated_scenario(index, terrains[terrain])
+    return instances
+
+
+def cached_terrain_heights(index: int) -> np.ndarray:
+    """:func:`~spso_jax.suite.generator.terrain_heights`, read from the cache when it is there."""
+    path = default_cache_dir() / "suite" / f"terrain-v{GENERATOR_VERSION}-{index:02d}.npy"
+    if path.exists():
+        try:
+            return np.load(path)
+        except (OSError, ValueError):
+            pass  # a damaged file is made again
+    heights = generator.terrain_heights(index)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_atomic_with(path, lambda handle: np.save(handle, heights))
+    return heights
+
+
+def suite_instances(name: str | os.PathLike) -> dict[str, Scenario]:
+    """The instances of a suite, in order, by name.
+
+    Args:
+      name: ``"paper"`` (the Christmas map in the paper's four weight cases), ``"generated"``
+        (56 instances in the manner of Kudela's suite: 28 fractal terrains, 15 threats on
+        ``gen01``..``gen28`` and 30 on ``gen29``..``gen56``), ``"default"`` (both),
+        ``"quick"`` (:data:`QUICK`: eight of them, both threat counts and both maps), a comma
+        list of instance names of these, or the path of a yaml file of one's own
+        (:func:`yaml_instances`).
+
+    Returns:
+      An ordered mapping from instance name to :class:`~spso_jax.Scenario`; every scenario has
+      the same tree structure (shapes differ: :func:`stack_instances` pads them to one).
+
+    Raises:
+      ValueError: an unknown suite or instance name, or an invalid yaml instance.
+    """
+    name = os.fspath(name)
+    if name.endswith((".yaml", ".yml")):
+        return yaml_instances(name)
+    if name == "paper":
+        return paper_instances()
+    if name == "generated":
+        return generated_instances()
+    if name == "default":
+        return {**paper_instances(), **generated_instances()}
+    names = QUICK if name == "quick" else tuple(part.strip() for part in name.split(","))
+    return _named_instances(names, name)
+
+
+def _named_instances(names: Sequence[str], setting: str) -> dict[str, Scenario]:
+    known = {f"paper-{case}" for case in PAPER_CASES}
+    known |= {generated_name(index) for index in range(1, GENERATED_COUNT + 1)}
+    unknown = [part for part in names if part not in known]
+    if unknown or not names:
+        raise ValueError(
+            f"suite must be one of {', '.join(SUITES)}, a yaml file, or instance names "
+            f"(paper-base..paper-safest, gen01..gen{GENERATED_COUNT}), got {setting!r}"
+        )
+    paper = paper_instances() if any(part.startswith("paper-") for part in names) else {}
+    generated = generated_instances([int(part[3:]) for part in names if part.startswith("gen")])
+    found = {**paper, **generated}
+    return {part: found[part] for part in names}
+
+
+def yaml_instances(path: str | os.PathLike) -> dict[str, Scenario]:
+    """Instances from a yaml file: one mapping, or ``instances:`` a list of them.
+
+    Each instance has ``terrain`` (a GeoTIFF's or ``.npy`` height grid's path, relative to the
+    file), ``start`` and ``goal`` ([x, y, z], grid units and metres above ground), ``threats``
+    ([[x, y, z, R], ...]) and optionally ``name`` (default: the file's stem, numbered),
+    ``weights`` ([b1..b4]) or ``case`` (a name of :data:`~spso_jax.WEIGHT_CASES`; default base),
+    ``altitude`` ([zmin, zmax]), ``drone_size`` and ``danger_distance``.
+
+    Raises:
+      ValueError: a missing file or key, or an invalid instance (a start inside a threat, ...),
+        naming the file and the instance.
+    """
+    from omegaconf import OmegaConf
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"suite: no yaml file {path}")
+    content = OmegaConf.to_container(OmegaConf.load(path))
+    entries = content.get("instances", [content]) if isinstance(content, dict) else None
+    if not isinstance(entries, list) or not entries:
+        raise ValueError(f"suite: {path} must hold an instance mapping or 'instances: [...]'")
+    instances = {}
+    for number, entry in enumerate(entries, start=1):
+        name = str(entry.get("name", path.stem if len(entries) == 1 else f"{path.stem}-{number}"))
+        try:
+            instances[name] = _yaml_instance(entry, path.parent)
+        except (ValueError, KeyError, TypeError, OSError) as error:
+            message = f"missing key {error}" if isinstance(error, KeyError) else str(error)
+            raise ValueError(f"suite: {path} instance {name!r}: {message}") from None
+    return instances
+
+
+def _yaml_instance(entry: Mapping, folder: Path) -> Scenario:
+    source = folder / str(entry["terrain"])
+    if source.suffix == ".npy":
+        terrain = terrain_from_array(np.load(source), name=str(source))
+    else:
+        terrain = open_terrain(source)
+    weights = entry.get("weights") or WEIGHT_CASES[entry.get("case", "base")]
+    return make_scenario(
+        terrain,
+        entry["start"],
+        entry["goal"],
+        entry.get("threats") or (),
+        weights=weights,
+        altitude=tuple(entry.get("altitude", (100.0, 200.0))),
+        drone_size=float(entry.get("drone_size", 1.0)),
+        danger_distance=float(entry.get("danger_distance", 10.0)),
+    )
+
+
+def stack_instances(instances: Sequence[Scenario]) -> Scenario:
+    """The instances as one scenario whose leaves lead with (I,), padded to one shape.
+
+    Terrains are padded at their far edges with their edge cells (a path never leaves its map
+    bounds, and off-map points read the nearest edge cell either way) and threat lists with
+    :data:`INERT_THREAT`, so each instance's costs are unchanged, bitwise.
+
+    Raises:
+      ValueError: no instances, or instances with moving-threat velocities.
+    """
+    if not instances:
+        raise ValueError("stack_instances needs at least one instance")
+    if any(np.shape(scenario.threat_velocities)[0] for scenario in instances):
+        raise ValueError("stack_instances takes standing threats only")
+    rows = max(np.shape(scenario.terrain.heights)[0] for scenario in instances)
+    cols = max(np.shape(scenario.terrain.heights)[1] for scenario in instances)
+    count = max(np.shape(scenario.threats)[0] for scenario in instances)
+
+    def padded(scenario: Scenario) -> Scenario:
+        heights = np.asarray(scenario.terrain.heights)
+        heights = np.pad(
+            heights, ((0, rows - heights.shape[0]), (0, cols - heights.shape[1])), "edge"
+        )
+        threats = np.asarray(scenario.threats)
+        inert = np.tile(np.asarray(INERT_THREAT, threats.dtype), (count - len(threats), 1))
+        return scenario._replace(
+            terrain=scenario.terrain._replace(heights=jnp.asarray(heights)),
+            threats=jnp.asarray(np.concatenate([threats, inert])),
+            threat_velocities=jnp.zeros((0, 2), scenario.threat_velocities.dtype),
+        )
+
+    return jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *map(padded, instances))

@@ -1,0 +1,244 @@
+"""The leaderboard's runs: every entrant on every instance at one counted budget, both tracks."""
+
+from __future__ import annotations
+
+import importlib
+import json
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from importlib import resources
+from typing import NamedTuple
+
+import jax
+import numpy as np
+
+from ..optimizers.registry import OPTIMIZERS, get_optimizer
+from ..problem.scenario import Scenario
+from ..validation import check_int
+from .tracks import Entrant, TrackRun, check_entrant, prepare, shape_groups
+
+# Every registered optimiser: the paper's three and seven evosax strategies (needs the extra).
+EVOSAX_ENTRANTS = (
+    "CMA_ES",
+    "Sep_CMA_ES",
+    "DifferentialEvolution",
+    "PSO",
+    "SNES",
+    "xNES",
+    "Open_ES",
+)
+DEFAULT_ENTRANTS = ("spso", "pso", "ga", *(f"evosax.{name}" for name in EVOSAX_ENTRANTS))
+BEST_KNOWN = "best_known.json"  # in spso_jax/data: made by benchmarks/best_known.py
+
+
+class Leaderboard(NamedTuple):
+    """What a leaderboard run produced.
+
+    Attributes:
+      records: one dict per (track, instance[, motion radius], entrant, seed): ``instance``,
+        ``track``, ``algorithm``, ``seed``, ``best_cost`` (static) or ``flown_cost`` (dynamic,
+        with ``motion_radius``), ``success``, ``evaluations``, ``wall_s``.
+      failures: entrant name -> the one-line error that stopped it (its runs are missing).
+      histories: entrant -> (instances, seeds, T) best cost after each iteration (static).
+      best_paths: instance -> (M, 3) the best static path any entrant found, or None.
+      timing: ``compile_s`` and ``run_s`` per track, summed over programs, and ``evaluations``.
+    """
+
+    records: list[dict]
+    failures: dict[str, str]
+    histories: dict[str, np.ndarray]
+    best_paths: dict[str, np.ndarray | None]
+    timing: dict
+
+
+def best_known_costs() -> dict[str, float]:
+    """The shipped best-known static costs per instance name (``spso_jax/data/best_known.json``)."""
+    path = resources.files("spso_jax.data") / BEST_KNOWN
+    if not path.is_file():
+        return {}
+    return {name: float(cost) for name, cost in json.loads(path.read_text())["costs"].items()}
+
+
+def custom_optimizer(target: str) -> str:
+    """Registers the planner ``module:function`` (importable) as an optimiser named ``target``.
+
+    Returns:
+      Its name in :data:`~spso_jax.OPTIMIZERS`.
+
+    Raises:
+      ValueError: ``target`` is not ``module:function``, cannot be imported, or is not callable.
+    """
+    module_name, _, function_name = str(target).partition(":")
+    if not module_name or not function_name:
+        raise ValueError(f"algorithm.target must be module:function, got {target!r}")
+    try:
+        planner = getattr(importlib.import_module(module_name), function_name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"algorithm.target: cannot import {target}: {error}") from None
+    if not callable(planner):
+        raise ValueError(f"algorithm.target: {target} is not callable")
+    OPTIMIZERS[target] = planner
+    return target
+
+
+def entrant(name: str) -> Entrant:
+    """The entrant of a leaderboard name: a registered optimiser (``spso``, ``ga``, a registered
+    custom target) or ``evosax.STRATEGY``.
+
+    Raises:
+      ValueError: an unknown name, or evosax missing.
+    """
+    if name.startswith("evosax."):
+        from ..optimizers.evosax_planner import strategy_names
+
+        get_optimizer("evosax")
+        strategy = name.partition(".")[2]
+        if strategy not in strategy_names():
+            raise ValueError(f"experiment.algorithms: evosax has no strategy {strategy!r}")
+        return Entrant(name, "evosax", (("strategy", strategy),))
+    get_optimizer(name)
+    return Entrant(name, name)
+
+
+def split_budget(evaluations: int, population: int, setting: str) -> int:
+    """The iterations T of a budget of ``evaluations`` = P x (T + 1) with population P.
+
+    Raises:
+      ValueError: naming ``setting``, when the budget is not a multiple of P of at least 2 P.
+    """
+    check_int(setting, evaluations, 1)
+    if evaluations % population or evaluations < 2 * population:
+        raise ValueError(
+            f"{setting}: {evaluations} evaluations cannot be split equally into plans of "
+            f"population {population}: it must be P x (T + 1), a multiple of {population} "
+            f"of at least {2 * population}"
+        )
+    return evaluations // population - 1
+
+
+def run_leaderboard(
+    instances: Mapping[str, Scenario],
+    entrants: Sequence[Entrant],
+    *,
+    seeds: int,
+    budget: Mapping,
+    dynamic: Sequence[str] = (),
+    dynamic_seeds: int = 10,
+    dynamic_budget: Mapping | None = None,
+    motion_radii: Sequence[float] = (50.0, 100.0, 200.0),
+    seed: int = 0,
+    chunk_size: int = 2,
+    compile_threads: int = 2,
+    progress: Callable[[str], None] | None = None,
+) -> Leaderboard:
+    """Runs every entrant on every instance (static track) and on the ``dynamic`` ones (dynamic
+    track), at one budget each, with common random numbers: seed s is the same key for every
+    entrant and instance.
+
+    Every entrant is checked first (:func:`~spso_jax.suite.tracks.check_entrant`, tracing only);
+    an entrant that fails later is reported in ``failures`` and the others' runs are kept.
+
+    Args:
+      instances: name -> scenario (:func:`~spso_jax.suite_instances`).
+      entrants: the optimisers (:func:`entrant`).
+      seeds: static runs per instance and entrant, >= 1.
+      budget: ``n_nodes``, ``population``, ``iterations`` of a static plan.
+      dynamic: names of instances also flown on the dynamic track.
+      dynamic_seeds: flights per instance, radius and entrant, >= 1.
+      dynamic_budget: ``n_waypoints``, ``population``, ``iterations`` of each plan of a flight.
+      motion_radii: the dynamic track's radii of threat motion, grid units.
+      seed: the key of seed 0 (seed s: ``seed + s``); the motion uses ``seed + 100000 + s``.
+      chunk_size: instances run at once.
+      compile_threads: programs compiled at once, while earlier ones run.
+      progress: None, or called with a line per program.
+
+    Raises:
+      ValueError: an entrant that does not satisfy the protocol, or a dynamic instance that is
+        not among ``instances``.
+    """
+    check_int("seeds", seeds, 1)
+    missing = [name for name in dynamic if name not in instances]
+    if missing:
+        raise ValueError(f"suite.dynamic_instances: {missing} are not instances of the suite")
+    first = next(iter(instances.values()))
+    for contender in entrants:
+        check_entrant(contender, first, budget)
+    say = progress or (lambda line: None)
+    records, failures, histories = [], {}, {}
+    best_paths = {name: None for name in instances}
+    best_cost = dict.fromkeys(instances, np.inf)
+    timing = {
+        track: {"compile_s": 0.0, "run_s": 0.0, "evaluations": 0} for track in ("static", "dynamic")
+    }
+    plans = [("static", list(instances), seeds, budget)]
+    if dynamic:
+        plans.append(("dynamic", list(dynamic), dynamic_seeds, dynamic_budget))
+    jobs = []  # (track, seeds, entrant, group, arguments and keywords of prepare)
+    for track, names, count, track_budget in plans:
+        subset = {name: instances[name] for name in names}
+        arguments = dict(
+            budget=track_budget,
+            motion_radii=motion_radii,
+            motion_keys=jax.random.split(jax.random.key(seed + 100000), count),
+            chunk_size=chunk_size,
+        )
+        keys = jax.random.split(jax.random.key(seed), count)
+        for contender in entrants:
+            for group in shape_groups(subset):
+                scenarios = [subset[name] for name in group]
+                jobs.append((track, count, contender, group, (scenarios, keys), arguments))
+    done: dict[tuple, list] = {}
+    with ThreadPoolExecutor(max(1, compile_threads)) as pool:
+        programs = [pool.submit(prepare, job[0], job[2], *job[4], **job[5]) for job in jobs]
+        for (track, count, contender, group, _, _), program in zip(jobs, programs, strict=True):
+            if contender.name in failures:
+                continue
+            try:
+                run = program.result().run()
+            except Exception as error:  # noqa: BLE001  (one entrant's failure spares the others)
+                text = str(error).strip().splitlines()
+                failures[contender.name] = f"{type(error).__name__}: {text[0] if text else ''}"
+                say(f"{track}: {contender.name} failed: {failures[contender.name]}")
+                continue
+            say(
+                f"{track}: {contender.name} on {len(group)} instances x {count} seeds, "
+                f"compiled in {run.compile_s:.0f} s, ran in {run.wall_s.sum():.1f} s"
+            )
+            timing[track]["compile_s"] += run.compile_s
+            timing[track]["run_s"] += float(run.wall_s.sum())
+            timing[track]["evaluations"] += int(run.evaluations.sum())
+            records += _records(track, contender.name, group, run, count, motion_radii, seed)
+            done.setdefault((track, contender.name), []).append((group, run))
+            if track == "static":
+                for row, name in enumerate(group):
+                    best = int(np.argmin(run.cost[row]))
+                    if run.cost[row, best] < best_cost[name]:
+                        best_cost[name] = float(run.cost[row, best])
+                        best_paths[name] = run.points[row, best]
+    for contender in entrants:
+        runs = done.get(("static", contender.name))
+        if runs and contender.name not in failures:
+            rows = {name: run.history[i] for group, run in runs for i, name in enumerate(group)}
+            histories[contender.name] = np.stack([rows[name] for name in instances])
+    records = [r for r in records if r["algorithm"] not in failures]
+    return Leaderboard(records, failures, histories, best_paths, timing)
+
+
+def _records(track, algorithm, group, run: TrackRun, count, motion_radii, seed) -> list[dict]:
+    cost_name = "best_cost" if track == "static" else "flown_cost"
+    records = []
+    for row, instance in enumerate(group):
+        for column in range(run.cost.shape[1]):
+            record = {"instance": instance, "track": track, "algorithm": algorithm}
+            if track == "dynamic":
+                record["motion_radius"] = float(motion_radii[column // count])
+            cost = float(run.cost[row, column])
+            record |= {
+                "seed": seed + column % count,
+                cost_name: cost if np.isfinite(cost) else None,
+                "success": bool(run.success[row, column]),
+                "evaluations": int(run.evaluations[row, column]),
+                "wall_s": float(run.wall_s[row]) / run.cost.shape[1],
+            }
+            records.append(record)
+    return records
