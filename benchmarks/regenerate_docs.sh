@@ -12,11 +12,18 @@
 #   is the revision compare_revisions.py runs beside the working tree. At the end the page gets
 #   the time the run took. QUICK=1 (performance only) checks the stage end to end: every command
 #   with tiny arguments, the page and figure into a temporary folder, docs/ untouched.
+# leaderboard: the default leaderboard from an empty cache (terrains generated, every program
+#   compiled), written as docs/leaderboard.md with its figures in docs/leaderboard/, headed by
+#   the command's wall time. Not in the default stages (it takes tens of minutes).
 # Run on a quiet machine: the figures are wall times. Ends with `git diff --stat -- docs`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export JAX_PLATFORMS="${JAX_PLATFORMS:-}"
 stages="${*:-reproduction performance}"
+if [[ -n ${QUICK:-} && " $stages " == *" leaderboard "* ]]; then
+  echo "QUICK=1 checks the performance stage only: QUICK=1 bash $0 performance" >&2
+  exit 2
+fi
 if [[ -n ${QUICK:-} && " $stages " == *" reproduction "* ]]; then
   echo "QUICK=1 checks the performance stage only: QUICK=1 bash $0 performance" >&2
   exit 2
@@ -539,6 +546,22 @@ EOF
     shown xla_workarounds
   } > "$page"
   echo "performance outputs in $results; the page: $page"
+fi
+
+if [[ " $stages " == *" leaderboard "* ]]; then
+  leaderboard_started=$(date +%s)
+  spso-jax experiment=leaderboard hydra.run.dir="$work/leaderboard" 2> "$work/leaderboard.log"
+  leaderboard_elapsed=$(($(date +%s) - leaderboard_started))
+  rm -rf docs/leaderboard && mkdir -p docs/leaderboard
+  cp "$work"/leaderboard/*.png docs/leaderboard/
+  {
+    printf '# The leaderboard\n\nWritten by `spso-jax experiment=leaderboard` on %s, from an empty cache: ' "$stamp"
+    printf 'the command took %s s of wall time (`bash benchmarks/regenerate_docs.sh leaderboard`). ' "$leaderboard_elapsed"
+    printf 'What the tables mean, and how to add a planner: [suite.md](suite.md).\n\n'
+    sed '1{/^# /d}' "$work/leaderboard/leaderboard.md" | sed '1{/^$/d}' \
+      | sed -E 's#\]\(([a-z_]+\.png)\)#](leaderboard/\1)#'
+  } > docs/leaderboard.md
+  echo "leaderboard in $leaderboard_elapsed s: docs/leaderboard.md"
 fi
 
 elapsed=$(($(date +%s) - started))

@@ -483,6 +483,14 @@ def test_every_experiment_composes_and_follows_the_command_line(experiment):
             overrides=[f"experiment={experiment}", "runs=3", "motion_radius=[70]"],
         )
     resolved = OmegaConf.to_container(config, resolve=True)
+    if experiment.startswith(
+        "leaderboard"
+    ):  # the split runs the leaderboard, one job a sweep point
+        assert (
+            resolved["experiment"]["name"] == "leaderboard" and not resolved["experiment"]["tests"]
+        )
+        check_config(config)
+        return
     assert resolved["experiment"]["name"] == experiment
     for test in resolved["experiment"]["tests"].values():
         # the paper's tests have fixed radii (see test_config_groups_compose)

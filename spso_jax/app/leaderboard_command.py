@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from ..files import write_atomic
+from ..files import write_atomic, write_atomic_with
 from ..suite.instances import suite_instances
 from ..suite.leaderboard import (
     DEFAULT_ENTRANTS,
@@ -26,6 +26,7 @@ from .leaderboard_report import leaderboard_markdown, write_leaderboard
 from .plotting import save_figure
 
 SCHEMA = "spso_jax.leaderboard/1"
+PATHS = "paths.npz"  # anytime histories and best paths, beside results.json
 RECORD_KEYS = ("instance", "track", "algorithm", "seed", "success", "evaluations", "wall_s")
 
 
@@ -100,15 +101,11 @@ def run_leaderboard_command(
     written = [
         write_atomic(
             output_dir / "results.json", json.dumps(document, indent=1, allow_nan=False) + "\n"
-        )
+        ),
+        save_paths(output_dir / PATHS, outcome.histories, outcome.best_paths, list(instances)),
     ]
-    figures = {}
-    if config.plots:
-        figures = leaderboard_figures(
-            outcome.records, output_dir, outcome.histories, budget, instances, outcome.best_paths
-        )
-    written.append(
-        write_leaderboard(output_dir / "leaderboard.md", document_markdown(document, figures))
+    written += write_outputs(
+        document, output_dir, load_paths(output_dir / PATHS), config.plots, instances
     )
     rate = timing["static"]["evaluations_per_s"]
     return "\n".join(
@@ -117,9 +114,47 @@ def run_leaderboard_command(
             f"{len(outcome.records)} runs in {wall_s:.0f} s "
             f"(static track {rate / 1e6:.2f}M evaluations/s while running)",
             *(f"  failed: {name}: {message}" for name, message in outcome.failures.items()),
-            *(f"  wrote {path}" for path in written + [output_dir / p for p in figures.values()]),
+            *(f"  wrote {path}" for path in written),
         ]
     )
+
+
+def save_paths(path: Path, histories: dict, best_paths: dict, instances: list[str]) -> Path:
+    """Writes the anytime histories and best paths (``paths.npz``) beside ``results.json``."""
+    arrays = {}
+    for algorithm, history in histories.items():
+        for name, rows in zip(instances, history, strict=True):
+            arrays[f"history|{algorithm}|{name}"] = rows
+    for name, points in best_paths.items():
+        if points is not None:
+            arrays[f"path|{name}"] = points
+    return write_atomic_with(path, lambda temporary: np.savez_compressed(temporary, **arrays))
+
+
+def load_paths(*paths: Path) -> tuple[dict, dict]:
+    """``(histories, points)`` of one or more ``paths.npz``: (algorithm, instance) -> (S, T)
+    best costs, and instance -> [(M, 3) path, ...] (every file's best path)."""
+    histories, points = {}, {}
+    for path in paths:
+        with np.load(path) as arrays:
+            for key in arrays.files:
+                kind, *names = key.split("|")
+                if kind == "history":
+                    histories[tuple(names)] = arrays[key]
+                else:
+                    points.setdefault(names[0], []).append(arrays[key])
+    return histories, points
+
+
+def write_outputs(
+    document: dict, folder: Path, paths: tuple[dict, dict], plots: bool, instances=None
+) -> list:
+    """leaderboard.md and (``plots``) its figures of a results document, into ``folder``."""
+    figures = leaderboard_figures(document, folder, *paths, instances) if plots else {}
+    markdown = document_markdown(document, figures)
+    return [write_leaderboard(folder / "leaderboard.md", markdown)] + [
+        folder / name for name in figures.values()
+    ]
 
 
 def suite_name(instances) -> str:
@@ -167,33 +202,100 @@ def _budget_text(budget: dict) -> str:
     return f"{budget['population']} x {budget['iterations']} ({evaluations} evaluations)"
 
 
-def leaderboard_figures(records, folder: Path, histories, budget, instances, best_paths) -> dict:
-    """Writes the figures into ``folder``; returns label -> file name."""
-    figures = {}
+def leaderboard_figures(
+    document: dict, folder: Path, histories: dict, points: dict, instances=None
+) -> dict:
+    """Writes the figures of a results document into ``folder``; returns label -> file name.
+
+    ``histories`` and ``points`` are :func:`load_paths`'s; an instance's thumbnail shows the
+    lowest-cost of its best paths; ``instances`` (name -> scenario) default to the package's
+    instances of those names.
+    """
+    records, figures, known = document["records"], {}, best_known_costs()
     for track in ("static", "dynamic"):
         problems, algorithms, costs = cost_matrix(records, track)
         if not problems:
             continue
-        scores = np.median(costs, axis=2)
         name = f"profile_{track}.png"
-        save_figure(performance_profile(scores, algorithms), folder / name)
+        save_figure(performance_profile(np.median(costs, axis=2), algorithms), folder / name)
         figures[f"performance profile, {track} track"] = name
-        if track == "static" and histories:
-            evaluations = {
-                algorithm: budget["population"] * np.arange(2, budget["iterations"] + 2)
-                for algorithm in histories
-            }
-            best = np.min(np.where(np.isfinite(costs), costs, np.inf), axis=(1, 2))
-            known = best_known_costs()
-            best = np.minimum(best, [known.get(problem, np.inf) for problem in problems])
-            by_name = dict(zip(problems, best, strict=True))
-            best = np.array([by_name[name] for name in instances])  # the histories' order
-            save_figure(
-                anytime_curves(histories, evaluations, list(histories), best),
-                folder / "anytime.png",
-            )
-            figures["anytime curves, static track"] = "anytime.png"
-    if instances:
-        save_figure(instance_thumbnails(instances, best_paths), folder / "instances.png")
-        figures["instances and their best static paths"] = "instances.png"
+        if track != "static" or not histories:
+            continue
+        budget = document["budget"]["static"]
+        best = np.minimum(
+            np.min(costs, axis=(1, 2)), [known.get(problem, np.inf) for problem in problems]
+        )
+        kept = [a for a in algorithms if all((a, p) in histories for p in problems)]
+        stacked = {a: np.stack([histories[a, p] for p in problems]) for a in kept}
+        spent = budget["population"] * np.arange(2, budget["iterations"] + 2)
+        save_figure(
+            anytime_curves(stacked, dict.fromkeys(kept, spent), kept, best),
+            folder / "anytime.png",
+        )
+        figures["anytime curves, static track"] = "anytime.png"
+    names = problems_of(records, "static")
+    if names:
+        if instances is None:
+            instances = suite_instances(",".join(names)) if _named(document) else {}
+        if instances:
+            best_paths = {name: _lowest(points.get(name), instances[name]) for name in names}
+            save_figure(instance_thumbnails(instances, best_paths), folder / "instances.png")
+            figures["instances and their best static paths"] = "instances.png"
     return figures
+
+
+def problems_of(records: list[dict], track: str) -> list[str]:
+    """The instance names of a track's records, in order."""
+    return list(dict.fromkeys(r["instance"] for r in records if r["track"] == track))
+
+
+def _named(document: dict) -> bool:
+    """Whether the document's instances are the package's (not a yaml file's)."""
+    return not str(document["suite"]).endswith((".yaml", ".yml"))
+
+
+def _lowest(paths, scenario):
+    """The path of lowest cost among ``paths`` (None: none)."""
+    if not paths:
+        return None
+    from ..problem.cost import path_cost
+
+    return min(paths, key=lambda points: float(path_cost(points, scenario)))
+
+
+def is_leaderboard(path: Path) -> bool:
+    """Whether ``path`` (a results.json) is a leaderboard's."""
+    try:
+        return json.loads(Path(path).read_text()).get("schema") == SCHEMA
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def merge_leaderboards(paths: list[Path]) -> tuple[dict, tuple[dict, dict]]:
+    """One results document of several leaderboard jobs (a multirun over optimisers or instance
+    slices), and their paths files merged.
+
+    Raises:
+      ValueError: jobs of different budgets, or two jobs holding the same run.
+    """
+    documents = [json.loads(Path(path).read_text()) for path in paths]
+    budgets = {json.dumps(document["budget"], sort_keys=True) for document in documents}
+    if len(budgets) > 1:
+        raise ValueError(f"the leaderboards under these folders have {len(budgets)} budgets")
+    merged = dict(documents[0])
+    merged["suite"] = ",".join(dict.fromkeys(d["suite"] for d in documents))
+    merged["records"] = [record for document in documents for record in document["records"]]
+    merged["failures"] = {k: v for document in documents for k, v in document["failures"].items()}
+    timing = {"wall_s": sum(d["timing"]["wall_s"] for d in documents)}
+    for track in ("static", "dynamic"):
+        part = {
+            key: sum(d["timing"][track][key] for d in documents)
+            for key in ("compile_s", "run_s", "evaluations")
+        }
+        part["evaluations_per_s"] = part["evaluations"] / part["run_s"] if part["run_s"] else 0.0
+        timing[track] = part
+    merged["timing"] = timing
+    cost_matrix(merged["records"], "static")  # raises on a run held twice
+    cost_matrix(merged["records"], "dynamic")
+    files = [Path(path).parent / PATHS for path in paths]
+    return merged, load_paths(*[file for file in files if file.exists()])

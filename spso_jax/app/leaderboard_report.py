@@ -39,6 +39,13 @@ def _median_of(records: list[dict], algorithm: str, key: str) -> float | None:
     return float(np.median(values)) if values else None
 
 
+def _rate(records: list[dict], algorithm: str) -> str:
+    """An algorithm's evaluations over its runs' wall time, e.g. ``1.23M``."""
+    mine = [r for r in records if r["algorithm"] == algorithm]
+    wall = sum(float(r["wall_s"]) for r in mine)
+    return f"{sum(int(r['evaluations']) for r in mine) / wall / 1e6:.2f}M" if wall > 0 else "—"
+
+
 def _overall(records, algorithms, costs, problem_keys, best_known) -> list[str]:
     """The overall table, algorithms in order of mean rank (best first)."""
     summary = statistics.instance_summary(costs)
@@ -48,7 +55,7 @@ def _overall(records, algorithms, costs, problem_keys, best_known) -> list[str]:
     success = np.isfinite(costs).mean(axis=(0, 2)) if costs.size else np.zeros(len(algorithms))
     headers = ["algorithm", "mean rank", "mean rel. error", "success", "runs infeasible"]
     headers += [f"W/T/L vs {REFERENCE}"] if duels else []
-    headers += ["evaluations / run (median)", "wall s / run (median)"]
+    headers += ["evaluations / run (median)", "wall s / run (median)", "evaluations / s"]
     rows = []
     for j in np.argsort(ranks, kind="stable"):
         name = algorithms[j]
@@ -57,6 +64,7 @@ def _overall(records, algorithms, costs, problem_keys, best_known) -> list[str]:
         row += ["/".join(map(str, duels[name])) if name in duels else "—"] if duels else []
         row += [_number(_median_of(records, name, "evaluations"), "{:.0f}")]
         row += [_number(_median_of(records, name, "wall_s"), "{:.3g}")]
+        row += [_rate(records, name)]
         rows.append(row)
     legend = (
         "Rank: of the median cost over seeds, per problem. Relative error: (cost - best) / |best| "
@@ -64,6 +72,10 @@ def _overall(records, algorithms, costs, problem_keys, best_known) -> list[str]:
     )
     if duels:
         legend += " W/T/L: a two-sided Mann-Whitney U test over seeds per problem at 0.05."
+    legend += (
+        " Evaluations / s: the runs' evaluations over their wall time (on the dynamic track, "
+        "spso's row is SPSO-DPP's rate)."
+    )
     return _table(headers, rows) + [legend, ""]
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import json
 import sys
 from pathlib import Path
 from typing import NamedTuple
@@ -154,6 +155,8 @@ def main(argv: list[str] | None = None) -> int:
         help="exit 0 even when some jobs of the multirun did not finish",
     )
     arguments = parser.parse_args(argv)
+    if _leaderboards(Path(arguments.directory)):
+        return _merge_leaderboards(Path(arguments.directory), not arguments.no_plots)
     try:
         markdown, records, merged, skipped, unfinished = merge(arguments.directory)
     except (FileNotFoundError, ValueError) as error:
@@ -176,6 +179,32 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    return 0
+
+
+def _leaderboards(directory: Path) -> list[Path]:
+    from .leaderboard_command import is_leaderboard
+
+    if not directory.is_dir():
+        return []
+    merged = directory / "results.json"  # a merge's own output is not a job
+    found = sorted(directory.rglob("results.json"))
+    return [path for path in found if path != merged and is_leaderboard(path)]
+
+
+def _merge_leaderboards(directory: Path, plots: bool) -> int:
+    """The leaderboard jobs under ``directory`` as one results.json, leaderboard.md and figures."""
+    from .leaderboard_command import merge_leaderboards, write_outputs
+
+    paths = _leaderboards(directory)
+    try:
+        document, arrays = merge_leaderboards(paths)
+    except ValueError as error:
+        print(f"spso-jax-report: {error}", file=sys.stderr)
+        return 2
+    written = [write_atomic(directory / "results.json", json.dumps(document, indent=1) + "\n")]
+    written += write_outputs(document, directory, arrays, plots)
+    print(f"merged {len(paths)} leaderboards into " + ", ".join(str(path) for path in written))
     return 0
 
 

@@ -164,7 +164,7 @@ def _gib(size: float) -> str:
 
 
 def run_chunks(
-    compiled, shared: tuple, members, chunk_size: int, chunks=None, stop=None
+    compiled, shared: tuple, members, chunk_size: int, chunks=None, stop=None, spread=True
 ) -> Iterator:
     """Runs ``chunks`` (default: all) of ``members`` through ``compiled``, one after another.
 
@@ -179,6 +179,7 @@ def run_chunks(
       chunk_size: members of every chunk (the last is padded).
       chunks: the :class:`Chunk` list to run; default every chunk of the batch.
       stop: None, or a callable asked before each dispatch.
+      spread: split each chunk across the local devices (False: the program runs on one).
 
     Yields:
       ``(chunk, result)``: the result of the chunk's real members, NumPy leaves.
@@ -188,7 +189,9 @@ def run_chunks(
     chunks = chunk_bounds(count, chunk_size) if chunks is None else list(chunks)
 
     def dispatch(chunk):
-        arguments, _ = spread_over_devices(chunk_members(members, chunk, chunk_size))
+        arguments = chunk_members(members, chunk, chunk_size)
+        if spread:
+            arguments, _ = spread_over_devices(arguments)
         return chunk, compiled(*arguments, *shared)
 
     def handed_over(chunk, result):

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import jax
@@ -49,28 +51,45 @@ def generated_instances(indices: Sequence[int] | None = None) -> dict[str, Scena
     for index in indices:
         if not 1 <= index <= GENERATED_COUNT:
             raise ValueError(f"generated instance must be in 1..{GENERATED_COUNT}, got {index}")
-    terrains: dict[int, np.ndarray] = {}
-    instances = {}
-    for index in indices:
-        terrain = (index - 1) % generator.TERRAINS + 1
-        if terrain not in terrains:
-            terrains[terrain] = cached_terrain_heights(terrain)
-        instances[generated_name(index)] = generator.generated_scenario(index, terrains[terrain])
-    return instances
+    wanted = sorted({(index - 1) % generator.TERRAINS + 1 for index in indices})
+    terrains = cached_terrain_heights(wanted)
+    return {
+        generated_name(index): generator.generated_scenario(
+            index, terrains[(index - 1) % generator.TERRAINS + 1]
+        )
+        for index in indices
+    }
 
 
-def cached_terrain_heights(index: int) -> np.ndarray:
-    """:func:`~spso_jax.suite.generator.terrain_heights`, read from the cache when it is there."""
-    path = default_cache_dir() / "suite" / f"terrain-v{GENERATOR_VERSION}-{index:02d}.npy"
-    if path.exists():
-        try:
-            return np.load(path)
-        except (OSError, ValueError):
-            pass  # a damaged file is made again
-    heights = generator.terrain_heights(index)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_atomic_with(path, lambda handle: np.save(handle, heights))
-    return heights
+def _terrain_path(index: int) -> Path:
+    return default_cache_dir() / "suite" / f"terrain-v{GENERATOR_VERSION}-{index:02d}.npy"
+
+
+def _cached(index: int) -> np.ndarray | None:
+    try:
+        return np.load(_terrain_path(index))
+    except (OSError, ValueError):
+        return None  # missing or damaged: made again
+
+
+def cached_terrain_heights(indices: Sequence[int]) -> dict[int, np.ndarray]:
+    """:func:`~spso_jax.suite.generator.terrain_heights` of each index, read from the cache where
+    it is there; the missing ones are made in parallel (a process per core) and cached."""
+    found = {index: _cached(index) for index in indices}
+    missing = [index for index, heights in found.items() if heights is None]
+    if len(missing) > 1:
+        context = multiprocessing.get_context("spawn")  # no fork of a process running JAX
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+        workers = min(len(missing), cores or 1)
+        with ProcessPoolExecutor(workers, mp_context=context) as pool:
+            made = dict(zip(missing, pool.map(generator.terrain_heights, missing), strict=True))
+    else:
+        made = {index: generator.terrain_heights(index) for index in missing}
+    for index, heights in made.items():
+        path = _terrain_path(index)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic_with(path, lambda handle, heights=heights: np.save(handle, heights))
+    return {**found, **made}
 
 
 def suite_instances(name: str | os.PathLike) -> dict[str, Scenario]:

@@ -20,6 +20,9 @@ from ..problem.scenario import Scenario
 from .instances import stack_instances
 
 TRACKS = ("static", "dynamic")
+# Strategies whose programs run on one device where there are several CPU devices: CMA-ES's
+# eigendecomposition never returns when two CPU devices run it at once (jax 0.10.2).
+ONE_CPU_DEVICE = frozenset({"CMA_ES"})
 
 
 class Entrant(NamedTuple):
@@ -77,6 +80,7 @@ class TrackProgram(NamedTuple):
       batch: its per-instance arguments, each leading with (I,).
       chunk_size: instances a chunk.
       compile_s: seconds to trace and compile it.
+      spread: whether a chunk is split across the local devices.
     """
 
     compiled: object
@@ -84,14 +88,16 @@ class TrackProgram(NamedTuple):
     batch: tuple
     chunk_size: int
     compile_s: float
+    spread: bool
 
     def run(self) -> TrackRun:
         """Runs every chunk of the group: the :class:`TrackRun`."""
         count = len(self.batch[-1])
         parts, walls = [], np.zeros(count)
-        shared = (replicated(self.coefficients),)
+        shared = (replicated(self.coefficients) if self.spread else self.coefficients,)
         started = time.perf_counter()
-        for chunk, result in run_chunks(self.compiled, shared, self.batch, self.chunk_size):
+        chunks = run_chunks(self.compiled, shared, self.batch, self.chunk_size, spread=self.spread)
+        for chunk, result in chunks:
             now = time.perf_counter()
             walls[chunk.start : chunk.stop] = (now - started) / (chunk.stop - chunk.start)
             started = now
@@ -151,12 +157,17 @@ def prepare(
             n_waypoints=int(budget["n_waypoints"]),
         )
     count = len(scenarios)
-    devices = len(jax.local_devices())  # each device takes its share of a chunk's instances
+    spread = not (
+        jax.default_backend() == "cpu" and dict(entrant.settings).get("strategy") in ONE_CPU_DEVICE
+    )
+    devices = len(jax.local_devices()) if spread else 1  # each device: its share of a chunk
     chunk_size = -(-min(chunk_size, count) // devices) * devices
     per_instance = tuple(jnp.broadcast_to(m, (count, *m.shape)) for m in members)
     batch = (*per_instance, *leaves)
-    compiled, compile_s = _compiled(body, treedef, len(members), batch, chunk_size, coefficients)
-    return TrackProgram(compiled, coefficients, batch, chunk_size, compile_s)
+    compiled, compile_s = _compiled(
+        body, treedef, len(members), batch, chunk_size, coefficients, spread
+    )
+    return TrackProgram(compiled, coefficients, batch, chunk_size, compile_s, spread)
 
 
 def _planner_budget(track: str, budget: Mapping) -> dict:
@@ -164,19 +175,23 @@ def _planner_budget(track: str, budget: Mapping) -> dict:
     return {name: int(budget[name]) for name in (*names, "population", "iterations")}
 
 
-def _compiled(body, treedef, member_count, batch, chunk_size, coefficients):
+def _compiled(body, treedef, member_count, batch, chunk_size, coefficients, spread):
     """The program of one chunk of ``chunk_size`` instances, and the seconds it took to build."""
     started = time.perf_counter()
 
     @jax.jit
     def program(*arguments):
         *instance_members, coefficient_tree = arguments
-        runs = per_device(functools.partial(body, treedef, member_count), len(instance_members))
+        runs = functools.partial(body, treedef, member_count)
+        if spread:
+            runs = per_device(runs, len(instance_members))
         return runs(*instance_members, coefficient_tree)
 
     first = Chunk(0, 0, min(chunk_size, len(batch[-1])))
-    example, _ = spread_over_devices(chunk_members(batch, first, chunk_size))
-    compiled = program.lower(*example, replicated(coefficients)).compile()
+    example = chunk_members(batch, first, chunk_size)
+    if spread:
+        example, coefficients = spread_over_devices(example)[0], replicated(coefficients)
+    compiled = program.lower(*example, coefficients).compile()
     return compiled, time.perf_counter() - started
 
 
