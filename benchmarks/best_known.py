@@ -1,10 +1,11 @@
 """Writes spso_jax/data/best_known.json: each suite instance's best static cost from long runs.
 
-    python benchmarks/best_known.py [--population 500] [--iterations 800] [--seeds 8]
+    python benchmarks/best_known.py [--population 500] [--iterations 400] [--seeds 4]
+        [--entrants spso,evosax.CMA_ES] [--suite default]
 
-SPSO and CMA-ES (the leaderboard's strongest on the generated instances) plan every instance of
-the default suite at four times the leaderboard's budget; an instance's best-known cost is the
-lowest of their runs and of the file's earlier value, so rerunning never raises one.
+The entrants (default SPSO) plan every instance of the suite at the given budget, by default
+twice the paper's per plan; an instance's best-known cost is the lowest of their runs and of the
+file's earlier value, so rerunning never raises one.
 """
 
 import argparse
@@ -22,8 +23,9 @@ FILE = Path(__file__).resolve().parents[1] / "spso_jax" / "data" / "best_known.j
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--population", type=int, default=500)
-    parser.add_argument("--iterations", type=int, default=800)
-    parser.add_argument("--seeds", type=int, default=8)
+    parser.add_argument("--iterations", type=int, default=400)
+    parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--entrants", default="spso")
     parser.add_argument("--suite", default="default")
     arguments = parser.parse_args()
     use_every_core()
@@ -35,7 +37,7 @@ def main() -> None:
     budget = dict(n_nodes=10, population=arguments.population, iterations=arguments.iterations)
     board = run_leaderboard(
         instances,
-        [entrant("spso"), entrant("evosax.CMA_ES")],
+        [entrant(name) for name in arguments.entrants.split(",")],
         seeds=arguments.seeds,
         budget=budget,
         seed=1_000_000,  # apart from the leaderboard's seeds
@@ -52,7 +54,7 @@ def main() -> None:
     document = {
         "command": "python benchmarks/best_known.py " + " ".join(sys.argv[1:]),
         "made": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
-        "budget": f"spso and evosax.CMA_ES, {arguments.seeds} seeds, "
+        "budget": f"{arguments.entrants}, {arguments.seeds} seeds, "
         f"{arguments.population} x {arguments.iterations} per plan",
         "costs": {name: costs[name] for name in instances if name in costs},
     }

@@ -12,9 +12,10 @@
 #   is the revision compare_revisions.py runs beside the working tree. At the end the page gets
 #   the time the run took. QUICK=1 (performance only) checks the stage end to end: every command
 #   with tiny arguments, the page and figure into a temporary folder, docs/ untouched.
-# leaderboard: the default leaderboard from an empty cache (terrains generated, every program
-#   compiled), written as docs/leaderboard.md with its figures in docs/leaderboard/, headed by
-#   the command's wall time. Not in the default stages (it takes tens of minutes).
+# leaderboard: the default suite's leaderboard (every instance and optimiser, 30 seeds) at
+#   100 x 50 a static plan, from an empty cache (terrains generated, every program compiled),
+#   written as docs/leaderboard.md with its figures in docs/leaderboard/, headed by the command
+#   and its wall time. Not in the default stages.
 # Run on a quiet machine: the figures are wall times. Ends with `git diff --stat -- docs`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -550,12 +551,14 @@ fi
 
 if [[ " $stages " == *" leaderboard "* ]]; then
   leaderboard_started=$(date +%s)
-  spso-jax experiment=leaderboard hydra.run.dir="$work/leaderboard" 2> "$work/leaderboard.log"
+  board="experiment=leaderboard suite.population=100 suite.evaluations=5100"
+  # shellcheck disable=SC2086  # $board is a list of overrides
+  spso-jax $board hydra.run.dir="$work/leaderboard" 2> "$work/leaderboard.log"
   leaderboard_elapsed=$(($(date +%s) - leaderboard_started))
   rm -rf docs/leaderboard && mkdir -p docs/leaderboard
   cp "$work"/leaderboard/*.png docs/leaderboard/
   {
-    printf '# The leaderboard\n\nWritten by `spso-jax experiment=leaderboard` on %s, from an empty cache: ' "$stamp"
+    printf '# The leaderboard\n\nWritten by `spso-jax %s` on %s, from an empty cache: ' "$board" "$stamp"
     printf 'the command took %s s of wall time (`bash benchmarks/regenerate_docs.sh leaderboard`). ' "$leaderboard_elapsed"
     printf 'What the tables mean, and how to add a planner: [suite.md](suite.md).\n\n'
     sed '1{/^# /d}' "$work/leaderboard/leaderboard.md" | sed '1{/^$/d}' \
