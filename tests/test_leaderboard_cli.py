@@ -23,6 +23,17 @@ TINY = (
 )
 
 
+@pytest.fixture(autouse=True)
+def registry():
+    """The optimiser registry as it was: a custom planner registered in this process goes."""
+    from spso_jax.optimizers.registry import OPTIMIZERS
+
+    before = dict(OPTIMIZERS)
+    yield
+    OPTIMIZERS.clear()
+    OPTIMIZERS.update(before)
+
+
 @pytest.mark.parametrize(
     "overrides, message",
     [
@@ -42,6 +53,8 @@ TINY = (
 )
 def test_bad_input_is_refused_before_any_work(monkeypatch, tmp_path, overrides, message):
     monkeypatch.syspath_prepend(TESTS)
+    if not any(item.startswith("experiment.algorithms") for item in overrides):
+        overrides += ("experiment.algorithms=[spso]",)  # one planner traced before the custom one
     done = in_process(monkeypatch, *TINY, *overrides, cwd=tmp_path)
     assert done.returncode == 2, done.stderr
     (line,) = [line for line in done.stderr.splitlines() if line.startswith("spso-jax: error")]
@@ -56,7 +69,8 @@ def test_a_yaml_instance_with_its_start_in_a_threat_is_refused(monkeypatch, tmp_
     (tmp_path / "mine.yaml").write_text(
         "terrain: flat.npy\nstart: [10, 10, 150]\ngoal: [35, 35, 150]\nthreats: [[11, 11, 0, 5]]\n"
     )
-    done = in_process(monkeypatch, *TINY, f"suite.instances={tmp_path / 'mine.yaml'}", cwd=tmp_path)
+    mine = f"suite.instances={tmp_path / 'mine.yaml'}"
+    done = in_process(monkeypatch, *TINY, mine, "experiment.algorithms=[spso]", cwd=tmp_path)
     assert done.returncode == 2
     assert "instance 'mine': start (10, 10) lies inside threat 1" in done.stderr
 
