@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import jax
@@ -74,22 +72,18 @@ def _cached(index: int) -> np.ndarray | None:
 
 def cached_terrain_heights(indices: Sequence[int]) -> dict[int, np.ndarray]:
     """:func:`~spso_jax.suite.generator.terrain_heights` of each index, read from the cache where
-    it is there; the missing ones are made in parallel (a process per core) and cached."""
-    found = {index: _cached(index) for index in indices}
-    missing = [index for index, heights in found.items() if heights is None]
-    if len(missing) > 1:
-        context = multiprocessing.get_context("spawn")  # no fork of a process running JAX
-        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-        workers = min(len(missing), cores or 1)
-        with ProcessPoolExecutor(workers, mp_context=context) as pool:
-            made = dict(zip(missing, pool.map(generator.terrain_heights, missing), strict=True))
-    else:
-        made = {index: generator.terrain_heights(index) for index in missing}
-    for index, heights in made.items():
-        path = _terrain_path(index)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic_with(path, lambda handle, heights=heights: np.save(handle, heights))
-    return {**found, **made}
+    it is there, else made and cached (one after another: two at once on two cores each took
+    twenty times as long)."""
+    terrains = {}
+    for index in indices:
+        heights = _cached(index)
+        if heights is None:
+            heights = generator.terrain_heights(index)
+            path = _terrain_path(index)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic_with(path, lambda handle, heights=heights: np.save(handle, heights))
+        terrains[index] = heights
+    return terrains
 
 
 def suite_instances(name: str | os.PathLike) -> dict[str, Scenario]:
