@@ -78,6 +78,8 @@ def test_a_yaml_instance_with_its_start_in_a_threat_is_refused(monkeypatch, tmp_
 @pytest.mark.slow  # a dozen programs compiled
 def test_a_custom_planner_joins_the_leaderboard_and_a_multirun_merges(tmp_path):
     env = {"PYTHONPATH": TESTS}
+    (tmp_path / "one").mkdir()
+    (tmp_path / "sweep").mkdir()
     done = in_subprocess(
         *TINY,
         "algorithm=custom",
@@ -96,11 +98,15 @@ def test_a_custom_planner_joins_the_leaderboard_and_a_multirun_merges(tmp_path):
     for record in records:
         assert set(record) >= {"instance", "track", "algorithm", "seed", "success", "evaluations"}
         assert ("best_cost" if record["track"] == "static" else "flown_cost") in record
-        assert record["success"] == (record.get("best_cost", record.get("flown_cost")) is not None)
+        cost = record.get("best_cost" if record["track"] == "static" else "flown_cost")
+        assert cost is not None or not record["success"]  # a success has a finite cost
+        if record["track"] == "static":  # a flight may fly a finite path and still fail a plan
+            assert record["success"] == (cost is not None)
     custom = [r for r in static if r["algorithm"] == "planners:random_search"]
     assert len(custom) == 8 and all(r["evaluations"] == 220 for r in custom)
     markdown = (folder / "leaderboard.md").read_text()
-    assert "Friedman test: chi-square" in markdown and "planners:random_search" in markdown
+    assert "Friedman test over 2 problems and 3 algorithms (median costs): chi-square =" in markdown
+    assert "| planners:random_search |" in markdown
     for figure in ("profile_static.png", "profile_dynamic.png", "anytime.png", "instances.png"):
         assert (folder / figure).stat().st_size > 1000
 

@@ -68,7 +68,7 @@ def takes_setting(optimizer: Callable, name: str) -> bool:
     """Whether ``optimizer`` (a registered optimiser, a wrapper of one made with
     ``functools.wraps``, or any callable) takes the setting ``name``."""
     for registered, function in OPTIMIZERS.items():
-        if optimizer is function:
+        if optimizer is function and registered in SETTINGS:  # a custom planner has no table
             return name in SETTINGS[registered]
     wrapped = getattr(optimizer, "__wrapped__", None)
     if wrapped is not None:
