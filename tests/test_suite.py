@@ -9,16 +9,16 @@ import pytest
 import reference_loop
 from conftest import DATA
 
-from spso_jax import cost_terms, make_scenario, validate_scenario
+from spso_jax import cost_terms, make_scenario, spherical_path_cost, validate_scenario
 from spso_jax.suite.instances import (
     GENERATED_COUNT,
-    INERT_THREAT,
+    NULL_THREAT,
     generated_instances,
     stack_instances,
     suite_instances,
 )
 from spso_jax.suite.leaderboard import entrant, split_budget
-from spso_jax.suite.tracks import Entrant, check_entrant, shape_groups
+from spso_jax.suite.tracks import Entrant, check_entrant
 
 FINGERPRINTS = DATA / "generated_instances.json"  # written by the slow test below, see data/README
 
@@ -105,12 +105,16 @@ def test_the_kernel_matches_the_loop_port_on_a_generated_instance(first_terrain)
 
 
 def test_stacking_pads_without_changing_a_cost(first_terrain):
+    # 6, 15 and 30 threats in one stack: the paper's padded past the unrolled kernel's 6 threats
     paper = suite_instances("paper-base")["paper-base"]
-    instances = [paper, first_terrain["gen01"]]
+    instances = [paper, first_terrain["gen01"], first_terrain["gen29"]]
     stacked = stack_instances(instances)
-    assert stacked.terrain.heights.shape == (2, 900, 1045) and stacked.threats.shape == (2, 15, 4)
-    np.testing.assert_array_equal(np.asarray(stacked.threats[0, 6:]), np.tile(INERT_THREAT, (9, 1)))
+    assert stacked.terrain.heights.shape == (3, 900, 1045) and stacked.threats.shape == (3, 30, 4)
+    np.testing.assert_array_equal(np.asarray(stacked.threats[0, 6:]), np.tile(NULL_THREAT, (24, 1)))
     rng = np.random.default_rng(0)
+    omega = jnp.asarray(rng.uniform([20, -0.5, -0.5], [80, 0.5, 0.5], (3, 64, 8, 3)), jnp.float32)
+    # as the leaderboard runs them: vmapped over the stack, each instance's loop its own length
+    batched = jax.vmap(spherical_path_cost)(omega, stacked)
     for index, scenario in enumerate(instances):
         high = np.asarray(scenario.upper)
         nodes = rng.uniform([1, 1, 100], [high[0], high[1], 200], (64, 8, 3))
@@ -118,13 +122,13 @@ def test_stacking_pads_without_changing_a_cost(first_terrain):
         paths = jnp.asarray(np.concatenate([ends[0], nodes, ends[1]], 1), jnp.float32)
         padded = jax.tree.map(lambda leaf, i=index: leaf[i], stacked)
         np.testing.assert_array_equal(cost_terms(paths, padded), cost_terms(paths, scenario))
+        np.testing.assert_array_equal(batched[index], spherical_path_cost(omega[index], scenario))
 
 
 def test_suites_by_name_and_their_errors():
     paper = suite_instances("paper")
     assert list(paper) == ["paper-base", "paper-safer", "paper-shorter", "paper-safest"]
     assert float(paper["paper-safest"].weights[1]) == 500.0
-    assert [len(group) for group in shape_groups(paper)] == [4]
     with pytest.raises(ValueError, match="suite must be one of default, paper, generated, quick"):
         suite_instances("papers")
     with pytest.raises(ValueError, match="generated instance must be in 1..56"):

@@ -101,9 +101,8 @@ def _sum_blocks(block, stacked, shared):
     )
 
 
-@_sum_blocks.defjvp
-def _sum_blocks_jvp(block, primals, tangents):
-    """The unrolled value, and the tangent accumulated block by block in a scan."""
+def _scanned_tangent(block, primals, tangents, value):
+    """The tangent of ``sum_k block(stacked[k], shared)``, accumulated block by block in a scan."""
     stacked, shared = primals
     stacked_dot, shared_dot = tangents
 
@@ -111,9 +110,65 @@ def _sum_blocks_jvp(block, primals, tangents):
         _, block_dot = jax.jvp(block, (item[0], shared), (item[1], shared_dot))
         return total_dot + block_dot, None
 
-    value = _sum_blocks(block, stacked, shared)
     total_dot, _ = jax.lax.scan(add_block, jnp.zeros_like(value), (stacked, stacked_dot))
-    return value, total_dot
+    return total_dot
+
+
+@_sum_blocks.defjvp
+def _sum_blocks_jvp(block, primals, tangents):
+    """The unrolled value, and the tangent accumulated block by block in a scan."""
+    value = _sum_blocks(block, *primals)
+    return value, _scanned_tangent(block, primals, tangents, value)
+
+
+# Up to this many threats the kernel unrolls every threat-segment pair into its one loop over the
+# batch (the paper's map has 6). More threats are taken THREAT_BLOCK at a time in a loop whose
+# trip count is set at run time, so that a program's size does not grow with the threat count.
+# The blocks' sums, added in order, equal the unrolled pairwise sum for up to 6 threats, bitwise.
+UNROLLED_THREATS = 6
+THREAT_BLOCK = 2
+# A threat of radius -inf is a null threat: no distance is below its zone or inside its band, so
+# it costs exactly 0 on every path. Instances of different threat counts are padded with them
+# into one program, and the threat loop stops after the last block that holds a real threat.
+NULL_RADIUS = -np.inf
+
+
+def _threat_sum(per_threat, path):
+    """J2: ``_threat_cost`` summed over the threats, unrolled or in blocks (see above)."""
+    if per_threat[0].shape[0] <= UNROLLED_THREATS:
+        return _sum_blocks(_threat_cost, per_threat, path)
+    return _threat_blocks(per_threat, path)
+
+
+@jax.custom_jvp
+def _threat_blocks(per_threat, path):
+    """Sum of the threats' costs, :data:`THREAT_BLOCK` unrolled a trip of a loop that ends after
+    the last block holding a threat whose zone is not null; the blocks' sums are added in order.
+    Derivatives scan over every threat, as :func:`_sum_blocks`'s do."""
+    count, block = per_threat[0].shape[0], THREAT_BLOCK
+    blocks = -(-count // block)
+    # null fills: centre and velocity 0, inner and outer radius -inf
+    fills = (0.0, 0.0, -np.inf, -np.inf, 0.0, 0.0)[: len(per_threat)]
+    padded = tuple(
+        jnp.concatenate([a, jnp.full(blocks * block - count, fill, a.dtype)]).reshape(blocks, block)
+        for a, fill in zip(per_threat, fills, strict=True)
+    )
+    real = per_threat[3] > -jnp.inf
+    last = jnp.max(jnp.where(real, jnp.arange(count), -1))
+    trips = (last + block) // block
+
+    def add_block(b, total):
+        threats = tuple(jax.lax.dynamic_index_in_dim(a, b, keepdims=False) for a in padded)
+        return total + _sum_blocks(_threat_cost, threats, path)
+
+    return jax.lax.fori_loop(0, trips, add_block, jnp.zeros_like(path[0][0]))
+
+
+@_threat_blocks.defjvp
+def _threat_blocks_jvp(primals, tangents):
+    """The blocks' value, and the tangent accumulated threat by threat in a scan."""
+    value = _threat_blocks(*primals)
+    return value, _scanned_tangent(_threat_cost, primals, tangents, value)
 
 
 def _forward_fill(nonzero, rows):
@@ -270,9 +325,7 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
             velocities = scenario.threat_velocities.astype(dtype)
             per_threat += (velocities[:, 0], velocities[:, 1])
             ahead = [jnp.maximum(j - pinned, 0).astype(dtype) for j in range(m - 1)]
-        j2 = _sum_blocks(
-            _threat_cost, per_threat, (xs, ys, dx, dy, length_sq, costed_segment, ahead)
-        )
+        j2 = _threat_sum(per_threat, (xs, ys, dx, dy, length_sq, costed_segment, ahead))
     else:
         j2 = jnp.zeros_like(j1)
 

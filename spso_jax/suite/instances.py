@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..files import write_atomic_with
+from ..problem.cost import NULL_RADIUS
 from ..problem.scenario import WEIGHT_CASES, Scenario, make_scenario, paper_scenario
 from ..problem.terrain import christmas_terrain, default_cache_dir, open_terrain, terrain_from_array
 from . import generator
@@ -25,7 +26,7 @@ QUICK = ("paper-base", "paper-safest", "gen01", "gen02", "gen03", "gen29", "gen3
 GENERATOR_VERSION = 1
 # An inert threat, padding a smaller threat list when instances are stacked: far off every map
 # with a radius of 1, it never moves (no valid centre is near it) and adds exactly 0 to J2.
-INERT_THREAT = (-1.0e6, -1.0e6, 0.0, 1.0)
+NULL_THREAT = (-1.0e6, -1.0e6, 0.0, NULL_RADIUS)  # off the map, of null zone: costs nothing
 
 
 def generated_name(index: int) -> str:
@@ -189,7 +190,8 @@ def stack_instances(instances: Sequence[Scenario]) -> Scenario:
 
     Terrains are padded at their far edges with their edge cells (a path never leaves its map
     bounds, and off-map points read the nearest edge cell either way) and threat lists with
-    :data:`INERT_THREAT`, so each instance's costs are unchanged, bitwise.
+    :data:`NULL_THREAT`, so each instance's costs are unchanged, bitwise (the cost kernel's loop
+    over threats stops after an instance's last real threat).
 
     Raises:
       ValueError: no instances, or instances with moving-threat velocities.
@@ -208,10 +210,10 @@ def stack_instances(instances: Sequence[Scenario]) -> Scenario:
             heights, ((0, rows - heights.shape[0]), (0, cols - heights.shape[1])), "edge"
         )
         threats = np.asarray(scenario.threats)
-        inert = np.tile(np.asarray(INERT_THREAT, threats.dtype), (count - len(threats), 1))
+        null = np.tile(np.asarray(NULL_THREAT, threats.dtype), (count - len(threats), 1))
         return scenario._replace(
             terrain=scenario.terrain._replace(heights=jnp.asarray(heights)),
-            threats=jnp.asarray(np.concatenate([threats, inert])),
+            threats=jnp.asarray(np.concatenate([threats, null])),
             threat_velocities=jnp.zeros((0, 2), scenario.threat_velocities.dtype),
         )
 

@@ -15,7 +15,7 @@ import numpy as np
 from ..optimizers.registry import OPTIMIZERS, get_optimizer
 from ..problem.scenario import Scenario
 from ..validation import check_int
-from .tracks import Entrant, TrackRun, check_entrant, prepare, shape_groups
+from .tracks import Entrant, TrackRun, check_entrant, prepare, program_of
 
 # Every registered optimiser: the paper's three and seven evosax strategies (needs the extra).
 EVOSAX_ENTRANTS = (
@@ -173,9 +173,8 @@ def run_leaderboard(
     plans = [("static", list(instances), seeds, budget)]
     if dynamic:
         plans.append(("dynamic", list(dynamic), dynamic_seeds, dynamic_budget))
-    jobs = []  # (track, seeds, entrant, group, arguments and keywords of prepare)
+    jobs = []  # (track, seeds, entrant, instance names, arguments and keywords of prepare)
     for track, names, count, track_budget in plans:
-        subset = {name: instances[name] for name in names}
         arguments = dict(
             budget=track_budget,
             motion_radii=motion_radii,
@@ -183,51 +182,55 @@ def run_leaderboard(
             chunk_size=chunk_size,
         )
         keys = jax.random.split(jax.random.key(seed), count)
+        scenarios = [instances[name] for name in names]
         for contender in entrants:
-            for group in shape_groups(subset):
-                scenarios = [subset[name] for name in group]
-                jobs.append((track, count, contender, group, (scenarios, keys), arguments))
-    done: dict[tuple, list] = {}
+            jobs.append((track, count, contender, names, (scenarios, keys), arguments))
+    done: dict[tuple, TrackRun] = {}
     with ThreadPoolExecutor(max(1, compile_threads)) as pool:
-        programs = [pool.submit(prepare, job[0], job[2], *job[4], **job[5]) for job in jobs]
-        for (track, count, contender, group, _, _), program in zip(jobs, programs, strict=True):
+        programs = {}  # one compile per program identity (SPSO and PSO share one)
+        for track, _, contender, _, positional, keywords in jobs:
+            identity = program_of(track, contender, keywords["budget"])[0]
+            if identity not in programs:
+                programs[identity] = pool.submit(prepare, track, contender, *positional, **keywords)
+        for track, count, contender, names, _, keywords in jobs:
             if contender.name in failures:
                 continue
+            identity, coefficients = program_of(track, contender, keywords["budget"])
             try:
-                run = program.result().run()
+                program = programs[identity].result()
+                run = program._replace(coefficients=coefficients).run()
             except Exception as error:  # noqa: BLE001  (one entrant's failure spares the others)
                 text = str(error).strip().splitlines()
                 failures[contender.name] = f"{type(error).__name__}: {text[0] if text else ''}"
                 say(f"{track}: {contender.name} failed: {failures[contender.name]}")
                 continue
             say(
-                f"{track}: {contender.name} on {len(group)} instances x {count} seeds, "
+                f"{track}: {contender.name} on {len(names)} instances x {count} seeds, "
                 f"compiled in {run.compile_s:.0f} s, ran in {run.wall_s.sum():.1f} s"
             )
             timing[track]["compile_s"] += run.compile_s
             timing[track]["run_s"] += float(run.wall_s.sum())
             timing[track]["evaluations"] += int(run.evaluations.sum())
-            records += _records(track, contender.name, group, run, count, motion_radii, seed)
-            done.setdefault((track, contender.name), []).append((group, run))
+            records += _records(track, contender.name, names, run, count, motion_radii, seed)
+            done[track, contender.name] = run
             if track == "static":
-                for row, name in enumerate(group):
+                for row, name in enumerate(names):
                     best = int(np.argmin(run.cost[row]))
                     if run.cost[row, best] < best_cost[name]:
                         best_cost[name] = float(run.cost[row, best])
                         best_paths[name] = run.points[row, best]
     for contender in entrants:
-        runs = done.get(("static", contender.name))
-        if runs and contender.name not in failures:
-            rows = {name: run.history[i] for group, run in runs for i, name in enumerate(group)}
-            histories[contender.name] = np.stack([rows[name] for name in instances])
+        run = done.get(("static", contender.name))
+        if run is not None and contender.name not in failures:
+            histories[contender.name] = run.history
     records = [r for r in records if r["algorithm"] not in failures]
     return Leaderboard(records, failures, histories, best_paths, timing)
 
 
-def _records(track, algorithm, group, run: TrackRun, count, motion_radii, seed) -> list[dict]:
+def _records(track, algorithm, names, run: TrackRun, count, motion_radii, seed) -> list[dict]:
     cost_name = "best_cost" if track == "static" else "flown_cost"
     records = []
-    for row, instance in enumerate(group):
+    for row, instance in enumerate(names):
         for column in range(run.cost.shape[1]):
             record = {"instance": instance, "track": track, "algorithm": algorithm}
             if track == "dynamic":

@@ -40,7 +40,7 @@ class Entrant(NamedTuple):
 
 
 class TrackRun(NamedTuple):
-    """One entrant's runs on one group of same-shape instances, as NumPy arrays.
+    """One entrant's runs on the instances of a track, as NumPy arrays.
 
     Attributes:
       cost: (I, S) the best cost (static) or the flown cost (dynamic); +inf if none.
@@ -61,18 +61,8 @@ class TrackRun(NamedTuple):
     points: np.ndarray
 
 
-def shape_groups(instances: Mapping[str, Scenario]) -> list[list[str]]:
-    """Instance names grouped by threat count, in order of first appearance: each group is one
-    program (terrains of different sizes are padded into one; threat lists are not, since every
-    threat is unrolled into the cost kernel)."""
-    groups: dict[int, list[str]] = {}
-    for name, scenario in instances.items():
-        groups.setdefault(int(np.shape(scenario.threats)[0]), []).append(name)
-    return list(groups.values())
-
-
 class TrackProgram(NamedTuple):
-    """One entrant's compiled program on one group of instances, ready to run (:func:`prepare`).
+    """One entrant's compiled program on the instances of a track, ready to run (:func:`prepare`).
 
     Attributes:
       compiled: the program of one chunk.
@@ -91,7 +81,7 @@ class TrackProgram(NamedTuple):
     spread: bool
 
     def run(self) -> TrackRun:
-        """Runs every chunk of the group: the :class:`TrackRun`."""
+        """Runs every chunk of the instances: the :class:`TrackRun`."""
         count = len(self.batch[-1])
         parts, walls = [], np.zeros(count)
         shared = (replicated(self.coefficients) if self.spread else self.coefficients,)
@@ -106,6 +96,25 @@ class TrackProgram(NamedTuple):
         return TrackRun(*joined[:3], walls, self.compile_s, *joined[3:])
 
 
+def program_of(track: str, entrant: Entrant, budget: Mapping) -> tuple[tuple, dict]:
+    """What a program of ``entrant`` on ``track`` is compiled from, and its traced coefficients.
+
+    Returns:
+      ``(identity, coefficients)``: entrants of one identity (SPSO and PSO, see
+      :func:`~spso_jax.optimizers.shared_swarm.shared_program`) run one compiled program, each
+      with its own coefficients.
+    """
+    program, static, coefficients = shared_program(
+        entrant.optimizer, {**dict(entrant.settings), **_planner_budget(track, budget)}
+    )
+    identity = (track, program, tuple(sorted(static.items())), _spread(entrant))
+    try:
+        hash(identity)
+    except TypeError:  # a setting that is not hashable: a program of the entrant's own
+        identity = (track, entrant.name)
+    return identity, coefficients
+
+
 def prepare(
     track: str,
     entrant: Entrant,
@@ -117,16 +126,17 @@ def prepare(
     motion_keys: jax.Array | None = None,
     chunk_size: int = 2,
 ) -> TrackProgram:
-    """Compiles one entrant's runs on I same-threat-count instances and S seeds (x R radii).
+    """Compiles one entrant's runs on I instances and S seeds (x R radii).
 
-    The instances are stacked (:func:`~spso_jax.suite.instances.stack_instances`) and vmapped,
-    and within each instance its runs are vmapped; ``chunk_size`` instances run at a time.
+    The instances are stacked (:func:`~spso_jax.suite.instances.stack_instances`: threat lists
+    padded with null threats, which the cost kernel's threat loop skips) and vmapped, and within
+    each instance its runs are vmapped; ``chunk_size`` instances run at a time.
 
     Args:
       track: ``"static"`` (one plan per instance and seed) or ``"dynamic"`` (SPSO-DPP's flight
         per instance, seed and radius).
       entrant: the optimiser.
-      scenarios: (I,) instances with one threat count.
+      scenarios: (I,) instances.
       keys: (S,) PRNG keys, the same on every instance.
       budget: ``n_nodes``, ``population``, ``iterations`` (static) or ``n_waypoints``,
         ``population``, ``iterations`` (dynamic): the optimiser's settings that set the budget.
@@ -135,7 +145,9 @@ def prepare(
       chunk_size: instances run at once.
 
     Returns:
-      A :class:`TrackProgram`; its run's arrays have (I, S), or (I, R x S) radius major.
+      A :class:`TrackProgram`; its run's arrays have (I, S), or (I, R x S) radius major. Another
+      entrant of the same :func:`program_of` identity runs it with its own coefficients
+      (``program._replace(coefficients=...)``).
     """
     stacked = stack_instances(scenarios)
     leaves, treedef = jax.tree_util.tree_flatten(stacked)
@@ -157,9 +169,7 @@ def prepare(
             n_waypoints=int(budget["n_waypoints"]),
         )
     count = len(scenarios)
-    spread = not (
-        jax.default_backend() == "cpu" and dict(entrant.settings).get("strategy") in ONE_CPU_DEVICE
-    )
+    spread = _spread(entrant)
     devices = len(jax.local_devices()) if spread else 1  # each device: its share of a chunk
     chunk_size = -(-min(chunk_size, count) // devices) * devices
     per_instance = tuple(jnp.broadcast_to(m, (count, *m.shape)) for m in members)
@@ -168,6 +178,13 @@ def prepare(
         body, treedef, len(members), batch, chunk_size, coefficients, spread
     )
     return TrackProgram(compiled, coefficients, batch, chunk_size, compile_s, spread)
+
+
+def _spread(entrant: Entrant) -> bool:
+    """Whether the entrant's chunks are split across the local devices."""
+    return not (
+        jax.default_backend() == "cpu" and dict(entrant.settings).get("strategy") in ONE_CPU_DEVICE
+    )
 
 
 def _planner_budget(track: str, budget: Mapping) -> dict:
