@@ -11,6 +11,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from ..files import write_atomic, write_atomic_with
+from ..problem.cost import path_cost
 from ..suite.instances import suite_instances
 from ..suite.leaderboard import (
     DEFAULT_ENTRANTS,
@@ -255,12 +256,11 @@ def _named(document: dict) -> bool:
 
 
 def _lowest(paths, scenario):
-    """The path of lowest cost among ``paths`` (None: none)."""
+    """The path of lowest cost among ``paths`` (same-shape (M, 3) arrays; None: none)."""
     if not paths:
         return None
-    from ..problem.cost import path_cost
-
-    return min(paths, key=lambda points: float(path_cost(points, scenario)))
+    costs = np.asarray(path_cost(np.stack(paths), scenario))
+    return paths[int(np.argmin(costs))]
 
 
 def is_leaderboard(path: Path) -> bool:
