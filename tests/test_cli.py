@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 
 from spso_jax import OPTIMIZERS, SETTINGS
 from spso_jax.app.cli import experiment_tests
-from spso_jax.app.config import algorithm_yaml, check_config, settings_markdown
+from spso_jax.app.config import APP_DEFAULTS, algorithm_yaml, check_config, settings_markdown
 from spso_jax.app.report import main as report_main
 from spso_jax.app.results_file import RUN_KEYS, SCHEMA, read_results
 from spso_jax.app.tables import PAPER_FIXED_MOTION, PAPER_RADIUS_SWEEP
@@ -525,7 +525,7 @@ def test_algorithm_configs_hold_the_library_defaults(name):
         config = compose(config_name="config", overrides=[f"algorithm={name}"])
     defaults = {setting: spec.default for setting, spec in SETTINGS[name].items()}
     for setting, value in config.algorithm.settings.items():
-        if (name, setting, value) == ("spso", "step_floor", None):
+        if setting in APP_DEFAULTS.get(name, {}) and value is None:
             # null: the experiment's floor (experiment.step_floor), see test_experiment_settings.py
             continue
         assert (

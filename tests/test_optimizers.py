@@ -13,7 +13,7 @@ from spso_jax.optimizers.ga import _ga_plan
 from spso_jax.optimizers.registry import PAPER_OPTIMIZERS, get_optimizer
 from spso_jax.optimizers.swarm_plan import _swarm_plan
 
-COMPILED = {"spso": _swarm_plan, "pso": _swarm_plan, "ga": _ga_plan}
+COMPILED = {"spso": _swarm_plan, "pso": _swarm_plan, "ga": _ga_plan, "spso_plus": _swarm_plan}
 if "evosax" in OPTIMIZERS:
     from spso_jax.optimizers.evosax_planner import _evosax_plan
 
@@ -40,7 +40,8 @@ def name(request):
 
 
 def test_registry_names():
-    assert set(OPTIMIZERS) - {"evosax"} == set(PAPER_OPTIMIZERS) == {"spso", "pso", "ga"}
+    assert set(PAPER_OPTIMIZERS) == {"spso", "pso", "ga"}
+    assert set(OPTIMIZERS) - {"evosax"} == {*PAPER_OPTIMIZERS, "spso_plus"}
     assert ("evosax" in OPTIMIZERS) == (importlib.util.find_spec("evosax") is not None)
     assert all(get_optimizer(name) is OPTIMIZERS[name] for name in OPTIMIZERS)
     with pytest.raises(ValueError, match="optimizer must be one of"):

@@ -107,10 +107,13 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
         settings = dict(population=int(config.population), iterations=int(config.iterations))
         if name == config.algorithm.name:
             settings.update(OmegaConf.to_container(config.algorithm.settings))
-        if name == "spso" and settings.get("step_floor") is None:
+        if name in ("spso", "spso_plus") and settings.get("step_floor") is None:
             settings["step_floor"] = float(config.experiment.step_floor)
         if settings.get("update_groups") is None and "update_groups" in SETTINGS[name]:
-            settings["update_groups"] = default_update_groups(settings["population"])
+            swarm_size = settings["population"]  # spso_plus: each of its swarms is grouped
+            if "swarms" in SETTINGS[name]:
+                swarm_size //= int(settings.get("swarms") or SETTINGS[name]["swarms"].default)
+            settings["update_groups"] = default_update_groups(swarm_size)
         algorithms[str(name)] = settings
     return algorithms
 

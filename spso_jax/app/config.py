@@ -240,12 +240,14 @@ ALGORITHM_TITLES = {
     "spso": "SPSO: particles are spherical steps (magnitude, elevation, azimuth).",
     "pso": "The Cartesian PSO baseline: particles are the free nodes' x, y, z.",
     "ga": "The genetic-algorithm baseline on Cartesian nodes.",
+    "spso_plus": "SPSO+: SPSO in two searches, a narrow-windowed one warm-starting the usual one.",
     "evosax": (
         'An evosax 0.3 strategy on SPSO\'s spherical steps (needs `pip install -e ".[evosax]"`).'
     ),
 }
 # The command line's own defaults where they differ from the library's: (value, meaning)
-APP_DEFAULTS = {"spso": {"step_floor": (None, "null: the experiment's (experiment.step_floor)")}}
+_EXPERIMENT_STEP_FLOOR = {"step_floor": (None, "null: the experiment's (experiment.step_floor)")}
+APP_DEFAULTS = {"spso": _EXPERIMENT_STEP_FLOOR, "spso_plus": _EXPERIMENT_STEP_FLOOR}
 
 
 def algorithm_yaml(name: str) -> str:

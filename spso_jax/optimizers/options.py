@@ -204,6 +204,21 @@ SETTINGS: dict[str, dict[str, Setting]] = {
         **_BOX,
     },
 }
+SETTINGS["spso_plus"] = {
+    **SETTINGS["spso"],
+    "first_window": Setting(
+        0.5,
+        "half-width of both angle windows of a first search of T // 2 iterations, whose best "
+        "path warm-starts a second at the usual windows, radians; null: one search",
+        low=0.0,
+        high=math.pi / 2,
+        low_open=True,
+        nullable=True,
+    ),
+    "swarms": Setting(
+        1, "independent swarms sharing the population, the best plan kept", low=1, integer=True
+    ),
+}
 
 
 def defaults(optimizer: str) -> dict[str, Any]:

@@ -16,6 +16,7 @@ from .options import SETTINGS
 from .pso import pso
 from .result import PlanResult
 from .spso import spso
+from .spso_plus import spso_plus
 
 
 class Optimizer(Protocol):
@@ -40,7 +41,7 @@ class Optimizer(Protocol):
     ) -> PlanResult: ...
 
 
-OPTIMIZERS: dict[str, Optimizer] = {"spso": spso, "pso": pso, "ga": ga}
+OPTIMIZERS: dict[str, Optimizer] = {"spso": spso, "pso": pso, "ga": ga, "spso_plus": spso_plus}
 # The seed paper's three, which its experiment compares.
 PAPER_OPTIMIZERS = ("spso", "pso", "ga")
 

@@ -1,0 +1,20 @@
+# SPSO+: SPSO in two searches, a narrow-windowed one warm-starting the usual one.
+# Generated from spso_jax/optimizers/options.py by `python -m spso_jax.app.config`: edit
+# the definitions there, not this file. Values are the defaults.
+name: spso_plus
+settings:
+  inertia: 1.0  # inertia weight w of iteration 0; [0, inf]
+  inertia_damping: 0.98  # factor applied to w each iteration; (0, 1]
+  cognitive: 1.5  # c1, the pull towards a particle's own best; [0, inf]
+  social: 1.5  # c2, the pull towards the swarm's best; [0, inf]
+  velocity_fraction: 0.5  # velocity limit as a fraction of each variable's search-box width; (0, 1]
+  max_init_draws: 20  # bound on the draws of the initial swarm while it is wholly infeasible; integer >= 1
+  update_groups: null  # groups moved one after another, the global best updated after each; a divisor of P (1: synchronous, P: particle by particle); null: groups of about 50; integer >= 1, or null
+  angle_range: 0.7853981633974483  # half-width of the elevation and azimuth windows, radians; (0, 1.5708]
+  azimuth_window: bearing  # centre of the azimuth window: the goal's bearing, or the reference program's atan2(dy, dx); bearing, reference
+  polish_steps: 0  # Adam steps on the best particle after the swarm (0: none); integer >= 0
+  polish_learning_rate: 0.001  # the polish's Adam step size, in units of each variable's search-box width; (0, 1]
+  step_floor: null  # null: the experiment's (experiment.step_floor)
+  azimuth_range: null  # half-width of the azimuth window alone, radians; null: angle_range; (0, 3.14159], or null
+  first_window: 0.5  # half-width of both angle windows of a first search of T // 2 iterations, whose best path warm-starts a second at the usual windows, radians; null: one search; (0, 1.5708], or null
+  swarms: 1  # independent swarms sharing the population, the best plan kept; integer >= 1

@@ -1,0 +1,116 @@
+"""SPSO+: SPSO's budget spent in two searches, a narrow-windowed one warm-starting the usual one."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from ..problem.scenario import Scenario
+from ..validation import check_int
+from .options import ITERATIONS, N_NODES, POPULATION, resolve
+from .result import PlanResult
+from .spso import spso
+
+
+def spso_plus(
+    key: jax.Array,
+    scenario: Scenario,
+    *,
+    n_nodes: int = N_NODES,
+    population: int = POPULATION,
+    iterations: int = ITERATIONS,
+    warm_start: jax.Array | None = None,
+    **settings,
+) -> PlanResult:
+    """Plans with SPSO in two searches at SPSO's budget: first with narrow angle windows, then
+    with the usual ones, warm-started by the first search's best path.
+
+    With ``first_window`` w, the first search takes T // 2 iterations with both the elevation
+    and the azimuth windows +-w around the goal's bearing, where the straighter routes lie; the
+    second takes the other T - T // 2 - 1 iterations at the usual windows (``angle_range``,
+    ``azimuth_range``), the first's best path one of its particles, so the result is never
+    worse than it. Each search may split its population into ``swarms`` independent swarms and
+    keep the best. The budget is SPSO's at the same P and T: P x (T + 1) evaluations, one more
+    for the second search's warm start, initial redraws counted on top.
+
+    Args:
+      key: PRNG key.
+      scenario: the problem.
+      n_nodes, population, iterations, warm_start: as :func:`~spso_jax.spso`; a ``warm_start``
+        joins the first search.
+      settings: SPSO's settings (:func:`~spso_jax.spso`) and ``first_window`` (radians, or None
+        for one search at the usual windows) and ``swarms``, as
+        :data:`~spso_jax.optimizers.options.SETTINGS` ``["spso_plus"]`` defines them.
+
+    Returns:
+      A :class:`~spso_jax.PlanResult`; its history runs over both searches (the second search's
+      initial draws take one entry, holding the first search's best).
+
+    Raises:
+      ValueError: a setting out of range, or ``swarms`` not dividing ``population`` into swarms
+        of at least 2 particles.
+    """
+    settings = resolve("spso_plus", settings)
+    swarms, first_window = settings.pop("swarms"), settings.pop("first_window")
+    check_int("population", population, 2)
+    check_int("iterations", iterations, 1)
+    if population % swarms or population // swarms < 2:
+        raise ValueError(
+            f"swarms must divide population into swarms of at least 2 particles, got "
+            f"swarms={swarms} for population={population}"
+        )
+    sizes = dict(n_nodes=n_nodes, population=population, swarms=swarms)
+    if first_window is None or iterations < 3:
+        return _search(key, scenario, sizes, iterations, warm_start, settings)
+    first_iterations = iterations // 2
+    narrow = {**settings, "angle_range": first_window, "azimuth_range": first_window}
+    first_key, second_key = jax.random.split(key)
+    first = _search(first_key, scenario, sizes, first_iterations, warm_start, narrow)
+    second = _search(
+        second_key, scenario, sizes, iterations - first_iterations - 1, first.best_points, settings
+    )
+    return _joined(first, second)
+
+
+def _search(key, scenario, sizes, iterations, warm_start, settings) -> PlanResult:
+    """SPSO with ``sizes["swarms"]`` independent swarms sharing the population; the best plan."""
+    swarms = sizes["swarms"]
+
+    def one_swarm(swarm_key):
+        return spso(
+            swarm_key,
+            scenario,
+            n_nodes=sizes["n_nodes"],
+            population=sizes["population"] // swarms,
+            iterations=iterations,
+            warm_start=warm_start,
+            **settings,
+        )
+
+    if swarms == 1:
+        return one_swarm(key)
+    plans = jax.vmap(one_swarm)(jax.random.split(key, swarms))
+    best = jnp.argmin(plans.best_cost)
+    return PlanResult(
+        best_omega=plans.best_omega[best],
+        best_points=plans.best_points[best],
+        best_cost=plans.best_cost[best],
+        best_terms=plans.best_terms[best],
+        history=jnp.min(plans.history, axis=0),
+        evaluations=jnp.sum(plans.evaluations).astype(jnp.int32),
+    )
+
+
+def _joined(first: PlanResult, second: PlanResult) -> PlanResult:
+    """The better of two consecutive searches' plans, their histories and evaluations joined."""
+    better = second.best_cost <= first.best_cost
+    settled = first.history[-1]
+    history = jnp.concatenate([first.history, settled[None], jnp.minimum(second.history, settled)])
+    return PlanResult(
+        **{
+            field: jnp.where(better, getattr(second, field), getattr(first, field))
+            for field in ("best_omega", "best_points", "best_cost", "best_terms")
+        },
+        history=history,
+        evaluations=first.evaluations + second.evaluations,
+    )

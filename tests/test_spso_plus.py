@@ -1,0 +1,53 @@
+"""SPSO+: SPSO's budget split among independent swarms (registry properties: test_optimizers.py)."""
+
+import jax
+import numpy as np
+import pytest
+from conftest import SMALL
+
+from spso_jax import OPTIMIZERS, path_cost, spso
+
+
+@pytest.fixture(scope="module")
+def scenario(small_scenario):
+    return small_scenario
+
+
+def test_one_search_of_one_swarm_is_spso_bitwise(scenario):
+    ours = OPTIMIZERS["spso_plus"](
+        jax.random.key(5), scenario, swarms=1, first_window=None, **SMALL
+    )
+    theirs = spso(jax.random.key(5), scenario, **SMALL)
+    for field in ("best_cost", "best_points", "history", "evaluations"):
+        np.testing.assert_array_equal(getattr(ours, field), getattr(theirs, field))
+
+
+@pytest.mark.parametrize("first_window, swarms, extra", [(None, 4, 0), (0.5, 1, 1), (0.5, 2, 2)])
+def test_the_searches_spend_spsos_budget_and_keep_the_best(scenario, first_window, swarms, extra):
+    plus = OPTIMIZERS["spso_plus"](
+        jax.random.key(2), scenario, first_window=first_window, swarms=swarms, **SMALL
+    )
+    alone = spso(jax.random.key(2), scenario, **SMALL)
+    budget = SMALL["population"] * (SMALL["iterations"] + 1)
+    # the second search's warm start: one evaluation for each of its swarms
+    assert int(alone.evaluations) == budget and int(plus.evaluations) == budget + extra
+    assert plus.history.shape == (SMALL["iterations"],)
+    assert np.all(np.diff(np.asarray(plus.history)) <= 0)
+    # the best swarm's plan: its cost is the history's last value and the path's cost
+    assert float(plus.best_cost) == float(plus.history[-1])
+    np.testing.assert_allclose(path_cost(plus.best_points, scenario), plus.best_cost, rtol=1e-5)
+
+
+def test_a_warm_start_is_never_lost(scenario):
+    warm = spso(jax.random.key(7), scenario, **SMALL)
+    plus = OPTIMIZERS["spso_plus"](
+        jax.random.key(8), scenario, warm_start=warm.best_points, **{**SMALL, "iterations": 1}
+    )
+    assert float(plus.best_cost) <= float(path_cost(warm.best_points, scenario)) * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("swarms", [0, 3, 20])
+def test_swarms_must_split_the_population(scenario, swarms):
+    # 20 particles: 0 is below the range, 3 does not divide 20, 20 leaves swarms of 1
+    with pytest.raises(ValueError, match="swarms"):
+        OPTIMIZERS["spso_plus"](jax.random.key(0), scenario, swarms=swarms, **SMALL)
