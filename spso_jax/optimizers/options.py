@@ -207,7 +207,7 @@ SETTINGS: dict[str, dict[str, Setting]] = {
 SETTINGS["spso_plus"] = {
     **SETTINGS["spso"],
     "first_window": Setting(
-        0.5,
+        0.3,
         "half-width of both angle windows of a first search of T // 2 iterations, whose best "
         "path warm-starts a second at the usual windows, radians; null: one search",
         low=0.0,

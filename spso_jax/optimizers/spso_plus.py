@@ -31,7 +31,8 @@ def spso_plus(
     ``azimuth_range``), the first's best path one of its particles, so the result is never
     worse than it. Each search may split its population into ``swarms`` independent swarms and
     keep the best. The budget is SPSO's at the same P and T: P x (T + 1) evaluations, one more
-    for the second search's warm start, initial redraws counted on top.
+    a swarm for the second search's warm start, and the second search's initial redraws (where
+    the first found no feasible path) counted on top; the first search draws its swarm once.
 
     Args:
       key: PRNG key.
@@ -63,7 +64,15 @@ def spso_plus(
     if first_window is None or iterations < 3:
         return _search(key, scenario, sizes, iterations, warm_start, settings)
     first_iterations = iterations // 2
-    narrow = {**settings, "angle_range": first_window, "azimuth_range": first_window}
+    # the first search draws its swarm once (narrow windows are often wholly infeasible on a
+    # cluttered map); the second redraws as SPSO does, which it needs only where the first
+    # found no feasible path to seed it with
+    narrow = {
+        **settings,
+        "angle_range": first_window,
+        "azimuth_range": first_window,
+        "max_init_draws": 1,
+    }
     first_key, second_key = jax.random.split(key)
     first = _search(first_key, scenario, sizes, first_iterations, warm_start, narrow)
     second = _search(
