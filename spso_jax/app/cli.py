@@ -19,7 +19,7 @@ from ..optimizers.options import SETTINGS
 from ..optimizers.swarm_plan import default_update_groups
 from ..validation import check_choice
 from .chunk_store import ChunkStore
-from .config import check_config
+from .config import APP_DEFAULTS, check_config
 from .experiment import ExperimentTest, run_experiment
 from .figure_worker import FigureWorker
 from .interrupts import StopOnSignals, StudyStopped
@@ -107,7 +107,7 @@ def experiment_algorithms(config: DictConfig) -> dict[str, dict]:
         settings = dict(population=int(config.population), iterations=int(config.iterations))
         if name == config.algorithm.name:
             settings.update(OmegaConf.to_container(config.algorithm.settings))
-        if name in ("spso", "spso_plus") and settings.get("step_floor") is None:
+        if "step_floor" in APP_DEFAULTS.get(name, {}) and settings.get("step_floor") is None:
             settings["step_floor"] = float(config.experiment.step_floor)
         if settings.get("update_groups") is None and "update_groups" in SETTINGS[name]:
             swarm_size = settings["population"]  # spso_plus: each of its swarms is grouped

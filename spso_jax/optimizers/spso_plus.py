@@ -99,12 +99,9 @@ def _search(key, scenario, sizes, iterations, warm_start, settings) -> PlanResul
     if swarms == 1:
         return one_swarm(key)
     plans = jax.vmap(one_swarm)(jax.random.split(key, swarms))
-    best = jnp.argmin(plans.best_cost)
-    return PlanResult(
-        best_omega=plans.best_omega[best],
-        best_points=plans.best_points[best],
-        best_cost=plans.best_cost[best],
-        best_terms=plans.best_terms[best],
+    index = jnp.argmin(plans.best_cost)
+    best = jax.tree.map(lambda leaf: leaf[index], plans)
+    return best._replace(
         history=jnp.min(plans.history, axis=0),
         evaluations=jnp.sum(plans.evaluations).astype(jnp.int32),
     )

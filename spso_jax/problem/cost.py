@@ -147,13 +147,13 @@ def _threat_blocks(per_threat, path):
     Derivatives scan over every threat, as :func:`_sum_blocks`'s do."""
     count, block = per_threat[0].shape[0], THREAT_BLOCK
     blocks = -(-count // block)
-    # null fills: centre and velocity 0, inner and outer radius -inf
-    fills = (0.0, 0.0, -np.inf, -np.inf, 0.0, 0.0)[: len(per_threat)]
+    # null fills: centre and velocity 0, inner and outer radius NULL_RADIUS (-inf)
+    fills = (0.0, 0.0, NULL_RADIUS, NULL_RADIUS, 0.0, 0.0)[: len(per_threat)]
     padded = tuple(
         jnp.concatenate([a, jnp.full(blocks * block - count, fill, a.dtype)]).reshape(blocks, block)
         for a, fill in zip(per_threat, fills, strict=True)
     )
-    real = per_threat[3] > -jnp.inf
+    real = per_threat[3] > NULL_RADIUS
     last = jnp.max(jnp.where(real, jnp.arange(count), -1))
     trips = (last + block) // block
 

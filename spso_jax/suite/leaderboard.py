@@ -173,7 +173,8 @@ def run_leaderboard(
     plans = [("static", list(instances), seeds, budget)]
     if dynamic:
         plans.append(("dynamic", list(dynamic), dynamic_seeds, dynamic_budget))
-    jobs = []  # (track, seeds, entrant, instance names, arguments and keywords of prepare)
+    # (track, seeds, entrant, instance names, arguments and keywords of prepare, program_of's)
+    jobs = []
     for track, names, count, track_budget in plans:
         arguments = dict(
             budget=track_budget,
@@ -184,18 +185,17 @@ def run_leaderboard(
         keys = jax.random.split(jax.random.key(seed), count)
         scenarios = [instances[name] for name in names]
         for contender in entrants:
-            jobs.append((track, count, contender, names, (scenarios, keys), arguments))
+            program = program_of(track, contender, track_budget)
+            jobs.append((track, count, contender, names, (scenarios, keys), arguments, program))
     done: dict[tuple, TrackRun] = {}
     with ThreadPoolExecutor(max(1, compile_threads)) as pool:
         programs = {}  # one compile per program identity (SPSO and PSO share one)
-        for track, _, contender, _, positional, keywords in jobs:
-            identity = program_of(track, contender, keywords["budget"])[0]
+        for track, _, contender, _, positional, keywords, (identity, _) in jobs:
             if identity not in programs:
                 programs[identity] = pool.submit(prepare, track, contender, *positional, **keywords)
-        for track, count, contender, names, _, keywords in jobs:
+        for track, count, contender, names, _, _, (identity, coefficients) in jobs:
             if contender.name in failures:
                 continue
-            identity, coefficients = program_of(track, contender, keywords["budget"])
             try:
                 program = programs[identity].result()
                 run = program._replace(coefficients=coefficients).run()
