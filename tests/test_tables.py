@@ -10,6 +10,7 @@ from spso_jax.app.tables import (
     HOVER_LENGTH,
     METHOD_NAMES,
     PAPER_FIXED_MOTION,
+    PAPER_RADIUS_SWEEP,
     PAPER_SOURCE_AVERAGED,
     render_tables,
     summarize_costs,
@@ -229,3 +230,29 @@ def test_the_commented_out_test_2_table_follows_our_averaged_rows_on_the_paper_m
     elsewhere = render_tables(_averaged_and_fixed_records(), terrain_sha256="0" * 64)
     assert "tab:randcomp" not in elsewhere
     assert not any("| SPSO (" in line or "| GA (" in line for line in elsewhere.splitlines())
+
+
+def test_spso_plus_rows_are_set_beside_the_published_spso_dpp_rows():
+    records = [
+        _record(
+            [900.0 - 10 * k + run for k in range(8)],
+            test="radius_sweep",
+            radius=radius,
+            algorithm="spso_plus",
+        )
+        for radius in (50.0, 100.0, 200.0)
+        for run in range(2)
+    ]
+    markdown = render_tables(records, terrain_sha256=CHRISTMAS_HEIGHTS_SHA256)
+    sweep = _section(markdown, "radius_sweep").splitlines()
+    for radius in ("50", "100", "200"):
+        cells = [_cells(line) for line in sweep if line.startswith(f"| base | {radius} | ")]
+        assert [row[2] for row in cells] == [
+            "spso_plus",
+            "SPSO (paper)",
+            "spso_plus (ours / paper)",
+        ]
+        published = PAPER_RADIUS_SWEEP[(float(radius), "spso")]
+        assert [float(cell) for cell in cells[1][6:]] == list(published)
+        ours = [900.0 - 10 * k + 0.5 for k in range(8)]
+        assert cells[2][6:] == [f"{m / p:.0%}" for m, p in zip(ours, published, strict=True)]

@@ -11,6 +11,8 @@ import numpy as np
 from ..problem.terrain import CHRISTMAS_HEIGHTS_SHA256
 
 METHOD_NAMES = {"spso": "SPSO", "pso": "PSO", "ga": "GA"}
+# Optimisers the paper did not run, and the published method whose rows follow theirs.
+PUBLISHED_BASELINES = {"spso_plus": "spso"}
 # The seed paper's published costs 1..8 (Christmas map, 500 x 200 per plan).
 PAPER_FIXED_MOTION = {
     ("base", "spso"): (1058, 1013, 790, 655, 492, 410, 346, 184),
@@ -103,13 +105,14 @@ def _cell(mean: float, std: float, runs: int, infeasible: int) -> str:
 
 
 def _published_rows(
-    prefix: str, method: str, labels: tuple[str, str], means: list[float], published
+    prefix: str, methods: tuple[str, str], labels: tuple[str, str], means: list[float], published
 ) -> list[str]:
     """Two table rows: the paper's costs ("METHOD (LABEL)") and ours as a percentage of them.
 
     Args:
       prefix: the row's case and radius cells, "| case | R |".
-      method: the method's name.
+      methods: the published method's name and ours (the same, but for
+        :data:`PUBLISHED_BASELINES`).
       labels: the paper's row's label and the percentage row's label.
       means: our mean cost per checkpoint (+inf where no run is finite).
       published: the paper's costs 1..8.
@@ -117,10 +120,10 @@ def _published_rows(
     # published has 8 values, ours the scenario's checkpoint count: zip compares what both have.
     ratios = [mean / value for mean, value in zip(means, published, strict=False)]
     return [
-        f"{prefix} {method} ({labels[0]}) | | | | "
+        f"{prefix} {methods[0]} ({labels[0]}) | | | | "
         + " | ".join(f"{value:g}" for value in published)
         + " |",
-        f"{prefix} {method} ({labels[1]}) | | | | "
+        f"{prefix} {methods[1]} ({labels[1]}) | | | | "
         + " | ".join(f"{ratio:.0%}" if math.isfinite(ratio) else "inf" for ratio in ratios)
         + " |",
     ]
@@ -136,7 +139,9 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
     Each cell is the mean ± standard error over runs of cost k (k = 1..C). On the paper's
     Christmas map the paper's published rows follow ours, marked "(paper)", and in the
     ``averaged`` test the rows of the table its source keeps commented out, marked "(paper
-    source, commented out)"; each is followed by ours as a percentage of it.
+    source, commented out)"; each is followed by ours as a percentage of it. An optimiser the
+    paper did not run is set beside the method it is measured against
+    (:data:`PUBLISHED_BASELINES`: spso_plus beside SPSO-DPP).
 
     Args:
       records: run records (see :mod:`spso_jax.app.results_file`), from one or several jobs.
@@ -165,10 +170,15 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
             "",
             "Cost k: the cost of the plan made at way-point k, from there to the goal; mean ± "
             "standard error over the runs, infeasible runs (inf) left out of the mean. On the "
-            "paper's map the published row follows ours, then ours as a percentage of it.",
+            "paper's map the published row follows ours (for spso_plus: SPSO-DPP's), then ours "
+            "as a percentage of it.",
             "",
         ]
-        if on_paper_map and any(paper_source_costs(test, *row) is not None for row in rows):
+        if on_paper_map and any(
+            paper_source_costs(test, case, radius, PUBLISHED_BASELINES.get(algorithm, algorithm))
+            is not None
+            for case, radius, algorithm in rows
+        ):
             lines += [
                 "The paper prints Test 2 only as a figure. Its LaTeX source keeps the table "
                 "commented out (tab:randcomp, mean of 10 runs at R = 50): its rows follow ours, "
@@ -207,12 +217,14 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
                 continue
             means = [mean for mean, _, _ in summarize_costs(costs)]
             prefix = f"| {case} | {radius_text} |"
-            published = paper_costs(test, case, radius, algorithm)
+            baseline = PUBLISHED_BASELINES.get(algorithm, algorithm)
+            methods = (METHOD_NAMES.get(baseline, baseline), method)
+            published = paper_costs(test, case, radius, baseline)
             if published is not None:
-                lines += _published_rows(prefix, method, PAPER_LABELS, means, published)
-            source = paper_source_costs(test, case, radius, algorithm)
+                lines += _published_rows(prefix, methods, PAPER_LABELS, means, published)
+            source = paper_source_costs(test, case, radius, baseline)
             if source is not None:
-                lines += _published_rows(prefix, method, PAPER_SOURCE_LABELS, means, source)
+                lines += _published_rows(prefix, methods, PAPER_SOURCE_LABELS, means, source)
         lines.append("")
     return "\n".join(lines + claims_table(records) + flown_table(records) + steps_table(records))
 
