@@ -18,6 +18,7 @@ from spso_jax import (
 )
 from spso_jax.problem import cost as cost_module
 from spso_jax.problem.paths import sin_cos
+from spso_jax.suite.instances import NULL_THREAT
 
 
 def _scenario(terrain, row):
@@ -213,9 +214,9 @@ def test_many_paths_take_the_rows_layout_with_the_same_costs(christmas):
     traced = []
     real_terms_of_rows = cost_module.terms_of_rows
 
-    def recorded(*args):
+    def recorded(*args, **keywords):
         traced.append("rows")
-        return real_terms_of_rows(*args)
+        return real_terms_of_rows(*args, **keywords)
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(cost_module, "terms_of_rows", recorded)
@@ -255,6 +256,38 @@ def test_spherical_path_cost_is_the_decoded_paths_cost(christmas):
     assert not np.isnan(fused).any()
     with pytest.raises(ValueError, match=r"omega must have shape \(\.\.\., N, 3\)"):
         spherical_path_cost(jnp.zeros((5, 2)), scenario)
+
+
+@pytest.mark.parametrize("threats", [6, 30])  # unrolled pairs; the threat loop (padded)
+def test_ranked_cost_is_the_cost_and_ranks_infeasible_paths_by_depth(christmas, threats):
+    """ranked_path_cost: path_cost within float32 rounding and +inf exactly where it is; its
+    rank equals the cost where that is finite, is finite elsewhere, and grows as a node sinks
+    below ground or a path runs deeper into a collision zone."""
+    scenario = paper_scenario(christmas)
+    if threats > 6:
+        padding = np.tile(np.asarray(NULL_THREAT, np.float32)[None], (threats - 6, 1))
+        scenario = scenario._replace(threats=jnp.concatenate([scenario.threats, padding]))
+    box = spherical_search_box(scenario, 6)
+    omega = jax.random.uniform(jax.random.key(7), (2000, 6, 3), minval=box.lower, maxval=box.upper)
+    points = decode_spherical(omega, scenario)
+    points = points.at[::5, 2, 2].set(-3.0)  # a free node below ground on every fifth path
+    exact = np.asarray(path_cost(points, scenario))
+    cost, rank = (np.asarray(a) for a in cost_module.ranked_path_cost(points, scenario))
+    finite = np.isfinite(exact)
+    assert finite.sum() > 20 and (~finite).sum() > 100  # feasible and infeasible paths both
+    np.testing.assert_array_equal(np.isfinite(cost), finite)
+    np.testing.assert_allclose(cost[finite], exact[finite], rtol=1e-6)
+    np.testing.assert_array_equal(rank[finite], cost[finite])
+    assert np.isfinite(rank).all()
+    # deeper below ground, or straight through a threat's centre: a higher rank
+    line = jnp.linspace(scenario.start, scenario.goal, 8)
+    sunk = [line.at[3, 2].set(-depth) for depth in (1.0, 5.0, 20.0)]
+    centre = scenario.threats[2, :2]
+    crossing = [line.at[3, :2].set(centre + offset) for offset in (40.0, 20.0, 0.0)]
+    for paths in (sunk, crossing):
+        cost, rank = cost_module.ranked_path_cost(jnp.stack(paths), scenario)
+        assert np.isinf(np.asarray(cost)).all()
+        assert np.all(np.diff(np.asarray(rank)) > 0)
 
 
 def test_weighted_cost_is_inf_not_nan_for_zero_weight():

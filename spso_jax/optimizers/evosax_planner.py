@@ -10,18 +10,18 @@ import jax.numpy as jnp
 
 from ..problem.checks import validate_scenario
 from ..problem.compact_cost import compact_cost_terms
-from ..problem.cost import path_cost
+from ..problem.cost import ranked_path_cost
 from ..problem.paths import SearchBox, decode_spherical, spherical_search_box, steps_in_box
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_plan_sizes
 from .driver import Algorithm, checked_warm_start, run_algorithm
 from .options import ITERATIONS, N_NODES, POPULATION, resolve
-from .polish import smooth_cost
 from .population import finite_or_inf, warm_start_member
 from .result import PlanResult
 
-# An infeasible path's fitness: this offset plus its smooth cost (+inf would break evosax's fitness
-# shaping, and a constant would leave a strategy whose candidates are all infeasible no direction).
+# An infeasible path's fitness: this offset plus its rank (ranked_path_cost: +inf would break
+# evosax's fitness shaping, and a constant would leave a strategy whose candidates are all
+# infeasible no direction).
 INFEASIBLE_FITNESS = 1e7
 
 
@@ -98,12 +98,13 @@ def evosax_plan(
     The strategy searches the unit cube [0, 1]^(N x 3), mapped affinely onto the box
     :func:`~spso_jax.spherical_search_box` gives SPSO for the same settings; its candidates are
     clamped into the cube before they are costed with :func:`~spso_jax.path_cost`. An infeasible
-    path is told to the strategy as :data:`INFEASIBLE_FITNESS` plus its smooth cost
-    (:func:`~spso_jax.optimizers.polish.smooth_cost`), so that all-infeasible candidates still
-    rank. The budget is SPSO's for the same population and iterations, P x (T + 1) evaluations:
-    P uniform draws, then T generations of P. A population-based strategy (DE, PSO, GA) starts
-    from the draws; a distribution-based one (CMA-ES, SNES, ...) starts at the best draw (the
-    cube's centre if none is feasible).
+    path is told to the strategy as :data:`INFEASIBLE_FITNESS` plus its rank (its cost with each
+    collision and node below ground a finite penalty that grows with its depth,
+    :func:`~spso_jax.problem.cost.ranked_path_cost`, from the same pass of the kernel), so that
+    all-infeasible candidates still rank. The budget is SPSO's for the same population and
+    iterations, P x (T + 1) evaluations: P uniform draws, then T generations of P. A
+    population-based strategy (DE, PSO, GA) starts from the draws; a distribution-based one
+    (CMA-ES, SNES, ...) starts at the best draw (the cube's centre if none is feasible).
 
     Args:
       key: PRNG key.
@@ -186,19 +187,14 @@ def _steps(unit: jax.Array, box: SearchBox) -> jax.Array:
     ).reshape(unit.shape[:-1] + box.lower.shape)
 
 
-def _costs(units: jax.Array, box: SearchBox, scenario: Scenario) -> jax.Array:
-    """(P, N x 3) candidates -> (P,) costs, +inf where infeasible."""
-    return finite_or_inf(path_cost(decode_spherical(_steps(units, box), scenario), scenario))
-
-
-def _fitness(units: jax.Array, cost: jax.Array, box: SearchBox, scenario: Scenario) -> jax.Array:
-    """What the strategy ranks: the cost, or the offset smooth cost where it is infeasible."""
-    smooth = jax.vmap(lambda path: smooth_cost(path, scenario))(
-        decode_spherical(_steps(units, box), scenario)
+def _costs(units: jax.Array, box: SearchBox, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+    """(P, N x 3) candidates -> (P,) costs, +inf where infeasible, and (P,) what the strategy
+    ranks: the cost, or the offset rank where it is infeasible."""
+    cost, rank = ranked_path_cost(decode_spherical(_steps(units, box), scenario), scenario)
+    fitness = jnp.where(
+        jnp.isfinite(cost), cost, INFEASIBLE_FITNESS + jnp.minimum(rank, INFEASIBLE_FITNESS)
     )
-    return jnp.where(
-        jnp.isfinite(cost), cost, INFEASIBLE_FITNESS + jnp.minimum(smooth, INFEASIBLE_FITNESS)
-    )
+    return finite_or_inf(cost), fitness
 
 
 def _keep_best(best, units, cost):
@@ -241,16 +237,14 @@ def evosax_init(
     units = jax.random.uniform(draw_key, (settings.population, dims), lower.dtype)
     if first_member is not None:
         units = units.at[0].set(jnp.where(first_member[1], first_member[0], units[0]))
-    first = _costs(units, box, scenario)
+    first, fitness = _costs(units, box, scenario)
     best = _keep_best(best, units, first)
     if isinstance(algorithm, DistributionBasedAlgorithm):
         if hasattr(strategy_params, "std_init"):
             strategy_params = strategy_params.replace(std_init=params.std_init)
         state = algorithm.init(init_key, best[0], strategy_params)
     else:
-        state = algorithm.init(
-            init_key, units, _fitness(units, first, box, scenario), strategy_params
-        )
+        state = algorithm.init(init_key, units, fitness, strategy_params)
     return EvosaxState(
         state,
         strategy_params,
@@ -270,13 +264,9 @@ def evosax_step(
     ask_key, tell_key = jax.random.split(state.keys[state.generation])
     units, strategy_state = algorithm.ask(ask_key, state.strategy_state, state.strategy_params)
     units = jnp.clip(units, 0.0, 1.0)
-    cost = _costs(units, state.box, scenario)
+    cost, fitness = _costs(units, state.box, scenario)
     strategy_state, _ = algorithm.tell(
-        tell_key,
-        units,
-        _fitness(units, cost, state.box, scenario),
-        strategy_state,
-        state.strategy_params,
+        tell_key, units, fitness, strategy_state, state.strategy_params
     )
     best_unit, best_cost = _keep_best((state.best_unit, state.best_cost), units, cost)
     return state._replace(

@@ -214,8 +214,9 @@ def _threat_offsets(threat, xs, ys, ahead):
 
 def _threat_cost(threat, path):
     """J2 of one threat: the banded cost of its 2-D distance to each segment (DistP2S), summed
-    over the segments that are costed (``costed[j]``: not a pinned node's)."""
-    (xs, ys, dx, dy, length_sq, costed, ahead), inner, outer = path, threat[2], threat[3]
+    over the segments that are costed (``costed[j]``: not a pinned node's); a pair inside the
+    collision zone costs +inf, or, ranked, ``collision`` plus its depth."""
+    (xs, ys, dx, dy, length_sq, costed, ahead, collision), inner, outer = path, threat[2], threat[3]
     tiny = jnp.finfo(inner.dtype).tiny
     bands = []
     for j, (ex, ey, start_sq, end_sq) in enumerate(_threat_offsets(threat, xs, ys, ahead)):
@@ -229,7 +230,9 @@ def _threat_cost(threat, path):
         distance_sq = distance_sq_from_parts(along, cross, length_sq[j], start_sq, end_sq)
         distance = jnp.sqrt(jnp.maximum(distance_sq, tiny))
         # outer - distance < 0 exactly when distance > outer, so the clamp is the reference's 0.
-        band = jnp.where(distance < inner, jnp.inf, jnp.maximum(outer - distance, 0.0))
+        # Ranked (collision not None): a collision costs `collision` plus its depth, finitely.
+        inside = jnp.inf if collision is None else collision + (outer - distance)
+        band = jnp.where(distance < inner, inside, jnp.maximum(outer - distance, 0.0))
         bands.append(jnp.where(costed[j], band, 0.0))
     return _sum_rows(bands)
 
@@ -249,7 +252,9 @@ def _point_smoothness(point, _):
     )
 
 
-def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) -> jax.Array:
+def terms_by_axis(
+    x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario, *, ranked: bool = False
+) -> jax.Array:
     """The four cost terms with the points on the leading axis and the batch behind it.
 
     This is the kernel behind :func:`cost_terms`; the layout keeps the batch on the fast axis.
@@ -259,6 +264,7 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
         in grid units, z above ground in metres.
       scenario: the problem (terrain, threats, altitude limits, D and S are used; with
         (K, 2) ``threat_velocities``, J2 takes each segment against the threats' predicted centres).
+      ranked: finite terms for infeasible paths too (see :func:`ranked_path_cost`), static.
 
     Returns:
       (4, ...) J1 (length), J2 (threats), J3 (altitude), J4 (smoothness, degrees). +inf marks a
@@ -267,17 +273,18 @@ def terms_by_axis(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
     z_abs = z + ground_height(scenario.terrain, x, y).astype(z.dtype)
     m = x.shape[0]
     return jnp.stack(
-        _terms_of_rows(*([a[i] for i in range(m)] for a in (x, y, z, z_abs)), scenario)
+        _terms_of_rows(*([a[i] for i in range(m)] for a in (x, y, z, z_abs)), scenario, ranked)
     )
 
 
-def terms_of_rows(xs, ys, zs, scenario: Scenario) -> tuple[jax.Array, ...]:
+def terms_of_rows(xs, ys, zs, scenario: Scenario, *, ranked: bool = False) -> tuple[jax.Array, ...]:
     """:func:`terms_by_axis` of paths given as M rows per coordinate: the swarm's layout.
 
     Args:
       xs, ys, zs: sequences of M >= 2 same-shape arrays (...): coordinate x, y or z (above
         ground) of each point, start and goal included.
       scenario: the problem.
+      ranked: finite terms for infeasible paths too (see :func:`ranked_path_cost`), static.
 
     Returns:
       The 4 terms J1..J4, each (...). In a jitted program a decoder's rows go straight into the
@@ -289,11 +296,18 @@ def terms_of_rows(xs, ys, zs, scenario: Scenario) -> tuple[jax.Array, ...]:
         z + ground_height(scenario.terrain, a, b).astype(dtype)
         for a, b, z in zip(xs, ys, zs, strict=True)
     ]
-    return _terms_of_rows(list(xs), list(ys), list(zs), z_abs, scenario)
+    return _terms_of_rows(list(xs), list(ys), list(zs), z_abs, scenario, ranked)
 
 
-def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Array, ...]:
-    """J1..J4 from M rows each of x, y, z above ground and z above sea level (``zs``)."""
+def _terms_of_rows(
+    xs, ys, above_ground, zs, scenario: Scenario, ranked: bool = False
+) -> tuple[jax.Array, ...]:
+    """J1..J4 from M rows each of x, y, z above ground and z above sea level (``zs``).
+
+    ``ranked``: instead of +inf, a threat-segment pair inside a collision zone adds
+    :func:`collision_rank` plus its depth to J2, and a free node below ground its distance from
+    mid-altitude to J3, so that infeasible paths rank (feasible ones' terms are the same).
+    """
     # Everything below works on rows of the batch shape, one per point, segment or threat-segment
     # pair. Same-shape elementwise work is what XLA fuses into a single loop over the batch; array
     # slices, broadcasts and reductions over the small leading axes would each cut the loop and
@@ -325,18 +339,22 @@ def _terms_of_rows(xs, ys, above_ground, zs, scenario: Scenario) -> tuple[jax.Ar
             velocities = scenario.threat_velocities.astype(dtype)
             per_threat += (velocities[:, 0], velocities[:, 1])
             ahead = [jnp.maximum(j - pinned, 0).astype(dtype) for j in range(m - 1)]
-        j2 = _threat_sum(per_threat, (xs, ys, dx, dy, length_sq, costed_segment, ahead))
+        collision = collision_rank(threats.shape[0], m, scenario, dtype) if ranked else None
+        path = (xs, ys, dx, dy, length_sq, costed_segment, ahead, collision)
+        j2 = _threat_sum(per_threat, path)
     else:
         j2 = jnp.zeros_like(j1)
 
     # J3: deviation of the free nodes from mid-altitude; below ground is infinite.
     mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
-    free = [
-        jnp.where(
-            i > pinned, jnp.where(above_ground[i] < 0, jnp.inf, jnp.abs(above_ground[i] - mid)), 0.0
-        )
-        for i in range(1, m - 1)
-    ]
+
+    def free_node(i):
+        deviation = jnp.abs(above_ground[i] - mid)  # ranked: it grows with the depth below ground
+        if not ranked:
+            deviation = jnp.where(above_ground[i] < 0, jnp.inf, deviation)
+        return jnp.where(i > pinned, deviation, 0.0)
+
+    free = [free_node(i) for i in range(1, m - 1)]
     j3 = _sum_rows(free) if free else jnp.zeros_like(j1)
 
     # J4: turning and climb angles above 45 degrees at the interior points, skipping segments
@@ -383,7 +401,9 @@ def _checked_triples(values, name: str = "points", count: str = "M", minimum: in
 ROWS_FROM_PATHS = 10_000
 
 
-def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, ...]:
+def _terms_of_points(
+    points: jax.Array, scenario: Scenario, ranked: bool = False
+) -> tuple[jax.Array, ...]:
     """Checks (..., M, 3) points and returns their 4 terms, each (...).
 
     For at least :data:`ROWS_FROM_PATHS` paths each point's row is read straight from the
@@ -397,9 +417,10 @@ def _terms_of_points(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, 
         return terms_of_rows(
             *([points[..., i, axis] for i in range(points.shape[-2])] for axis in range(3)),
             scenario,
+            ranked=ranked,
         )
     by_axis = jnp.moveaxis(points, (-2, -1), (1, 0))  # (3, M, ...)
-    return tuple(terms_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario))
+    return tuple(terms_by_axis(by_axis[0], by_axis[1], by_axis[2], scenario, ranked=ranked))
 
 
 @jax.jit
@@ -461,6 +482,48 @@ def path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     # without stacking the terms on the last axis (a fused stack there costs more than the
     # whole kernel on CPU: its loop would run over (..., 4) with one branch per element).
     return _weighted_rows(list(_terms_of_points(points, scenario)), scenario.weights)
+
+
+def collision_rank(threat_count: int, m: int, scenario: Scenario, dtype) -> jax.Array:
+    """() what one collision adds to a ranked J2 (beside its depth): above any feasible J2.
+
+    A threat-segment pair's band is at most the danger distance S, so a feasible path of M
+    points among K threats has J2 <= K (M - 1) S; this is twice that, plus 1.
+    """
+    pairs = jnp.asarray(2 * threat_count * (m - 1), dtype)
+    return pairs * jnp.asarray(scenario.danger_distance, dtype) + 1.0
+
+
+@jax.jit
+def ranked_path_cost(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+    """:func:`path_cost` of paths and, from the same pass of the kernel, a finite rank.
+
+    The rank orders infeasible paths as well, for optimisers that cannot take +inf: it is the
+    weighted sum of the terms with each threat-segment pair inside a collision zone adding
+    :func:`collision_rank` plus its depth to J2, and each free node below ground its distance
+    from mid-altitude to J3 (which grows with the depth) rather than +inf.
+
+    Args:
+      points: (..., M, 3) full paths, see :func:`cost_terms`.
+      scenario: the problem; ``scenario.weights`` gives b.
+
+    Returns:
+      ``(cost, rank)``, each (...): ``cost`` is :func:`path_cost`'s within float rounding (the
+      same arithmetic, fused differently) and +inf exactly where it is; ``rank`` is finite
+      (for finite weights) and equals ``cost`` where that is finite.
+    """
+    points = _checked_triples(points)
+    j1, j2, j3, j4 = _terms_of_points(points, scenario, ranked=True)
+    m = points.shape[-2]
+    collided = j2 >= collision_rank(scenario.threats.shape[0], m, scenario, j2.dtype)
+    heights = points[..., 1:-1, 2]  # the interior nodes' z above ground; the free ones count
+    free = jnp.broadcast_to(
+        jnp.arange(1, m - 1) > jnp.asarray(scenario.pinned_nodes), heights.shape
+    )
+    below = jnp.any(free & (heights < 0), axis=-1)
+    exact = [j1, jnp.where(collided, jnp.inf, j2), jnp.where(below, jnp.inf, j3), j4]
+    weights = scenario.weights
+    return _weighted_rows(exact, weights), _weighted_rows([j1, j2, j3, j4], weights)
 
 
 @jax.jit
