@@ -264,7 +264,8 @@ def terms_by_axis(
         in grid units, z above ground in metres.
       scenario: the problem (terrain, threats, altitude limits, D and S are used; with
         (K, 2) ``threat_velocities``, J2 takes each segment against the threats' predicted centres).
-      ranked: finite terms for infeasible paths too (see :func:`ranked_path_cost`), static.
+      ranked: finite terms for infeasible paths too, and a fifth row (see
+        :func:`ranked_path_cost`), static.
 
     Returns:
       (4, ...) J1 (length), J2 (threats), J3 (altitude), J4 (smoothness, degrees). +inf marks a
@@ -284,7 +285,8 @@ def terms_of_rows(xs, ys, zs, scenario: Scenario, *, ranked: bool = False) -> tu
       xs, ys, zs: sequences of M >= 2 same-shape arrays (...): coordinate x, y or z (above
         ground) of each point, start and goal included.
       scenario: the problem.
-      ranked: finite terms for infeasible paths too (see :func:`ranked_path_cost`), static.
+      ranked: finite terms for infeasible paths too, and a fifth row (see
+        :func:`ranked_path_cost`), static.
 
     Returns:
       The 4 terms J1..J4, each (...). In a jitted program a decoder's rows go straight into the
@@ -306,7 +308,8 @@ def _terms_of_rows(
 
     ``ranked``: instead of +inf, a threat-segment pair inside a collision zone adds
     :func:`collision_rank` plus its depth to J2, and a free node below ground its distance from
-    mid-altitude to J3, so that infeasible paths rank (feasible ones' terms are the same).
+    mid-altitude to J3, so that infeasible paths rank (feasible ones' terms are the same); a
+    fifth row counts the free nodes below ground.
     """
     # Everything below works on rows of the batch shape, one per point, segment or threat-segment
     # pair. Same-shape elementwise work is what XLA fuses into a single loop over the batch; array
@@ -356,6 +359,7 @@ def _terms_of_rows(
 
     free = [free_node(i) for i in range(1, m - 1)]
     j3 = _sum_rows(free) if free else jnp.zeros_like(j1)
+    sunk = [(i > pinned) & (above_ground[i] < 0) for i in range(1, m - 1)]
 
     # J4: turning and climb angles above 45 degrees at the interior points, skipping segments
     # whose horizontal projection is exactly zero as the reference does: "before" is the nearest
@@ -378,6 +382,8 @@ def _terms_of_rows(
         j4 = _sum_blocks(_point_smoothness, stacked, ())
     else:
         j4 = jnp.zeros_like(j1)
+    if ranked:  # and how many free nodes are below ground, where J3 is +inf unranked
+        return j1, j2, j3, j4, _sum_rows([below.astype(dtype) for below in sunk] or [0.0 * j1])
     return j1, j2, j3, j4
 
 
@@ -513,17 +519,11 @@ def ranked_path_cost(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, 
       (for finite weights) and equals ``cost`` where that is finite.
     """
     points = _checked_triples(points)
-    j1, j2, j3, j4 = _terms_of_points(points, scenario, ranked=True)
-    m = points.shape[-2]
-    collided = j2 >= collision_rank(scenario.threats.shape[0], m, scenario, j2.dtype)
-    heights = points[..., 1:-1, 2]  # the interior nodes' z above ground; the free ones count
-    free = jnp.broadcast_to(
-        jnp.arange(1, m - 1) > jnp.asarray(scenario.pinned_nodes), heights.shape
-    )
-    below = jnp.any(free & (heights < 0), axis=-1)
-    exact = [j1, jnp.where(collided, jnp.inf, j2), jnp.where(below, jnp.inf, j3), j4]
-    weights = scenario.weights
-    return _weighted_rows(exact, weights), _weighted_rows([j1, j2, j3, j4], weights)
+    j1, j2, j3, j4, sunk = _terms_of_points(points, scenario, ranked=True)
+    collided = j2 >= collision_rank(scenario.threats.shape[0], points.shape[-2], scenario, j2.dtype)
+    # a feasible path's terms are path_cost's, so its rank is its weighted sum, path_cost's
+    rank = _weighted_rows([j1, j2, j3, j4], scenario.weights)
+    return jnp.where(collided | (sunk > 0), jnp.inf, rank), rank
 
 
 @jax.jit
