@@ -258,7 +258,9 @@ def test_spherical_path_cost_is_the_decoded_paths_cost(christmas):
         spherical_path_cost(jnp.zeros((5, 2)), scenario)
 
 
-@pytest.mark.parametrize("threats", [6, 30])  # unrolled pairs; the threat loop (padded)
+@pytest.mark.parametrize(
+    "threats", [pytest.param(6, marks=pytest.mark.slow), 30]
+)  # unrolled pairs (slow tier); the threat loop, padded
 def test_ranked_cost_is_the_cost_and_ranks_infeasible_paths_by_depth(christmas, threats):
     """ranked_path_cost: path_cost within float32 rounding and +inf exactly where it is; its
     rank equals the cost where that is finite, is finite elsewhere, and grows as a node sinks

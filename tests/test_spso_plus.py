@@ -22,7 +22,10 @@ def test_one_search_of_one_swarm_is_spso_bitwise(scenario):
         np.testing.assert_array_equal(getattr(ours, field), getattr(theirs, field))
 
 
-@pytest.mark.parametrize("first_window, swarms, extra", [(None, 4, 0), (0.5, 1, 1), (0.5, 2, 2)])
+@pytest.mark.parametrize(
+    "first_window, swarms, extra",
+    [(None, 4, 0), (0.5, 1, 1), pytest.param(0.5, 2, 2, marks=pytest.mark.slow)],
+)  # both parts at once: slow tier (each part alone runs in the fast one)
 def test_the_searches_spend_spsos_budget_and_keep_the_best(scenario, first_window, swarms, extra):
     plus = OPTIMIZERS["spso_plus"](
         jax.random.key(2), scenario, first_window=first_window, swarms=swarms, **SMALL

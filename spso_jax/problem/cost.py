@@ -348,7 +348,7 @@ def _terms_of_rows(
     else:
         j2 = jnp.zeros_like(j1)
 
-    # J3: deviation of the free nodes from mid-altitude; below ground is infinite.
+    # J3: deviation of the free nodes from mid-altitude; below ground is infinite (ranked: not).
     mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
 
     def free_node(i):
@@ -359,7 +359,6 @@ def _terms_of_rows(
 
     free = [free_node(i) for i in range(1, m - 1)]
     j3 = _sum_rows(free) if free else jnp.zeros_like(j1)
-    sunk = [(i > pinned) & (above_ground[i] < 0) for i in range(1, m - 1)]
 
     # J4: turning and climb angles above 45 degrees at the interior points, skipping segments
     # whose horizontal projection is exactly zero as the reference does: "before" is the nearest
@@ -383,7 +382,8 @@ def _terms_of_rows(
     else:
         j4 = jnp.zeros_like(j1)
     if ranked:  # and how many free nodes are below ground, where J3 is +inf unranked
-        return j1, j2, j3, j4, _sum_rows([below.astype(dtype) for below in sunk] or [0.0 * j1])
+        sunk = [((i > pinned) & (above_ground[i] < 0)).astype(dtype) for i in range(1, m - 1)]
+        return j1, j2, j3, j4, _sum_rows(sunk) if sunk else jnp.zeros_like(j1)
     return j1, j2, j3, j4
 
 
