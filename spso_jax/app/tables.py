@@ -175,8 +175,7 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
             "",
         ]
         if on_paper_map and any(
-            paper_source_costs(test, case, radius, PUBLISHED_BASELINES.get(algorithm, algorithm))
-            is not None
+            paper_source_costs(test, case, radius, _baseline(algorithm)) is not None
             for case, radius, algorithm in rows
         ):
             lines += [
@@ -217,7 +216,7 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
                 continue
             means = [mean for mean, _, _ in summarize_costs(costs)]
             prefix = f"| {case} | {radius_text} |"
-            baseline = PUBLISHED_BASELINES.get(algorithm, algorithm)
+            baseline = _baseline(algorithm)
             methods = (METHOD_NAMES.get(baseline, baseline), method)
             published = paper_costs(test, case, radius, baseline)
             if published is not None:
@@ -227,6 +226,11 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
                 lines += _published_rows(prefix, methods, PAPER_SOURCE_LABELS, means, source)
         lines.append("")
     return "\n".join(lines + claims_table(records) + flown_table(records) + steps_table(records))
+
+
+def _baseline(algorithm: str) -> str:
+    """The published method whose rows follow ``algorithm``'s: its own, or its baseline's."""
+    return PUBLISHED_BASELINES.get(algorithm, algorithm)
 
 
 def _mean(values) -> float:
