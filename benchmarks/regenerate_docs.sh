@@ -12,8 +12,8 @@
 #   is the revision compare_revisions.py runs beside the working tree. At the end the page gets
 #   the time the run took. QUICK=1 (performance only) checks the stage end to end: every command
 #   with tiny arguments, the page and figure into a temporary folder, docs/ untouched.
-# leaderboard: the default suite's leaderboard (every instance and optimiser, 30 seeds) at
-#   100 x 50 a static plan, from an empty cache (terrains generated, every program compiled),
+# leaderboard: the default leaderboard (every instance and optimiser, 30 seeds, static plans at
+#   the paper's 500 x 200), from an empty cache (terrains generated, every program compiled),
 #   written as docs/leaderboard.md with its figures in docs/leaderboard/, headed by the command
 #   and its wall time. Not in the default stages.
 # Run on a quiet machine: the figures are wall times. Ends with `git diff --stat -- docs`.
@@ -551,7 +551,7 @@ fi
 
 if [[ " $stages " == *" leaderboard "* ]]; then
   leaderboard_started=$(date +%s)
-  board="experiment=leaderboard suite.population=100 suite.evaluations=5100"
+  board="experiment=leaderboard"
   # shellcheck disable=SC2086  # $board is a list of overrides
   spso-jax $board hydra.run.dir="$work/leaderboard" 2> "$work/leaderboard.log"
   leaderboard_elapsed=$(($(date +%s) - leaderboard_started))
