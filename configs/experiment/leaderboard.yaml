@@ -4,5 +4,5 @@
 # algorithm=custom algorithm.target=module:function adds a planner of one's own.
 experiment:
   name: leaderboard
-  algorithms: [spso, pso, ga, evosax.CMA_ES, evosax.Sep_CMA_ES, evosax.DifferentialEvolution,
-               evosax.PSO, evosax.SNES, evosax.xNES, evosax.Open_ES]
+  algorithms: [spso, spso_plus, pso, ga, evosax.CMA_ES, evosax.Sep_CMA_ES,
+               evosax.DifferentialEvolution, evosax.PSO, evosax.SNES, evosax.xNES, evosax.Open_ES]

@@ -7,4 +7,4 @@ defaults:
 hydra:
   sweeper:
     params:
-      experiment.algorithms: "[spso],[pso],[ga],[evosax.CMA_ES],[evosax.Sep_CMA_ES],[evosax.DifferentialEvolution],[evosax.PSO],[evosax.SNES],[evosax.xNES],[evosax.Open_ES]"
+      experiment.algorithms: "[spso],[spso_plus],[pso],[ga],[evosax.CMA_ES],[evosax.Sep_CMA_ES],[evosax.DifferentialEvolution],[evosax.PSO],[evosax.SNES],[evosax.xNES],[evosax.Open_ES]"

@@ -17,7 +17,8 @@ from ..problem.scenario import Scenario
 from ..validation import check_int
 from .tracks import Entrant, TrackRun, check_entrant, prepare, program_of
 
-# Every registered optimiser: the paper's three and seven evosax strategies (needs the extra).
+# Every registered optimiser: the paper's three, spso_plus and seven evosax strategies (needs the
+# extra).
 EVOSAX_ENTRANTS = (
     "CMA_ES",
     "Sep_CMA_ES",
@@ -27,7 +28,13 @@ EVOSAX_ENTRANTS = (
     "xNES",
     "Open_ES",
 )
-DEFAULT_ENTRANTS = ("spso", "pso", "ga", *(f"evosax.{name}" for name in EVOSAX_ENTRANTS))
+DEFAULT_ENTRANTS = (
+    "spso",
+    "spso_plus",
+    "pso",
+    "ga",
+    *(f"evosax.{name}" for name in EVOSAX_ENTRANTS),
+)
 BEST_KNOWN = "best_known.json"  # in spso_jax/data: made by benchmarks/best_known.py
 
 
