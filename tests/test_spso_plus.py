@@ -1,11 +1,13 @@
-"""SPSO+: SPSO's budget split among independent swarms (registry properties: test_optimizers.py)."""
+"""SPSO+: SPSO's budget split among searches, swarms and a refinement (registry properties:
+test_optimizers.py)."""
 
 import jax
 import numpy as np
 import pytest
 from conftest import SMALL
 
-from spso_jax import OPTIMIZERS, path_cost, spso
+from spso_jax import OPTIMIZERS, path_cost, spherical_search_box, spso
+from spso_jax.optimizers.refine import refine_plan
 
 
 @pytest.fixture(scope="module")
@@ -23,13 +25,20 @@ def test_one_search_of_one_swarm_is_spso_bitwise(scenario):
 
 
 @pytest.mark.parametrize(
-    "first_window, swarms, extra",
-    [(None, 4, 0), (0.5, 1, 1), pytest.param(0.5, 2, 2, marks=pytest.mark.slow)],
-)  # both parts at once: slow tier (each part alone runs in the fast one)
-def test_the_searches_spend_spsos_budget_and_keep_the_best(scenario, first_window, swarms, extra):
-    plus = OPTIMIZERS["spso_plus"](
-        jax.random.key(2), scenario, first_window=first_window, swarms=swarms, **SMALL
-    )
+    "first_window, swarms, refine, extra",
+    [
+        (None, 4, 0, 0),
+        (0.5, 1, 0, 1),
+        (None, 1, 3, 0),
+        pytest.param(0.5, 2, 0, 2, marks=pytest.mark.slow),
+        pytest.param(0.5, 1, 3, 1, marks=pytest.mark.slow),
+    ],
+)  # two parts at once: slow tier (each part alone runs in the fast one)
+def test_the_searches_spend_spsos_budget_and_keep_the_best(
+    scenario, first_window, swarms, refine, extra
+):
+    parts = dict(first_window=first_window, swarms=swarms, refine_generations=refine)
+    plus = OPTIMIZERS["spso_plus"](jax.random.key(2), scenario, **parts, **SMALL)
     alone = spso(jax.random.key(2), scenario, **SMALL)
     budget = SMALL["population"] * (SMALL["iterations"] + 1)
     # the second search's warm start: one evaluation for each of its swarms
@@ -54,3 +63,35 @@ def test_swarms_must_split_the_population(scenario, swarms):
     # 20 particles: 0 is below the range, 3 does not divide 20, 20 leaves swarms of 1
     with pytest.raises(ValueError, match="swarms"):
         OPTIMIZERS["spso_plus"](jax.random.key(0), scenario, swarms=swarms, **SMALL)
+
+
+@pytest.mark.parametrize("strategy", ["CMA_ES", "Sep_CMA_ES"])
+def test_a_refinement_spends_its_generations_and_never_loses_the_plan(scenario, strategy):
+    plan = spso(jax.random.key(3), scenario, **SMALL)
+    box = spherical_search_box(scenario, SMALL["n_nodes"])
+    population, generations = SMALL["population"], 4
+    sizes = dict(population=population, generations=generations)
+    refined = refine_plan(
+        jax.random.key(4), scenario, plan, box, strategy=strategy, std_init=0.05, **sizes
+    )
+    assert int(refined.evaluations) == int(plan.evaluations) + population * generations
+    assert refined.history.shape == (SMALL["iterations"] + generations,)
+    assert np.all(np.diff(np.asarray(refined.history)) <= 0)
+    assert float(refined.best_cost) == float(refined.history[-1]) <= float(plan.best_cost)
+    np.testing.assert_allclose(
+        path_cost(refined.best_points, scenario), refined.best_cost, rtol=1e-5
+    )
+    # a spread too small to move the best path off its steps keeps the plan as it was
+    kept = refine_plan(
+        jax.random.key(4), scenario, plan, box, strategy=strategy, std_init=1e-12, **sizes
+    )
+    assert float(kept.best_cost) >= float(plan.best_cost) * (1 - 1e-6)
+
+
+def test_a_refinement_is_checked_before_any_work(scenario):
+    with pytest.raises(ValueError, match="refine_generations must be below iterations"):
+        OPTIMIZERS["spso_plus"](jax.random.key(0), scenario, refine_generations=12, **SMALL)
+    with pytest.raises(ValueError, match="refine_strategy must be one of .*CMA_ES"):
+        OPTIMIZERS["spso_plus"](
+            jax.random.key(0), scenario, refine_generations=2, refine_strategy="PSO", **SMALL
+        )

@@ -18,3 +18,6 @@ settings:
   azimuth_range: null  # half-width of the azimuth window alone, radians; null: angle_range; (0, 3.14159], or null
   first_window: 0.3  # half-width of both angle windows of a first search of T // 2 iterations, whose best path warm-starts a second at the usual windows, radians; null: one search; (0, 1.5708], or null
   swarms: 1  # independent swarms sharing the population, the best plan kept; integer >= 1
+  refine_generations: 0  # generations of an evosax strategy refining the searches' best path, taken from the last search's iterations (0: none; needs evosax); integer >= 0
+  refine_strategy: CMA_ES  # the refinement's distribution-based evosax strategy (CMA_ES, Sep_CMA_ES, ...); a name
+  refine_std: 0.02  # the refinement's initial standard deviation, in units of the box; (0, 1]

@@ -177,7 +177,7 @@ def _box(scenario: Scenario, params: EvosaxParams, settings: EvosaxSettings) -> 
     )
 
 
-def _steps(unit: jax.Array, box: SearchBox) -> jax.Array:
+def cube_steps(unit: jax.Array, box: SearchBox) -> jax.Array:
     """(..., N x 3) points of the unit cube as (..., N, 3) spherical steps in the box."""
     lower, width = box.lower.reshape(-1), (box.upper - box.lower).reshape(-1)
     dims = lower.size
@@ -187,17 +187,18 @@ def _steps(unit: jax.Array, box: SearchBox) -> jax.Array:
     ).reshape(unit.shape[:-1] + box.lower.shape)
 
 
-def _costs(units: jax.Array, box: SearchBox, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+def cube_costs(units: jax.Array, box: SearchBox, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
     """(P, N x 3) candidates -> (P,) costs, +inf where infeasible, and (P,) what the strategy
     ranks: the cost, or the offset rank where it is infeasible."""
-    cost, rank = ranked_path_cost(decode_spherical(_steps(units, box), scenario), scenario)
+    cost, rank = ranked_path_cost(decode_spherical(cube_steps(units, box), scenario), scenario)
     fitness = jnp.where(
         jnp.isfinite(cost), cost, INFEASIBLE_FITNESS + jnp.minimum(rank, INFEASIBLE_FITNESS)
     )
     return finite_or_inf(cost), fitness
 
 
-def _keep_best(best, units, cost):
+def keep_best(best, units, cost):
+    """The better of ``best`` ((N x 3,) unit, () cost) and the cheapest of (P, N x 3) ``units``."""
     index = jnp.argmin(cost)
     better = cost[index] < best[1]
     return jnp.where(better, units[index], best[0]), jnp.where(better, cost[index], best[1])
@@ -237,8 +238,8 @@ def evosax_init(
     units = jax.random.uniform(draw_key, (settings.population, dims), lower.dtype)
     if first_member is not None:
         units = units.at[0].set(jnp.where(first_member[1], first_member[0], units[0]))
-    first, fitness = _costs(units, box, scenario)
-    best = _keep_best(best, units, first)
+    first, fitness = cube_costs(units, box, scenario)
+    best = keep_best(best, units, first)
     if isinstance(algorithm, DistributionBasedAlgorithm):
         if hasattr(strategy_params, "std_init"):
             strategy_params = strategy_params.replace(std_init=params.std_init)
@@ -264,11 +265,11 @@ def evosax_step(
     ask_key, tell_key = jax.random.split(state.keys[state.generation])
     units, strategy_state = algorithm.ask(ask_key, state.strategy_state, state.strategy_params)
     units = jnp.clip(units, 0.0, 1.0)
-    cost, fitness = _costs(units, state.box, scenario)
+    cost, fitness = cube_costs(units, state.box, scenario)
     strategy_state, _ = algorithm.tell(
         tell_key, units, fitness, strategy_state, state.strategy_params
     )
-    best_unit, best_cost = _keep_best((state.best_unit, state.best_cost), units, cost)
+    best_unit, best_cost = keep_best((state.best_unit, state.best_cost), units, cost)
     return state._replace(
         strategy_state=strategy_state,
         best_unit=best_unit,
@@ -286,7 +287,7 @@ def evosax_result(
 ) -> PlanResult:
     """The best candidate as a :class:`~spso_jax.PlanResult` (P x (T + 1) evaluations)."""
     del params
-    omega = _steps(state.best_unit, state.box)
+    omega = cube_steps(state.best_unit, state.box)
     points = decode_spherical(omega, scenario)
     return PlanResult(
         best_omega=omega,

@@ -218,6 +218,23 @@ SETTINGS["spso_plus"] = {
     "swarms": Setting(
         1, "independent swarms sharing the population, the best plan kept", low=1, integer=True
     ),
+    "refine_generations": Setting(
+        0,
+        "generations of an evosax strategy refining the searches' best path, taken from the "
+        "last search's iterations (0: none; needs evosax)",
+        low=0,
+        integer=True,
+    ),
+    "refine_strategy": Setting(
+        "CMA_ES", "the refinement's distribution-based evosax strategy (CMA_ES, Sep_CMA_ES, ...)"
+    ),
+    "refine_std": Setting(
+        0.02,
+        "the refinement's initial standard deviation, in units of the box",
+        low=0.0,
+        high=1.0,
+        low_open=True,
+    ),
 }
 
 

@@ -5,9 +5,11 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from ..problem.paths import spherical_search_box
 from ..problem.scenario import Scenario
-from ..validation import check_int
+from ..validation import check_choice, check_int
 from .options import ITERATIONS, N_NODES, POPULATION, resolve
+from .refine import refine_plan, refine_strategy_names
 from .result import PlanResult
 from .spso import spso
 
@@ -30,29 +32,38 @@ def spso_plus(
     second takes the other T - T // 2 - 1 iterations at the usual windows (``angle_range``,
     ``azimuth_range``), the first's best path one of its particles, so the result is never
     worse than it. Each search may split its population into ``swarms`` independent swarms and
-    keep the best. The budget is SPSO's at the same P and T: P x (T + 1) evaluations, one more
-    a swarm for the second search's warm start, and the second search's initial redraws (where
-    the first found no feasible path) counted on top; the first search draws its swarm once.
+    keep the best. With ``refine_generations`` G > 0 the searches share T - G iterations as
+    above, and G generations of an evosax strategy (``refine_strategy``, its spread
+    ``refine_std``) then refine their best path in the usual box
+    (:func:`~spso_jax.optimizers.refine.refine_plan`), P candidates each. The budget is SPSO's
+    at the same P and T: P x (T + 1) evaluations, one more a swarm for the second search's warm
+    start, and the second search's initial redraws (where the first found no feasible path)
+    counted on top; the first search draws its swarm once.
 
     Args:
       key: PRNG key.
       scenario: the problem.
       n_nodes, population, iterations, warm_start: as :func:`~spso_jax.spso`; a ``warm_start``
         joins the first search.
-      settings: SPSO's settings (:func:`~spso_jax.spso`) and ``first_window`` (radians, or None
-        for one search at the usual windows) and ``swarms``, as
+      settings: SPSO's settings (:func:`~spso_jax.spso`), ``first_window`` (radians, or None
+        for one search at the usual windows), ``swarms`` and the ``refine_*`` settings, as
         :data:`~spso_jax.optimizers.options.SETTINGS` ``["spso_plus"]`` defines them.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; its history runs over both searches (the second search's
-      initial draws take one entry, holding the first search's best).
+      initial draws take one entry, holding the first search's best) and the refinement.
 
     Raises:
-      ValueError: a setting out of range, or ``swarms`` not dividing ``population`` into swarms
-        of at least 2 particles.
+      ValueError: a setting out of range, ``swarms`` not dividing ``population`` into swarms
+        of at least 2 particles, ``refine_generations`` not below ``iterations``, or a
+        ``refine_strategy`` evosax does not have among its distribution-based strategies.
+      ImportError: ``refine_generations`` > 0 without evosax installed.
     """
     settings = resolve("spso_plus", settings)
     swarms, first_window = settings.pop("swarms"), settings.pop("first_window")
+    refinement = {
+        part: settings.pop(f"refine_{part}") for part in ("generations", "strategy", "std")
+    }
     check_int("population", population, 2)
     check_int("iterations", iterations, 1)
     if population % swarms or population // swarms < 2:
@@ -60,7 +71,41 @@ def spso_plus(
             f"swarms must divide population into swarms of at least 2 particles, got "
             f"swarms={swarms} for population={population}"
         )
+    generations = refinement["generations"]
+    if generations >= iterations:
+        raise ValueError(
+            f"refine_generations must be below iterations ({iterations}), got {generations}"
+        )
+    if generations:
+        check_choice("refine_strategy", refinement["strategy"], refine_strategy_names())
     sizes = dict(n_nodes=n_nodes, population=population, swarms=swarms)
+    searched = _searches(
+        key, scenario, sizes, iterations - generations, warm_start, settings, first_window
+    )
+    if not generations:
+        return searched
+    box = spherical_search_box(
+        scenario,
+        n_nodes,
+        angle_range=settings["angle_range"],
+        azimuth_window=settings["azimuth_window"],
+        step_floor=settings["step_floor"],
+        azimuth_range=settings["azimuth_range"],
+    )
+    return refine_plan(
+        jax.random.fold_in(key, 2),
+        scenario,
+        searched,
+        box,
+        strategy=refinement["strategy"],
+        population=population,
+        generations=generations,
+        std_init=refinement["std"],
+    )
+
+
+def _searches(key, scenario, sizes, iterations, warm_start, settings, first_window) -> PlanResult:
+    """One search of ``iterations``, or (``first_window``) the narrow one and the usual one."""
     if first_window is None or iterations < 3:
         return _search(key, scenario, sizes, iterations, warm_start, settings)
     first_iterations = iterations // 2
