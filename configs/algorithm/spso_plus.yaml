@@ -19,5 +19,5 @@ settings:
   first_window: 0.3  # half-width of both angle windows of a first search of T // 2 iterations, whose best path warm-starts a second at the usual windows, radians; null: one search; (0, 1.5708], or null
   swarms: 1  # independent swarms sharing the population, the best plan kept; integer >= 1
   refine_generations: 0  # generations of an evosax strategy refining the searches' best path, taken from the last search's iterations (0: none; needs evosax); integer >= 0
-  refine_strategy: CMA_ES  # the refinement's distribution-based evosax strategy (CMA_ES, Sep_CMA_ES, ...); a name
+  refine_strategy: Sep_CMA_ES  # the refinement's distribution-based evosax strategy (Sep_CMA_ES, SNES, ...; CMA_ES's eigendecomposition can hang where two CPU devices run it at once); a name
   refine_std: 0.02  # the refinement's initial standard deviation, in units of the box; (0, 1]

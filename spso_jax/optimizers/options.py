@@ -226,7 +226,9 @@ SETTINGS["spso_plus"] = {
         integer=True,
     ),
     "refine_strategy": Setting(
-        "CMA_ES", "the refinement's distribution-based evosax strategy (CMA_ES, Sep_CMA_ES, ...)"
+        "Sep_CMA_ES",
+        "the refinement's distribution-based evosax strategy (Sep_CMA_ES, SNES, ...; CMA_ES's "
+        "eigendecomposition can hang where two CPU devices run it at once)",
     ),
     "refine_std": Setting(
         0.02,
