@@ -53,6 +53,7 @@ def test_the_last_chunk_is_padded_with_copies_of_its_first_member():
     np.testing.assert_array_equal(data, np.repeat(jax.random.key_data(keys)[4:5], 3, axis=0))
 
 
+@pytest.mark.slow  # two flight programs of their own; the fast tier has the plans' check
 def test_flights_are_bitwise_the_same_whatever_the_chunk_size(scenario):
     inputs = _inputs(scenario)
     whole = run_flights(*inputs, scenario, chunk_size=FLIGHTS, **FLY)
@@ -62,7 +63,6 @@ def test_flights_are_bitwise_the_same_whatever_the_chunk_size(scenario):
     assert np.unique(np.asarray(whole.flown_cost)).size == FLIGHTS  # five different flights
 
 
-@pytest.mark.slow  # two plan programs of their own; the fast tier has the flights' check
 def test_plans_are_bitwise_the_same_whatever_the_chunk_size(scenario):
     keys, weights = _inputs(scenario, 7)[::3]
     whole = run_plans(keys, weights, scenario, chunk_size=7, **PLAN)

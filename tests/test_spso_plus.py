@@ -29,7 +29,7 @@ def test_one_search_of_one_swarm_is_spso_bitwise(scenario):
     [
         (None, 4, 0, 0),
         (0.5, 1, 0, 1),
-        (None, 1, 3, 0),
+        pytest.param(None, 1, 3, 0, marks=pytest.mark.slow),  # fast: the refinement's own test
         pytest.param(0.5, 2, 0, 2, marks=pytest.mark.slow),
         pytest.param(0.5, 1, 3, 1, marks=pytest.mark.slow),
     ],
@@ -65,7 +65,9 @@ def test_swarms_must_split_the_population(scenario, swarms):
         OPTIMIZERS["spso_plus"](jax.random.key(0), scenario, swarms=swarms, **SMALL)
 
 
-@pytest.mark.parametrize("strategy", ["CMA_ES", "Sep_CMA_ES"])
+@pytest.mark.parametrize(
+    "strategy", ["Sep_CMA_ES", pytest.param("CMA_ES", marks=pytest.mark.slow)]
+)  # the default in the fast tier
 def test_a_refinement_spends_its_generations_and_never_loses_the_plan(scenario, strategy):
     plan = spso(jax.random.key(3), scenario, **SMALL)
     box = spherical_search_box(scenario, SMALL["n_nodes"])
