@@ -97,3 +97,16 @@ def test_a_refinement_is_checked_before_any_work(scenario):
         OPTIMIZERS["spso_plus"](
             jax.random.key(0), scenario, refine_generations=2, refine_strategy="PSO", **SMALL
         )
+
+
+def test_a_danger_margin_searches_a_wider_band_and_costs_the_true_one(scenario):
+    margin = 40.0
+    plus = OPTIMIZERS["spso_plus"](jax.random.key(3), scenario, danger_margin=margin, **SMALL)
+    wider = scenario._replace(danger_distance=scenario.danger_distance + margin)
+    searched = OPTIMIZERS["spso_plus"](jax.random.key(3), wider, **SMALL)
+    # the same search, on the wider band
+    np.testing.assert_array_equal(plus.best_points, searched.best_points)
+    np.testing.assert_array_equal(plus.history, searched.history)
+    # its plan costed at the true band, which a wider band never undercuts
+    np.testing.assert_allclose(path_cost(plus.best_points, scenario), plus.best_cost, rtol=1e-5)
+    assert float(plus.best_cost) <= float(searched.best_cost)

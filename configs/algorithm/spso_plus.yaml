@@ -21,3 +21,4 @@ settings:
   refine_generations: 0  # generations of an evosax strategy refining the searches' best path, taken from the last search's iterations (0: none; needs evosax); integer >= 0
   refine_strategy: Sep_CMA_ES  # the refinement's distribution-based evosax strategy (Sep_CMA_ES, SNES, ...; CMA_ES's eigendecomposition can hang where two CPU devices run it at once); a name
   refine_std: 0.02  # the refinement's initial standard deviation, in units of the box; (0, 1]
+  danger_margin: 0.0  # grid units added to the danger band S while searching, so that plans keep clear of where the threats may move; the plan's cost is taken at the true S; [0, inf]

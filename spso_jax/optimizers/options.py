@@ -237,6 +237,12 @@ SETTINGS["spso_plus"] = {
         high=1.0,
         low_open=True,
     ),
+    "danger_margin": Setting(
+        0.0,
+        "grid units added to the danger band S while searching, so that plans keep clear of "
+        "where the threats may move; the plan's cost is taken at the true S",
+        low=0.0,
+    ),
 }
 
 

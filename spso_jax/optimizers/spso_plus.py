@@ -5,6 +5,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from ..problem.compact_cost import compact_cost_terms
+from ..problem.cost import weighted_cost
 from ..problem.paths import spherical_search_box
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_int
@@ -38,7 +40,9 @@ def spso_plus(
     (:func:`~spso_jax.optimizers.refine.refine_plan`), P candidates each. The budget is SPSO's
     at the same P and T: P x (T + 1) evaluations, one more a swarm for the second search's warm
     start, and the second search's initial redraws (where the first found no feasible path)
-    counted on top; the first search draws its swarm once.
+    counted on top; the first search draws its swarm once. With ``danger_margin`` m > 0 the
+    searches and the refinement run with the danger band S widened to S + m, so that the plan
+    keeps clear of where the threats may move, and the plan found is then costed at the true S.
 
     Args:
       key: PRNG key.
@@ -46,12 +50,16 @@ def spso_plus(
       n_nodes, population, iterations, warm_start: as :func:`~spso_jax.spso`; a ``warm_start``
         joins the first search.
       settings: SPSO's settings (:func:`~spso_jax.spso`), ``first_window`` (radians, or None
-        for one search at the usual windows), ``swarms`` and the ``refine_*`` settings, as
-        :data:`~spso_jax.optimizers.options.SETTINGS` ``["spso_plus"]`` defines them.
+        for one search at the usual windows), ``swarms``, ``danger_margin`` (grid units) and
+        the ``refine_*`` settings, as :data:`~spso_jax.optimizers.options.SETTINGS`
+        ``["spso_plus"]`` defines them.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; its history runs over both searches (the second search's
-      initial draws take one entry, holding the first search's best) and the refinement.
+      initial draws take one entry, holding the first search's best) and the refinement. With a
+      ``danger_margin`` the history is the search's cost on the wider band and ``best_cost``
+      and ``best_terms`` the plan's at the true one; a ``warm_start`` is never bettered in the
+      wider band's cost, not necessarily in the true one.
 
     Raises:
       ValueError: a setting out of range, ``swarms`` not dividing ``population`` into swarms
@@ -64,6 +72,7 @@ def spso_plus(
     refinement = {
         part: settings.pop(f"refine_{part}") for part in ("generations", "strategy", "std")
     }
+    margin = settings.pop("danger_margin")
     check_int("population", population, 2)
     check_int("iterations", iterations, 1)
     if population % swarms or population // swarms < 2:
@@ -79,14 +88,40 @@ def spso_plus(
     if generations:
         check_choice("refine_strategy", refinement["strategy"], refine_strategy_names())
     sizes = dict(n_nodes=n_nodes, population=population, swarms=swarms)
+    searched_scenario = _widened(scenario, margin)
     searched = _searches(
-        key, scenario, sizes, iterations - generations, warm_start, settings, first_window
+        key, searched_scenario, sizes, iterations - generations, warm_start, settings, first_window
     )
-    if not generations:
-        return searched
+    if generations:
+        searched = _refined(key, searched_scenario, searched, sizes, settings, refinement)
+    return searched if searched_scenario is scenario else _costed(searched, scenario)
+
+
+def _widened(scenario: Scenario, margin) -> Scenario:
+    """The scenario with its danger band S widened by ``margin``; itself for a margin of 0."""
+    if isinstance(margin, (int, float)) and margin == 0:
+        return scenario
+    danger = scenario.danger_distance
+    return scenario._replace(danger_distance=danger + jnp.asarray(margin, danger.dtype))
+
+
+def _costed(plan: PlanResult, scenario: Scenario) -> PlanResult:
+    """The plan with its cost and terms taken against ``scenario``; +inf stays +inf."""
+    terms = compact_cost_terms(plan.best_points, scenario)
+    feasible = jnp.isfinite(plan.best_cost)
+    return plan._replace(
+        best_cost=jnp.where(feasible, weighted_cost(terms, scenario.weights), jnp.inf).astype(
+            plan.best_cost.dtype
+        ),
+        best_terms=jnp.where(feasible, terms, plan.best_terms).astype(plan.best_terms.dtype),
+    )
+
+
+def _refined(key, scenario, searched, sizes, settings, refinement) -> PlanResult:
+    """The searches' best path refined by the evosax strategy of ``refinement``."""
     box = spherical_search_box(
         scenario,
-        n_nodes,
+        sizes["n_nodes"],
         angle_range=settings["angle_range"],
         azimuth_window=settings["azimuth_window"],
         step_floor=settings["step_floor"],
@@ -98,8 +133,8 @@ def spso_plus(
         searched,
         box,
         strategy=refinement["strategy"],
-        population=population,
-        generations=generations,
+        population=sizes["population"],
+        generations=refinement["generations"],
         std_init=refinement["std"],
     )
 
