@@ -16,6 +16,7 @@ def scenario():
     return paper_scenario(synthetic_terrain(), "base")
 
 
+@pytest.mark.slow  # three programs of its own; the shared program's settings: the tests below
 def test_one_compiled_plan_is_spso_or_pso_bitwise(scenario):
     plan = jax.jit(
         lambda key, spherical, floor: spso_or_pso(spherical)(

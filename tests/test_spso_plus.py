@@ -99,6 +99,7 @@ def test_a_refinement_is_checked_before_any_work(scenario):
         )
 
 
+@pytest.mark.slow  # two more plans and a costing program
 def test_a_danger_margin_searches_a_wider_band_and_costs_the_true_one(scenario):
     margin = 40.0
     plus = OPTIMIZERS["spso_plus"](jax.random.key(3), scenario, danger_margin=margin, **SMALL)

@@ -104,6 +104,7 @@ def test_the_kernel_matches_the_loop_port_on_a_generated_instance(first_terrain)
         np.testing.assert_allclose(terms[finite], np.asarray(expected)[finite], rtol=1e-9)
 
 
+@pytest.mark.slow  # three instances up to 900 x 1045, their costs compiled three ways
 def test_stacking_pads_without_changing_a_cost(first_terrain):
     # 6, 15 and 30 threats in one stack: the paper's padded past the unrolled kernel's 6 threats
     paper = suite_instances("paper-base")["paper-base"]
