@@ -15,6 +15,7 @@ import numpy as np
 from scipy import stats
 
 from spso_jax.app.results_file import read_results
+from spso_jax.app.tables import _cell, summarize_costs
 
 
 def flown_costs(path: str) -> dict:
@@ -24,6 +25,12 @@ def flown_costs(path: str) -> dict:
         for run in read_results(path)["runs"]
         if run.get("flown_cost") is not None and not run["collided"]
     }
+
+
+def mean_se(values: np.ndarray) -> str:
+    """``mean ± standard error`` of (flights,) values, as the results' tables write it."""
+    ((mean, std, infinite),) = summarize_costs(values[:, None])
+    return _cell(mean, std, len(values), infinite)
 
 
 def main() -> None:
@@ -42,16 +49,12 @@ def main() -> None:
     print("|---|---:|---:|---:|---:|---:|---:|")
     for case in sorted({flight[0] for flight in shared}):
         keys = [flight for flight in shared if flight[0] == case]
-        ours = np.array([baseline[k] for k in keys])
-        theirs = np.array([contender[k] for k in keys])
-        difference = theirs - ours
-        p = stats.wilcoxon(theirs, ours).pvalue if np.any(difference) else 1.0
-
-        def mean_se(values):
-            return f"{values.mean():.1f} ± {values.std(ddof=1) / np.sqrt(len(values)):.1f}"
-
+        baseline_costs = np.array([baseline[k] for k in keys])
+        contender_costs = np.array([contender[k] for k in keys])
+        difference = contender_costs - baseline_costs
+        p = stats.wilcoxon(contender_costs, baseline_costs).pvalue if np.any(difference) else 1.0
         print(
-            f"| {case} | {len(keys)} | {mean_se(ours)} | {mean_se(theirs)} | "
+            f"| {case} | {len(keys)} | {mean_se(baseline_costs)} | {mean_se(contender_costs)} | "
             f"{mean_se(difference)} | {(difference < 0).sum()} / {(difference > 0).sum()} "
             f"| {p:.2g} |"
         )
