@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from spso_jax import OPTIMIZERS, christmas_terrain, paper_scenario, path_cost, plan_dynamic
-from spso_jax.optimizers.evosax_planner import evosax_plan, strategy_names
+from spso_jax.optimizers.evosax_planner import evosax_plan, evosax_plan_any, strategy_names
 
 BUDGET = dict(n_nodes=8, population=60, iterations=40)
 
@@ -97,3 +97,25 @@ def test_the_command_line_plans_with_a_named_strategy(tmp_path, monkeypatch):
     assert [run["algorithm"] for run in document["runs"]] == ["evosax", "evosax"]
     assert document["config"]["algorithm"]["settings"]["strategy"] == "SNES"
     assert document["timing"]["evaluations"] == 2 * 8 * (2 + 1)  # two plans at SPSO's budget
+
+
+@pytest.mark.slow  # one program of every default strategy
+def test_one_program_of_several_strategies_plans_as_each_strategy_alone(christmas):
+    strategies = ("CMA_ES", "DifferentialEvolution", "SNES")
+    # short: the two programs round differently, and a strategy's search amplifies the difference
+    budget = dict(n_nodes=8, population=40, iterations=4)
+    plan = jax.jit(
+        lambda key, index: evosax_plan_any(
+            key, christmas, strategies=strategies, strategy_index=index, **budget
+        )
+    )
+    for index, strategy in enumerate(strategies):
+        alone = evosax_plan(jax.random.key(3), christmas, strategy=strategy, **budget)
+        mine = plan(jax.random.key(3), index)
+        np.testing.assert_allclose(mine.history, alone.history, rtol=1e-4, err_msg=strategy)
+        assert int(mine.evaluations) == int(alone.evaluations)
+    assert plan._cache_size() == 1
+    with pytest.raises(ValueError, match="strategy is chosen by strategy_index"):
+        evosax_plan_any(
+            jax.random.key(0), christmas, strategies=strategies, strategy_index=0, strategy="SNES"
+        )

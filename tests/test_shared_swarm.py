@@ -7,7 +7,7 @@ import pytest
 from conftest import SMALL
 
 from spso_jax import paper_scenario, pso, spso, synthetic_terrain
-from spso_jax.optimizers.shared_swarm import SHARED, shared_program, spso_or_pso
+from spso_jax.optimizers.shared_swarm import SHARED, SHARED_EVOSAX, shared_program, spso_or_pso
 
 
 @pytest.fixture(scope="module")
@@ -74,3 +74,24 @@ def test_other_optimisers_and_settings_keep_their_own_program(optimizer, setting
 def test_a_coefficient_out_of_range_is_named_before_any_tracing():
     with pytest.raises(ValueError, match="inertia must be in"):
         shared_program("pso", dict(inertia=-1.0))
+
+
+def test_evosax_strategies_of_one_leaderboard_make_one_program_with_their_own_index():
+    strategies = ("SNES", "CMA_ES")
+    made = [shared_program("evosax", dict(strategy=name), strategies) for name in strategies]
+    assert [name for name, _, _ in made] == [SHARED_EVOSAX] * 2
+    assert made[0][1] == made[1][1] == dict(strategies=strategies)  # the strategy is traced
+    assert [int(traced["strategy_index"]) for _, _, traced in made] == [0, 1]
+    # one strategy alone, or one not among them, keeps its own program
+    assert shared_program("evosax", dict(strategy="SNES"), ("SNES",))[0] == "evosax"
+    assert shared_program("evosax", dict(strategy="xNES"), strategies)[0] == "evosax"
+    assert shared_program("ga", dict(population=20), strategies)[0] == "ga"
+
+
+def test_a_program_with_cma_es_among_its_strategies_is_not_spread_over_cpu_devices():
+    from spso_jax.suite.tracks import _spread
+
+    on_cpu = jax.default_backend() == "cpu"
+    assert _spread(dict(strategies=("SNES", "CMA_ES"))) is not on_cpu
+    assert _spread(dict(strategy="CMA_ES")) is not on_cpu
+    assert _spread(dict(strategies=("SNES", "PSO")))

@@ -79,6 +79,7 @@ def run_leaderboard_command(
         motion_radii=[float(radius) for radius in suite.motion_radius],
         seed=int(config.seed),
         chunk_size=int(config.chunk_size or 2),
+        one_evosax_program=bool(suite.one_evosax_program),
         progress=say,
     )
     wall_s = time.perf_counter() - started

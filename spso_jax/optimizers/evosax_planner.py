@@ -46,19 +46,22 @@ class EvosaxParams(NamedTuple):
       angle_range, azimuth_range, step_floor: () the box's windows (radians) and step floor, as
         for :func:`~spso_jax.spso`.
       std_init: () initial standard deviation of a distribution-based strategy, in cube units.
+      strategy_index: () int32, which of the settings' strategies plans (0 for one strategy).
     """
 
     angle_range: jax.Array
     azimuth_range: jax.Array
     step_floor: jax.Array
     std_init: jax.Array
+    strategy_index: jax.Array
 
 
 class EvosaxSettings(NamedTuple):
-    """The planner's static settings: the strategy's name (a key of ``evosax.algorithms``), N, P
-    and T (the state holds a key for each of the T generations)."""
+    """The planner's static settings: the strategy's name (a key of ``evosax.algorithms``) or a
+    tuple of names, one program for all of them (``EvosaxParams.strategy_index`` picks the one
+    that plans), N, P and T (the state holds a key for each of the T generations)."""
 
-    strategy: str
+    strategy: str | tuple[str, ...]
     n_nodes: int
     population: int
     iterations: int
@@ -68,7 +71,8 @@ class EvosaxState(NamedTuple):
     """An evosax strategy's run between two generations.
 
     Attributes:
-      strategy_state: the strategy's own state; strategy_params: its parameters.
+      strategy_state: a tuple of each of the settings' strategies' own state (only the planning
+        one's changes); strategy_params: a tuple of their parameters.
       best_unit: (N x 3,) the best candidate so far, in the unit cube; best_cost: () its cost.
       keys: (T,) the generations' keys; generation: () int32, generations done.
       box: the (N, 3) spherical search box the cube maps onto.
@@ -125,14 +129,61 @@ def evosax_plan(
       ImportError: evosax is not installed.
     """
     options = resolve("evosax", settings)
+    return _checked_plan(key, scenario, options, (n_nodes, population, iterations), warm_start)
+
+
+def evosax_plan_any(
+    key: jax.Array,
+    scenario: Scenario,
+    *,
+    strategies: tuple[str, ...],
+    strategy_index: jax.Array,
+    n_nodes: int = N_NODES,
+    population: int = POPULATION,
+    iterations: int = ITERATIONS,
+    warm_start: jax.Array | None = None,
+    **settings,
+) -> PlanResult:
+    """:func:`evosax_plan` with ``strategies[strategy_index]``, one program for all of them.
+
+    The index is traced: every strategy's ask and tell are in the program, as conditionals, and
+    the candidates' cost is one call between them, so one compile serves every strategy (a
+    leaderboard's ``one_evosax_program``). The plan is that strategy's :func:`evosax_plan`, with
+    the same draws, within float rounding (the same operations, compiled in another program).
+
+    Args:
+      strategies: names of :func:`strategy_names`, static.
+      strategy_index: () int, which of them plans (traced; out of range: clamped).
+      key, scenario, n_nodes, population, iterations, warm_start, settings: as for
+        :func:`evosax_plan` (``strategy`` is not among the settings).
+
+    Raises:
+      ValueError: a setting out of range, or a strategy evosax does not have.
+    """
+    if "strategy" in settings:
+        raise ValueError("strategy is chosen by strategy_index among strategies")
+    options = resolve("evosax", settings)
+    options["strategy"] = tuple(strategies)
+    sizes = (n_nodes, population, iterations)
+    return _checked_plan(key, scenario, options, sizes, warm_start, strategy_index)
+
+
+def _checked_plan(key, scenario, options, sizes, warm_start, strategy_index=0) -> PlanResult:
+    """Checks the settings and sizes (N, P, T), then plans (:func:`evosax_plan`)."""
+    n_nodes, population, iterations = sizes
     check_plan_sizes(n_nodes, population, iterations, 1)
     if options["azimuth_range"] is None:
         options["azimuth_range"] = options["angle_range"]
     validate_scenario(scenario)
-    check_choice("strategy", options["strategy"], strategy_names())  # last: it imports evosax
+    strategy = options["strategy"]
+    for name in (strategy,) if isinstance(strategy, str) else strategy:  # last: imports evosax
+        check_choice("strategy", name, strategy_names())
     dtype = jnp.result_type(float)
-    params = EvosaxParams(*(jnp.asarray(options[name], dtype) for name in EvosaxParams._fields))
-    static = EvosaxSettings(options["strategy"], int(n_nodes), int(population), int(iterations))
+    params = EvosaxParams(
+        *(jnp.asarray(options[name], dtype) for name in EvosaxParams._fields[:-1]),
+        jnp.asarray(strategy_index, jnp.int32),
+    )
+    static = EvosaxSettings(strategy, int(n_nodes), int(population), int(iterations))
     return _evosax_plan(
         key,
         scenario,
@@ -157,14 +208,24 @@ def _evosax_plan(key, scenario, params, settings, *, iterations, warm_start):
         )
 
 
-def _strategy(settings: EvosaxSettings):
-    """The evosax strategy object of ``settings`` (static: built again wherever it is needed)."""
+def _strategies(settings: EvosaxSettings) -> tuple:
+    """The evosax strategy objects of ``settings``, one per name (static: built again wherever
+    they are needed)."""
     from evosax.algorithms import algorithms
 
-    dims = settings.n_nodes * 3
-    return algorithms[settings.strategy](
-        population_size=settings.population, solution=jnp.zeros(dims, jnp.result_type(float))
+    names = (settings.strategy,) if isinstance(settings.strategy, str) else settings.strategy
+    solution = jnp.zeros(settings.n_nodes * 3, jnp.result_type(float))
+    return tuple(
+        algorithms[name](population_size=settings.population, solution=solution) for name in names
     )
+
+
+def _switch(index: jax.Array, branches: list, *operands):
+    """``branches[index](*operands)``: a conditional on the traced, unbatched index; one branch
+    is called as it is."""
+    if len(branches) == 1:
+        return branches[0](*operands)
+    return jax.lax.switch(index, branches, *operands)
 
 
 def _box(scenario: Scenario, params: EvosaxParams, settings: EvosaxSettings) -> SearchBox:
@@ -219,11 +280,10 @@ def evosax_init(
     """
     from evosax.algorithms.distribution_based.base import DistributionBasedAlgorithm
 
-    algorithm = _strategy(settings)
+    algorithms = _strategies(settings)
     box = _box(scenario, params, settings)
     lower, width = box.lower.reshape(-1), (box.upper - box.lower).reshape(-1)
     dims = lower.size
-    strategy_params = algorithm.default_params
     first_member = None
     if warm_start is not None:
 
@@ -240,15 +300,19 @@ def evosax_init(
         units = units.at[0].set(jnp.where(first_member[1], first_member[0], units[0]))
     first, fitness = cube_costs(units, box, scenario)
     best = keep_best(best, units, first)
-    if isinstance(algorithm, DistributionBasedAlgorithm):
-        if hasattr(strategy_params, "std_init"):
-            strategy_params = strategy_params.replace(std_init=params.std_init)
-        state = algorithm.init(init_key, best[0], strategy_params)
-    else:
-        state = algorithm.init(init_key, units, fitness, strategy_params)
+    states, strategy_params = [], []
+    for algorithm in algorithms:  # each started: only the planning one's state changes later
+        own_params = algorithm.default_params
+        if isinstance(algorithm, DistributionBasedAlgorithm):
+            if hasattr(own_params, "std_init"):
+                own_params = own_params.replace(std_init=params.std_init)
+            states.append(algorithm.init(init_key, best[0], own_params))
+        else:
+            states.append(algorithm.init(init_key, units, fitness, own_params))
+        strategy_params.append(own_params)
     return EvosaxState(
-        state,
-        strategy_params,
+        tuple(states),
+        tuple(strategy_params),
         *best,
         jax.random.split(loop_key, settings.iterations),
         jnp.int32(0),
@@ -259,16 +323,34 @@ def evosax_init(
 def evosax_step(
     state: EvosaxState, scenario: Scenario, params: EvosaxParams, settings: EvosaxSettings
 ) -> EvosaxState:
-    """One generation: ask P candidates, clamp them into the cube, cost them, tell the strategy."""
-    del params
-    algorithm = _strategy(settings)
+    """One generation: ask P candidates, clamp them into the cube, cost them, tell the strategy.
+
+    With several strategies the ask and the tell are conditionals on ``params.strategy_index``
+    and the cost between them is one call: the program holds one cost kernel for all of them.
+    """
+    algorithms = _strategies(settings)
     ask_key, tell_key = jax.random.split(state.keys[state.generation])
-    units, strategy_state = algorithm.ask(ask_key, state.strategy_state, state.strategy_params)
+
+    def replaced(states, index, own):
+        return states[:index] + (own,) + states[index + 1 :]
+
+    def ask(index, states):
+        units, own = algorithms[index].ask(ask_key, states[index], state.strategy_params[index])
+        return units, replaced(states, index, own)
+
+    def tell(index, states, units, fitness):
+        own, _ = algorithms[index].tell(
+            tell_key, units, fitness, states[index], state.strategy_params[index]
+        )
+        return replaced(states, index, own)
+
+    count = len(algorithms)
+    asks = [functools.partial(ask, index) for index in range(count)]
+    units, strategy_state = _switch(params.strategy_index, asks, state.strategy_state)
     units = jnp.clip(units, 0.0, 1.0)
     cost, fitness = cube_costs(units, state.box, scenario)
-    strategy_state, _ = algorithm.tell(
-        tell_key, units, fitness, strategy_state, state.strategy_params
-    )
+    tells = [functools.partial(tell, index) for index in range(count)]
+    strategy_state = _switch(params.strategy_index, tells, strategy_state, units, fitness)
     best_unit, best_cost = keep_best((state.best_unit, state.best_cost), units, cost)
     return state._replace(
         strategy_state=strategy_state,

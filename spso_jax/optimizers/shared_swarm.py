@@ -1,4 +1,5 @@
-"""SPSO and PSO as one program: the encoding and swarm coefficients are arguments, not constants."""
+"""Optimisers that share one program: SPSO and PSO (their encoding and swarm coefficients are
+arguments, not constants) and evosax's strategies (the strategy is an argument)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ from .swarm_plan import COEFFICIENTS, plan_with_swarm, swarm_params
 # The program name that stands for SPSO's and PSO's batches, and each one's encoding (spherical?)
 SHARED = "spso_or_pso"
 ENCODING_OF = {"spso": True, "pso": False}
+# The program name that stands for evosax strategies' batches compiled as one
+SHARED_EVOSAX = "evosax_any"
 
 
 def spso_or_pso(spherical: jax.Array) -> Callable[..., PlanResult]:
@@ -53,7 +56,9 @@ def spso_or_pso(spherical: jax.Array) -> Callable[..., PlanResult]:
     return plan
 
 
-def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
+def shared_program(
+    optimizer: str, settings: dict, evosax_strategies: tuple[str, ...] = ()
+) -> tuple[str, dict, dict]:
     """How a batch of ``optimizer`` with ``settings`` is compiled: its program's optimiser, static
     settings and traced coefficients.
 
@@ -62,11 +67,14 @@ def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
     under ``"spherical"`` for the encoding, and the static settings drop those at SPSO's
     defaults. Other optimisers keep every setting static and have no coefficients, and so do
     SPSO with a polish or an inertia schedule and PSO given SPSO's own settings (which then fail
-    as they would).
+    as they would). An evosax strategy among two or more ``evosax_strategies`` becomes
+    :data:`SHARED_EVOSAX`: ``strategies`` static, its ``strategy_index`` a () int32 coefficient
+    (:func:`~spso_jax.optimizers.evosax_planner.evosax_plan_any`).
 
     Args:
       optimizer: a name of :data:`~spso_jax.OPTIMIZERS`.
       settings: its settings, and any other keywords of the program (the dynamic protocol's).
+      evosax_strategies: strategies compiled as one program, static.
 
     Returns:
       ``(name, static, coefficients)``.
@@ -74,6 +82,14 @@ def shared_program(optimizer: str, settings: dict) -> tuple[str, dict, dict]:
     Raises:
       ValueError: a coefficient out of range, naming it and the allowed range.
     """
+    strategy = (
+        settings.get("strategy", defaults("evosax")["strategy"]) if optimizer == "evosax" else None
+    )
+    if len(evosax_strategies) > 1 and strategy in evosax_strategies:
+        static = {name: value for name, value in settings.items() if name != "strategy"}
+        static["strategies"] = tuple(evosax_strategies)
+        index = jnp.asarray(evosax_strategies.index(strategy), jnp.int32)
+        return SHARED_EVOSAX, static, {"strategy_index": index}
     if (
         optimizer not in ENCODING_OF
         or settings.get("polish_steps")
@@ -111,9 +127,15 @@ def program_optimizer(name: str, coefficients: dict) -> tuple[str | Callable, di
     """The optimiser a program calls and its traced settings: the inverse of :func:`shared_program`.
 
     Returns:
-      ``(optimizer, settings)``: a name of :data:`~spso_jax.OPTIMIZERS` and no settings, or for
-      :data:`SHARED` the :func:`spso_or_pso` optimiser and its coefficients.
+      ``(optimizer, settings)``: a name of :data:`~spso_jax.OPTIMIZERS` and no settings, for
+      :data:`SHARED` the :func:`spso_or_pso` optimiser and its coefficients, for
+      :data:`SHARED_EVOSAX` :func:`~spso_jax.optimizers.evosax_planner.evosax_plan_any` and its
+      strategy's index.
     """
+    if name == SHARED_EVOSAX:
+        from .evosax_planner import evosax_plan_any
+
+        return evosax_plan_any, dict(coefficients)
     if name != SHARED:
         return name, {}
     coefficients = dict(coefficients)

@@ -12,6 +12,7 @@ from typing import NamedTuple
 import jax
 import numpy as np
 
+from ..optimizers.options import defaults
 from ..optimizers.registry import OPTIMIZERS, get_optimizer
 from ..problem.scenario import Scenario
 from ..validation import check_int
@@ -136,6 +137,7 @@ def run_leaderboard(
     seed: int = 0,
     chunk_size: int = 2,
     compile_threads: int = 2,
+    one_evosax_program: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> Leaderboard:
     """Runs every entrant on every instance (static track) and on the ``dynamic`` ones (dynamic
@@ -157,6 +159,10 @@ def run_leaderboard(
       seed: the key of seed 0 (seed s: ``seed + s``); the motion uses ``seed + 100000 + s``.
       chunk_size: instances run at once.
       compile_threads: programs compiled at once, while earlier ones run.
+      one_evosax_program: the evosax entrants of a track run one program, compiled once
+        (:func:`~spso_jax.optimizers.evosax_planner.evosax_plan_any`): a compile instead of one
+        per strategy, for small budgets, where compiling takes most of the time; on several CPU
+        devices it runs on one, as CMA-ES's does.
       progress: None, or called with a line per program.
 
     Raises:
@@ -182,17 +188,26 @@ def run_leaderboard(
         plans.append(("dynamic", list(dynamic), dynamic_seeds, dynamic_budget))
     # (track, seeds, entrant, instance names, arguments and keywords of prepare, program_of's)
     jobs = []
+    default_strategy = defaults("evosax")["strategy"]
+    strategies = tuple(
+        dict.fromkeys(
+            dict(contender.settings).get("strategy", default_strategy)
+            for contender in entrants
+            if contender.optimizer == "evosax" and one_evosax_program
+        )
+    )
     for track, names, count, track_budget in plans:
         arguments = dict(
             budget=track_budget,
             motion_radii=motion_radii,
             motion_keys=jax.random.split(jax.random.key(seed + 100000), count),
             chunk_size=chunk_size,
+            evosax_strategies=strategies,
         )
         keys = jax.random.split(jax.random.key(seed), count)
         scenarios = [instances[name] for name in names]
         for contender in entrants:
-            program = program_of(track, contender, track_budget)
+            program = program_of(track, contender, track_budget, strategies)
             jobs.append((track, count, contender, names, (scenarios, keys), arguments, program))
     done: dict[tuple, TrackRun] = {}
     with ThreadPoolExecutor(max(1, compile_threads)) as pool:

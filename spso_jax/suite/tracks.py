@@ -96,18 +96,26 @@ class TrackProgram(NamedTuple):
         return TrackRun(*joined[:3], walls, self.compile_s, *joined[3:])
 
 
-def program_of(track: str, entrant: Entrant, budget: Mapping) -> tuple[tuple, dict]:
+def program_of(
+    track: str, entrant: Entrant, budget: Mapping, evosax_strategies: tuple[str, ...] = ()
+) -> tuple[tuple, dict]:
     """What a program of ``entrant`` on ``track`` is compiled from, and its traced coefficients.
 
+    Args:
+      track, entrant, budget: as for :func:`prepare`.
+      evosax_strategies: evosax strategies compiled as one program (two or more), static.
+
     Returns:
-      ``(identity, coefficients)``: entrants of one identity (SPSO and PSO, see
-      :func:`~spso_jax.optimizers.shared_swarm.shared_program`) run one compiled program, each
-      with its own coefficients.
+      ``(identity, coefficients)``: entrants of one identity (SPSO and PSO; the
+      ``evosax_strategies``; see :func:`~spso_jax.optimizers.shared_swarm.shared_program`) run
+      one compiled program, each with its own coefficients.
     """
     program, static, coefficients = shared_program(
-        entrant.optimizer, {**dict(entrant.settings), **_planner_budget(track, budget)}
+        entrant.optimizer,
+        {**dict(entrant.settings), **_planner_budget(track, budget)},
+        evosax_strategies,
     )
-    identity = (track, program, tuple(sorted(static.items())), _spread(entrant))
+    identity = (track, program, tuple(sorted(static.items())), _spread(static))
     try:
         hash(identity)
     except TypeError:  # a setting that is not hashable: a program of the entrant's own
@@ -125,6 +133,7 @@ def prepare(
     motion_radii: Sequence[float] = (),
     motion_keys: jax.Array | None = None,
     chunk_size: int = 2,
+    evosax_strategies: tuple[str, ...] = (),
 ) -> TrackProgram:
     """Compiles one entrant's runs on I instances and S seeds (x R radii).
 
@@ -143,6 +152,7 @@ def prepare(
       motion_radii: (R,) radii of the threat motion, grid units (dynamic).
       motion_keys: (S,) PRNG keys of the motion (dynamic), the same for every entrant.
       chunk_size: instances run at once.
+      evosax_strategies: evosax strategies compiled as one program (:func:`program_of`).
 
     Returns:
       A :class:`TrackProgram`; its run's arrays have (I, S), or (I, R x S) radius major. Another
@@ -152,7 +162,9 @@ def prepare(
     stacked = stack_instances(scenarios)
     leaves, treedef = jax.tree_util.tree_flatten(stacked)
     program, static, coefficients = shared_program(
-        entrant.optimizer, {**dict(entrant.settings), **_planner_budget(track, budget)}
+        entrant.optimizer,
+        {**dict(entrant.settings), **_planner_budget(track, budget)},
+        evosax_strategies,
     )
     settings = tuple(sorted(static.items()))
     if track == "static":
@@ -169,7 +181,7 @@ def prepare(
             n_waypoints=int(budget["n_waypoints"]),
         )
     count = len(scenarios)
-    spread = _spread(entrant)
+    spread = _spread(static)
     devices = len(jax.local_devices()) if spread else 1  # each device: its share of a chunk
     chunk_size = -(-min(chunk_size, count) // devices) * devices
     per_instance = tuple(jnp.broadcast_to(m, (count, *m.shape)) for m in members)
@@ -180,11 +192,10 @@ def prepare(
     return TrackProgram(compiled, coefficients, batch, chunk_size, compile_s, spread)
 
 
-def _spread(entrant: Entrant) -> bool:
-    """Whether the entrant's chunks are split across the local devices."""
-    return not (
-        jax.default_backend() == "cpu" and dict(entrant.settings).get("strategy") in ONE_CPU_DEVICE
-    )
+def _spread(static: Mapping) -> bool:
+    """Whether chunks of a program of these static settings are split across the local devices."""
+    strategies = {static.get("strategy"), *static.get("strategies", ())}
+    return not (jax.default_backend() == "cpu" and strategies & ONE_CPU_DEVICE)
 
 
 def _planner_budget(track: str, budget: Mapping) -> dict:
