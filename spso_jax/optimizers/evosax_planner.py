@@ -57,11 +57,11 @@ class EvosaxParams(NamedTuple):
 
 
 class EvosaxSettings(NamedTuple):
-    """The planner's static settings: the strategy's name (a key of ``evosax.algorithms``) or a
-    tuple of names, one program for all of them (``EvosaxParams.strategy_index`` picks the one
-    that plans), N, P and T (the state holds a key for each of the T generations)."""
+    """The planner's static settings: the strategies' names (keys of ``evosax.algorithms``; one
+    program for all of them, ``EvosaxParams.strategy_index`` picking the one that plans), N, P
+    and T (the state holds a key for each of the T generations)."""
 
-    strategy: str | tuple[str, ...]
+    strategies: tuple[str, ...]
     n_nodes: int
     population: int
     iterations: int
@@ -129,6 +129,7 @@ def evosax_plan(
       ImportError: evosax is not installed.
     """
     options = resolve("evosax", settings)
+    options["strategy"] = (options["strategy"],)
     return _checked_plan(key, scenario, options, (n_nodes, population, iterations), warm_start)
 
 
@@ -169,21 +170,22 @@ def evosax_plan_any(
 
 
 def _checked_plan(key, scenario, options, sizes, warm_start, strategy_index=0) -> PlanResult:
-    """Checks the settings and sizes (N, P, T), then plans (:func:`evosax_plan`)."""
+    """Checks the settings (``strategy``: a tuple of names) and sizes (N, P, T), then plans
+    (:func:`evosax_plan`)."""
     n_nodes, population, iterations = sizes
     check_plan_sizes(n_nodes, population, iterations, 1)
     if options["azimuth_range"] is None:
         options["azimuth_range"] = options["angle_range"]
     validate_scenario(scenario)
-    strategy = options["strategy"]
-    for name in (strategy,) if isinstance(strategy, str) else strategy:  # last: imports evosax
+    strategies = options["strategy"]
+    for name in strategies:  # last: it imports evosax
         check_choice("strategy", name, strategy_names())
     dtype = jnp.result_type(float)
     params = EvosaxParams(
         *(jnp.asarray(options[name], dtype) for name in EvosaxParams._fields[:-1]),
         jnp.asarray(strategy_index, jnp.int32),
     )
-    static = EvosaxSettings(strategy, int(n_nodes), int(population), int(iterations))
+    static = EvosaxSettings(strategies, int(n_nodes), int(population), int(iterations))
     return _evosax_plan(
         key,
         scenario,
@@ -213,10 +215,10 @@ def _strategies(settings: EvosaxSettings) -> tuple:
     they are needed)."""
     from evosax.algorithms import algorithms
 
-    names = (settings.strategy,) if isinstance(settings.strategy, str) else settings.strategy
     solution = jnp.zeros(settings.n_nodes * 3, jnp.result_type(float))
     return tuple(
-        algorithms[name](population_size=settings.population, solution=solution) for name in names
+        algorithms[name](population_size=settings.population, solution=solution)
+        for name in settings.strategies
     )
 
 

@@ -56,6 +56,14 @@ def spso_or_pso(spherical: jax.Array) -> Callable[..., PlanResult]:
     return plan
 
 
+def evosax_strategy(optimizer: str, settings: dict) -> str | None:
+    """The evosax strategy ``optimizer`` plans with under ``settings`` (the default where none is
+    set), or None for an optimiser that is not evosax's."""
+    if optimizer != "evosax":
+        return None
+    return settings.get("strategy", defaults("evosax")["strategy"])
+
+
 def shared_program(
     optimizer: str, settings: dict, evosax_strategies: tuple[str, ...] = ()
 ) -> tuple[str, dict, dict]:
@@ -82,9 +90,7 @@ def shared_program(
     Raises:
       ValueError: a coefficient out of range, naming it and the allowed range.
     """
-    strategy = (
-        settings.get("strategy", defaults("evosax")["strategy"]) if optimizer == "evosax" else None
-    )
+    strategy = evosax_strategy(optimizer, settings)
     if len(evosax_strategies) > 1 and strategy in evosax_strategies:
         static = {name: value for name, value in settings.items() if name != "strategy"}
         static["strategies"] = tuple(evosax_strategies)

@@ -12,8 +12,8 @@ from typing import NamedTuple
 import jax
 import numpy as np
 
-from ..optimizers.options import defaults
 from ..optimizers.registry import OPTIMIZERS, get_optimizer
+from ..optimizers.shared_swarm import evosax_strategy
 from ..problem.scenario import Scenario
 from ..validation import check_int
 from .tracks import Entrant, TrackRun, check_entrant, prepare, program_of
@@ -188,14 +188,8 @@ def run_leaderboard(
         plans.append(("dynamic", list(dynamic), dynamic_seeds, dynamic_budget))
     # (track, seeds, entrant, instance names, arguments and keywords of prepare, program_of's)
     jobs = []
-    default_strategy = defaults("evosax")["strategy"]
-    strategies = tuple(
-        dict.fromkeys(
-            dict(contender.settings).get("strategy", default_strategy)
-            for contender in entrants
-            if contender.optimizer == "evosax" and one_evosax_program
-        )
-    )
+    named = (evosax_strategy(entry.optimizer, dict(entry.settings)) for entry in entrants)
+    strategies = tuple(dict.fromkeys(filter(None, named))) if one_evosax_program else ()
     for track, names, count, track_budget in plans:
         arguments = dict(
             budget=track_budget,

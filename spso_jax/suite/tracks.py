@@ -110,11 +110,7 @@ def program_of(
       ``evosax_strategies``; see :func:`~spso_jax.optimizers.shared_swarm.shared_program`) run
       one compiled program, each with its own coefficients.
     """
-    program, static, coefficients = shared_program(
-        entrant.optimizer,
-        {**dict(entrant.settings), **_planner_budget(track, budget)},
-        evosax_strategies,
-    )
+    program, static, coefficients = _shared(track, entrant, budget, evosax_strategies)
     identity = (track, program, tuple(sorted(static.items())), _spread(static))
     try:
         hash(identity)
@@ -161,11 +157,7 @@ def prepare(
     """
     stacked = stack_instances(scenarios)
     leaves, treedef = jax.tree_util.tree_flatten(stacked)
-    program, static, coefficients = shared_program(
-        entrant.optimizer,
-        {**dict(entrant.settings), **_planner_budget(track, budget)},
-        evosax_strategies,
-    )
+    program, static, coefficients = _shared(track, entrant, budget, evosax_strategies)
     settings = tuple(sorted(static.items()))
     if track == "static":
         members = (keys,)
@@ -196,6 +188,12 @@ def _spread(static: Mapping) -> bool:
     """Whether chunks of a program of these static settings are split across the local devices."""
     strategies = {static.get("strategy"), *static.get("strategies", ())}
     return not (jax.default_backend() == "cpu" and strategies & ONE_CPU_DEVICE)
+
+
+def _shared(track, entrant, budget, evosax_strategies) -> tuple[str, dict, dict]:
+    """:func:`~spso_jax.optimizers.shared_swarm.shared_program` of the entrant at the budget."""
+    settings = {**dict(entrant.settings), **_planner_budget(track, budget)}
+    return shared_program(entrant.optimizer, settings, evosax_strategies)
 
 
 def _planner_budget(track: str, budget: Mapping) -> dict:
