@@ -10,3 +10,4 @@ settings:
   mutation_eta: 20.0  # polynomial mutation's distribution index; [0, inf]
   elites: 2  # best genomes kept into the next generation (below the population); integer >= 0
   max_init_draws: 20  # bound on the draws of the initial population while it is wholly infeasible; integer >= 1
+  cost_kernel: unrolled  # the members' cost kernel: unrolled (fast to run) or compact (about half the compile time, slower to run; for small studies); unrolled, compact

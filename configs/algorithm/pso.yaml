@@ -10,3 +10,4 @@ settings:
   velocity_fraction: 0.5  # velocity limit as a fraction of each variable's search-box width; (0, 1]
   max_init_draws: 20  # bound on the draws of the initial swarm while it is wholly infeasible; integer >= 1
   update_groups: null  # groups moved one after another, the global best updated after each; a divisor of P (1: synchronous, P: particle by particle); null: groups of about 50; integer >= 1, or null
+  cost_kernel: unrolled  # the members' cost kernel: unrolled (fast to run) or compact (about half the compile time, slower to run; for small studies); unrolled, compact

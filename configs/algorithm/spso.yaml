@@ -16,3 +16,4 @@ settings:
   polish_learning_rate: 0.001  # the polish's Adam step size, in units of each variable's search-box width; (0, 1]
   step_floor: null  # null: the experiment's (experiment.step_floor)
   azimuth_range: null  # half-width of the azimuth window alone, radians; null: angle_range; (0, 3.14159], or null
+  cost_kernel: unrolled  # the members' cost kernel: unrolled (fast to run) or compact (about half the compile time, slower to run; for small studies); unrolled, compact

@@ -16,6 +16,7 @@ settings:
   polish_learning_rate: 0.001  # the polish's Adam step size, in units of each variable's search-box width; (0, 1]
   step_floor: null  # null: the experiment's (experiment.step_floor)
   azimuth_range: null  # half-width of the azimuth window alone, radians; null: angle_range; (0, 3.14159], or null
+  cost_kernel: unrolled  # the members' cost kernel: unrolled (fast to run) or compact (about half the compile time, slower to run; for small studies); unrolled, compact
   first_window: 0.3  # half-width of both angle windows of a first search of T // 2 iterations, whose best path warm-starts a second at the usual windows, radians; null: one search; (0, 1.5708], or null
   swarms: 1  # independent swarms sharing the population, the best plan kept; integer >= 1
   refine_generations: 0  # generations of an evosax strategy refining the searches' best path, taken from the last search's iterations (0: none; needs evosax); integer >= 0

@@ -9,13 +9,13 @@ import jax
 import jax.numpy as jnp
 
 from ..problem.checks import validate_scenario
-from ..problem.compact_cost import compact_cost_terms
+from ..problem.compact_cost import compact_cost_terms, compact_ranked_costs
 from ..problem.cost import ranked_path_cost
 from ..problem.paths import SearchBox, decode_spherical, spherical_search_box, steps_in_box
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_plan_sizes
 from .driver import Algorithm, checked_warm_start, run_algorithm
-from .options import ITERATIONS, N_NODES, POPULATION, resolve
+from .options import ITERATIONS, N_NODES, POPULATION, check_setting, resolve
 from .population import finite_or_inf, warm_start_member
 from .result import PlanResult
 
@@ -59,12 +59,14 @@ class EvosaxParams(NamedTuple):
 class EvosaxSettings(NamedTuple):
     """The planner's static settings: the strategies' names (keys of ``evosax.algorithms``; one
     program for all of them, ``EvosaxParams.strategy_index`` picking the one that plans), N, P
-    and T (the state holds a key for each of the T generations)."""
+    and T (the state holds a key for each of the T generations), and the cost kernel
+    (``"unrolled"`` or ``"compact"``)."""
 
     strategies: tuple[str, ...]
     n_nodes: int
     population: int
     iterations: int
+    cost_kernel: str = "unrolled"
 
 
 class EvosaxState(NamedTuple):
@@ -185,7 +187,10 @@ def _checked_plan(key, scenario, options, sizes, warm_start, strategy_index=0) -
         *(jnp.asarray(options[name], dtype) for name in EvosaxParams._fields[:-1]),
         jnp.asarray(strategy_index, jnp.int32),
     )
-    static = EvosaxSettings(strategies, int(n_nodes), int(population), int(iterations))
+    check_setting("evosax", "cost_kernel", options["cost_kernel"])
+    static = EvosaxSettings(
+        strategies, int(n_nodes), int(population), int(iterations), options["cost_kernel"]
+    )
     return _evosax_plan(
         key,
         scenario,
@@ -250,10 +255,14 @@ def cube_steps(unit: jax.Array, box: SearchBox) -> jax.Array:
     ).reshape(unit.shape[:-1] + box.lower.shape)
 
 
-def cube_costs(units: jax.Array, box: SearchBox, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+def cube_costs(
+    units: jax.Array, box: SearchBox, scenario: Scenario, cost_kernel: str = "unrolled"
+) -> tuple[jax.Array, jax.Array]:
     """(P, N x 3) candidates -> (P,) costs, +inf where infeasible, and (P,) what the strategy
-    ranks: the cost, or the offset rank where it is infeasible."""
-    cost, rank = ranked_path_cost(decode_spherical(cube_steps(units, box), scenario), scenario)
+    ranks: the cost, or the offset rank where it is infeasible; by the ``cost_kernel``'s ranked
+    cost (``"unrolled"`` or ``"compact"``, static)."""
+    ranked = compact_ranked_costs if cost_kernel == "compact" else ranked_path_cost
+    cost, rank = ranked(decode_spherical(cube_steps(units, box), scenario), scenario)
     fitness = jnp.where(
         jnp.isfinite(cost), cost, INFEASIBLE_FITNESS + jnp.minimum(rank, INFEASIBLE_FITNESS)
     )
@@ -300,7 +309,7 @@ def evosax_init(
     units = jax.random.uniform(draw_key, (settings.population, dims), lower.dtype)
     if first_member is not None:
         units = units.at[0].set(jnp.where(first_member[1], first_member[0], units[0]))
-    first, fitness = cube_costs(units, box, scenario)
+    first, fitness = cube_costs(units, box, scenario, settings.cost_kernel)
     best = keep_best(best, units, first)
     states, strategy_params = [], []
     for algorithm in algorithms:  # each started: only the planning one's state changes later
@@ -350,7 +359,7 @@ def evosax_step(
     asks = [functools.partial(ask, index) for index in range(count)]
     units, strategy_state = _switch(params.strategy_index, asks, state.strategy_state)
     units = jnp.clip(units, 0.0, 1.0)
-    cost, fitness = cube_costs(units, state.box, scenario)
+    cost, fitness = cube_costs(units, state.box, scenario, settings.cost_kernel)
     tells = [functools.partial(tell, index) for index in range(count)]
     strategy_state = _switch(params.strategy_index, tells, strategy_state, units, fitness)
     best_unit, best_cost = keep_best((state.best_unit, state.best_cost), units, cost)

@@ -9,7 +9,7 @@ import jax.numpy as jnp
 
 from ..problem.checks import validate_scenario
 from ..problem.compact_cost import compact_cost_terms
-from ..problem.layout import cartesian_costs
+from ..problem.layout import CARTESIAN_COSTS
 from ..problem.paths import (
     SearchBox,
     cartesian_search_box,
@@ -62,6 +62,7 @@ class GASettings(NamedTuple):
       tournament_size: entrants of each tournament, in [1, P].
       elites: the best genomes kept into the next generation, in [0, P - 1].
       max_init_draws: bound on the initial draws while every genome is infeasible.
+      cost_kernel: ``"unrolled"`` or ``"compact"`` (the swarms' kernels).
     """
 
     n_nodes: int
@@ -69,6 +70,7 @@ class GASettings(NamedTuple):
     tournament_size: int = 2
     elites: int = 2
     max_init_draws: int = 20
+    cost_kernel: str = "unrolled"
 
 
 class GAState(NamedTuple):
@@ -140,6 +142,7 @@ def ga_settings(
     tournament_size: int = _GA["tournament_size"].default,
     elites: int = _GA["elites"].default,
     max_init_draws: int = _GA["max_init_draws"].default,
+    cost_kernel: str = _GA["cost_kernel"].default,
 ) -> GASettings:
     """Checked :class:`GASettings`.
 
@@ -155,8 +158,14 @@ def ga_settings(
     check_int("elites", elites, 0)
     if elites >= population:
         raise ValueError(f"elites must be in [0, population - 1 = {population - 1}], got {elites}")
+    check_setting("ga", "cost_kernel", cost_kernel)
     return GASettings(
-        int(n_nodes), int(population), int(tournament_size), int(elites), int(max_init_draws)
+        int(n_nodes),
+        int(population),
+        int(tournament_size),
+        int(elites),
+        int(max_init_draws),
+        cost_kernel,
     )
 
 
@@ -212,6 +221,7 @@ def ga(
         tournament_size=options["tournament_size"],
         elites=options["elites"],
         max_init_draws=options["max_init_draws"],
+        cost_kernel=options["cost_kernel"],
     )
     check_int("iterations", iterations, 1)
     mutation_rate = options["mutation_rate"]
@@ -233,9 +243,9 @@ def ga(
     )
 
 
-def _evaluate(genomes: Rows, scenario: Scenario) -> jax.Array:
-    """(P,) costs of 3 x (N, P) genomes by kind, the Cartesian swarm's kernel."""
-    return finite_or_inf(cartesian_costs(genomes, scenario))
+def _evaluate(genomes: Rows, scenario: Scenario, settings: GASettings) -> jax.Array:
+    """(P,) costs of 3 x (N, P) genomes by kind, by the Cartesian swarm's kernel of the settings."""
+    return finite_or_inf(CARTESIAN_COSTS[settings.cost_kernel](genomes, scenario))
 
 
 def _draws(seed: jax.Array, generation: jax.Array, settings: GASettings, dtype) -> tuple:
@@ -339,7 +349,7 @@ def ga_init(
         init_key,
         box,
         settings.population,
-        lambda nodes: _evaluate(by_kind(nodes), scenario),
+        lambda nodes: _evaluate(by_kind(nodes), scenario, settings),
         settings.max_init_draws,
         first_member,
     )
@@ -352,7 +362,7 @@ def ga_init(
         genomes,
         costs,
         children,
-        _evaluate(children, scenario),
+        _evaluate(children, scenario, settings),
         best_genome,
         costs[first],
         _draws(seed, 1, settings, dtype),
@@ -374,7 +384,7 @@ def ga_step(state: GAState, scenario: Scenario, params: GAParams, settings: GASe
         genomes,
         costs,
         children,
-        _evaluate(children, scenario),
+        _evaluate(children, scenario, settings),
         best_genome,
         best_cost,
         _draws(state.seed, state.generation + 1, settings, state.box.lower.dtype),

@@ -82,6 +82,17 @@ N_NODES = PLAN_SIZES["n_nodes"].default
 POPULATION = PLAN_SIZES["population"].default
 ITERATIONS = PLAN_SIZES["iterations"].default
 
+# The cost kernels an optimiser's members can be costed by (spso_jax.problem.cost and
+# spso_jax.problem.compact_cost): the same costs within float32 rounding.
+COST_KERNELS = ("unrolled", "compact")
+_KERNEL: dict[str, Setting] = {
+    "cost_kernel": Setting(
+        "unrolled",
+        "the members' cost kernel: unrolled (fast to run) or compact (about half the "
+        "compile time, slower to run; for small studies)",
+        choices=COST_KERNELS,
+    ),
+}
 _SWARM: dict[str, Setting] = {
     "inertia": Setting(1.0, "inertia weight w of iteration 0", low=0.0),
     "inertia_damping": Setting(
@@ -158,8 +169,9 @@ SETTINGS: dict[str, dict[str, Setting]] = {
         ),
         "step_floor": _BOX["step_floor"],
         "azimuth_range": _BOX["azimuth_range"],
+        **_KERNEL,
     },
-    "pso": dict(_SWARM),
+    "pso": {**_SWARM, **_KERNEL},
     "ga": {
         "tournament_size": Setting(
             2, "entrants of each tournament (at most the population)", low=1, integer=True
@@ -190,6 +202,7 @@ SETTINGS: dict[str, dict[str, Setting]] = {
             low=1,
             integer=True,
         ),
+        **_KERNEL,
     },
     "evosax": {
         "strategy": Setting(
@@ -202,6 +215,7 @@ SETTINGS: dict[str, dict[str, Setting]] = {
             low_open=True,
         ),
         **_BOX,
+        **_KERNEL,
     },
 }
 SETTINGS["spso_plus"] = {

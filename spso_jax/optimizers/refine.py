@@ -33,6 +33,7 @@ def refine_plan(
     population: int,
     generations: int,
     std_init: jax.Array | float,
+    cost_kernel: str = "unrolled",
 ) -> PlanResult:
     """``plan`` refined by ``generations`` generations of an evosax distribution-based strategy.
 
@@ -51,6 +52,7 @@ def refine_plan(
       population: candidates a generation, static.
       generations: G >= 1, static.
       std_init: () initial standard deviation, in units of the box.
+      cost_kernel: ``"unrolled"`` or ``"compact"``, the candidates' cost kernel, static.
 
     Returns:
       A :class:`~spso_jax.PlanResult` with ``population x G`` more evaluations and G more
@@ -71,7 +73,7 @@ def refine_plan(
         ask_key, tell_key = jax.random.split(generation_key)
         units, state = algorithm.ask(ask_key, state, params)
         units = jnp.clip(units, 0.0, 1.0)
-        cost, fitness = cube_costs(units, box, scenario)
+        cost, fitness = cube_costs(units, box, scenario, cost_kernel)
         state, _ = algorithm.tell(tell_key, units, fitness, state, params)
         best = keep_best(best, units, cost)
         return (state, best), best[1]

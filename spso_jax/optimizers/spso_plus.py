@@ -136,6 +136,7 @@ def _refined(key, scenario, searched, sizes, settings, refinement) -> PlanResult
         population=sizes["population"],
         generations=refinement["generations"],
         std_init=refinement["std"],
+        cost_kernel=settings["cost_kernel"],
     )
 
 

@@ -10,9 +10,9 @@ import jax
 import jax.numpy as jnp
 
 from .._xla import batched_like, kept_apart, rows_unless_vmapped, stored, unfoldable_one
-from ..problem.compact_cost import compact_cost_terms
+from ..problem.compact_cost import compact_cost_terms, compact_costs
 from ..problem.cost import cost_by_axis, cost_of_rows
-from ..problem.layout import cartesian_costs
+from ..problem.layout import CARTESIAN_COSTS
 from ..problem.paths import (
     SearchBox,
     cartesian_search_box,
@@ -82,6 +82,8 @@ class SwarmSettings(NamedTuple):
       update_groups: G, a divisor of P: the global best is updated after each group.
       max_init_draws: bound on the initial draws while every particle is infeasible.
       azimuth_window: ``"bearing"`` or ``"reference"`` (SPSO).
+      cost_kernel: ``"unrolled"`` (:func:`~spso_jax.problem.cost.cost_of_rows`) or
+        ``"compact"`` (:func:`~spso_jax.problem.compact_cost.compact_costs`).
     """
 
     encoding: str
@@ -90,6 +92,7 @@ class SwarmSettings(NamedTuple):
     update_groups: int
     max_init_draws: int = 20
     azimuth_window: str = "bearing"
+    cost_kernel: str = "unrolled"
 
 
 class SwarmState(NamedTuple):
@@ -130,9 +133,17 @@ def _spherical_arrays(steps: Rows, scenario: Scenario) -> jax.Array:
     return cost_by_axis(*path_arrays(decode_by_axis(steps, scenario), scenario), scenario)
 
 
+def _spherical_compact(steps: Rows, scenario: Scenario) -> jax.Array:
+    """:func:`_spherical_rows` by the compact kernel (``cost_kernel="compact"``)."""
+    return compact_costs(*path_arrays(decode_by_axis(steps, scenario), scenario), scenario)
+
+
+# (cost kernel, encoding) -> B positions by kind (3 x (N, B)) and the scenario -> (B,) costs
 _EVALUATE = {
-    "spherical": rows_unless_vmapped(_spherical_rows, _spherical_arrays),
-    "cartesian": cartesian_costs,
+    ("unrolled", "spherical"): rows_unless_vmapped(_spherical_rows, _spherical_arrays),
+    ("unrolled", "cartesian"): CARTESIAN_COSTS["unrolled"],
+    ("compact", "spherical"): _spherical_compact,
+    ("compact", "cartesian"): CARTESIAN_COSTS["compact"],
 }
 
 
@@ -157,14 +168,22 @@ def _switched_arrays(position_and_encoding, scenario: Scenario) -> jax.Array:
     return cost_by_axis(*_switched_paths(path_arrays, *position_and_encoding, scenario), scenario)
 
 
-_SWITCHED_EVALUATE = rows_unless_vmapped(_switched_rows, _switched_arrays)
+def _switched_compact(position_and_encoding, scenario: Scenario) -> jax.Array:
+    """:func:`_switched_rows` by the compact kernel."""
+    return compact_costs(*_switched_paths(path_arrays, *position_and_encoding, scenario), scenario)
+
+
+_SWITCHED_EVALUATE = {
+    "unrolled": rows_unless_vmapped(_switched_rows, _switched_arrays),
+    "compact": _switched_compact,
+}
 
 
 def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
     """The search box and the cost of positions for the settings' encoding."""
     if settings.encoding == SWITCHED:
         return _switched_problem(scenario, params, settings)
-    kernel = _EVALUATE[settings.encoding]
+    kernel = _EVALUATE[settings.cost_kernel, settings.encoding]
 
     def evaluate(position: Rows) -> jax.Array:
         return kernel(position, scenario)
@@ -202,7 +221,7 @@ def _switched_problem(scenario: Scenario, params: SwarmParams, settings: SwarmSe
     )
 
     def evaluate(position: Rows) -> jax.Array:
-        return _SWITCHED_EVALUATE((position, spherical), scenario)
+        return _SWITCHED_EVALUATE[settings.cost_kernel]((position, spherical), scenario)
 
     def pick(from_steps, from_nodes):
         return jax.tree.map(lambda a, b: jnp.where(spherical, a, b), from_steps, from_nodes)

@@ -78,6 +78,7 @@ def swarm_settings(
     update_groups: int | None = _SPSO["update_groups"].default,
     max_init_draws: int = _SPSO["max_init_draws"].default,
     azimuth_window: str = _SPSO["azimuth_window"].default,
+    cost_kernel: str = _SPSO["cost_kernel"].default,
 ) -> SwarmSettings:
     """Checked :class:`SwarmSettings`; ``update_groups=None`` picks :func:`default_update_groups`.
 
@@ -94,6 +95,7 @@ def swarm_settings(
             f"update_groups must divide population ({population}), got {update_groups}"
         )
     check_setting("spso", "azimuth_window", azimuth_window)
+    check_setting("spso", "cost_kernel", cost_kernel)
     return SwarmSettings(
         encoding,
         int(n_nodes),
@@ -101,6 +103,7 @@ def swarm_settings(
         int(update_groups),
         int(max_init_draws),
         "bearing" if encoding == "cartesian" else azimuth_window,
+        cost_kernel,
     )
 
 
@@ -145,6 +148,7 @@ def plan_with_swarm(
         update_groups=settings["update_groups"],
         max_init_draws=settings["max_init_draws"],
         azimuth_window=settings["azimuth_window"],
+        cost_kernel=settings["cost_kernel"],
     )
     check_int("iterations", iterations, 1)  # (swarm_settings checked the other sizes)
     params = swarm_params(spherical=spherical, **{name: settings[name] for name in COEFFICIENTS})

@@ -7,16 +7,21 @@ compile. A plan's or a flight's single paths (a warm start's known path, the bes
 the flown path) need none of that: here the threats and segments are array axes, and the sums
 follow the kernel's pairwise order, so the program is about one block long. The values are the
 kernel's within float32 rounding (the same operations, fused differently; the kernel's own layouts
-differ as much), infinite exactly where the kernel's are (tests/test_compact_cost.py).
+differ as much), infinite exactly where the kernel's are (tests/test_compact_cost.py). Vmapped
+over a swarm (:func:`compact_costs`, an optimiser's ``cost_kernel="compact"``) it compiles in about
+half the time of the unrolled kernel and runs slower: for small studies, where compiling is most
+of the time.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 
 from .checks import moving_threats
-from .cost import _point_smoothness, _safe_sqrt, weighted_cost
+from .cost import _point_smoothness, _safe_sqrt, collision_rank, weighted_cost
 from .geometry import distance_sq_from_parts
 from .scenario import Scenario
 from .terrain import ground_height
@@ -59,6 +64,13 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
       (4,) J1 length, J2 threats, J3 altitude, J4 smoothness; +inf marks a collision or a node
       below ground.
     """
+    return jnp.stack(_compact_terms(points, scenario, ranked=False)[:4])
+
+
+def _compact_terms(points: jax.Array, scenario: Scenario, *, ranked: bool) -> tuple[jax.Array, ...]:
+    """J1..J4 of one (M, 3) path, each (); ``ranked``: finite for infeasible paths as the kernel's
+    ranked terms are (:func:`~spso_jax.problem.cost.ranked_path_cost`), and a fifth, the free
+    nodes below ground."""
     dtype = points.dtype
     x, y, above_ground = points[:, 0], points[:, 1], points[:, 2]
     z = above_ground + ground_height(scenario.terrain, x, y).astype(dtype)
@@ -97,8 +109,13 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
         cross = dx[None] * ey - dy[None] * ex
         distance_sq = distance_sq_from_parts(along, cross, length_sq[None], start_sq, end_sq)
         distance = jnp.sqrt(jnp.maximum(distance_sq, jnp.finfo(dtype).tiny))
+        inside = (
+            collision_rank(threats.shape[0], m, scenario, dtype) + (outer[:, None] - distance)
+            if ranked
+            else jnp.inf
+        )
         band = jnp.where(
-            distance < inner[:, None], jnp.inf, jnp.maximum(outer[:, None] - distance, 0.0)
+            distance < inner[:, None], inside, jnp.maximum(outer[:, None] - distance, 0.0)
         )
         j2 = _pairwise_sum(_pairwise_sum(jnp.where((segment >= pinned)[None], band, 0.0)))
     else:
@@ -108,9 +125,11 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
         counted = jnp.arange(1, m - 1) > pinned  # the interior points that are not pinned
         mid = 0.5 * (scenario.upper[2] + scenario.lower[2]).astype(dtype)
         inside = above_ground[1:-1]
-        j3 = _pairwise_sum(
-            jnp.where(counted, jnp.where(inside < 0, jnp.inf, jnp.abs(inside - mid)), 0.0)
-        )
+        deviation = jnp.abs(inside - mid)  # ranked: it grows with the depth below ground
+        if not ranked:
+            deviation = jnp.where(inside < 0, jnp.inf, deviation)
+        j3 = _pairwise_sum(jnp.where(counted, deviation, 0.0))
+        sunk = jnp.sum(counted & (inside < 0)).astype(dtype)
         nonzero = (dx != 0) | (dy != 0)
         horizontal = (dx, dy, _safe_sqrt(length_sq))
         earlier, later = _filled_from(nonzero, True)[:-1], _filled_from(nonzero, False)[1:]
@@ -122,10 +141,46 @@ def compact_cost_terms(points: jax.Array, scenario: Scenario) -> jax.Array:
         )
         j4 = _pairwise_sum(_point_smoothness(point, ()))
     else:
-        j3 = j4 = jnp.zeros_like(j1)
-    return jnp.stack([j1, j2, j3, j4])
+        j3 = j4 = sunk = jnp.zeros_like(j1)
+    return j1, j2, j3, j4, sunk
 
 
 def compact_path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     """() F of one (M, 3) path: :func:`~spso_jax.weighted_cost` of :func:`compact_cost_terms`."""
     return weighted_cost(compact_cost_terms(points, scenario), scenario.weights)
+
+
+def _per_path(cost: Callable, x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario):
+    """``cost`` of each path given by axis, x, y, z each (M, ...): one vmapped call a path."""
+    shape = x.shape[1:]
+    points = jnp.stack([x, y, z], axis=-1).reshape(x.shape[0], -1, 3)
+    values = jax.vmap(lambda path: cost(path, scenario))(jnp.swapaxes(points, 0, 1))
+    return jax.tree.map(lambda value: value.reshape(shape), values)
+
+
+def compact_costs(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) -> jax.Array:
+    """(...) F of paths given by axis, x, y, z each (M, ...) (z above ground), as
+    :func:`~spso_jax.problem.cost.cost_by_axis` gives them: :func:`compact_path_cost` vmapped.
+
+    The swarms' compact cost kernel (``cost_kernel="compact"``): about half the program of the
+    unrolled kernel for the same values within float32 rounding, slower to run on many paths.
+    """
+    return _per_path(compact_path_cost, x, y, z, scenario)
+
+
+def _ranked_path_cost(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+    j1, j2, j3, j4, sunk = _compact_terms(points, scenario, ranked=True)
+    collided = j2 >= collision_rank(scenario.threats.shape[0], points.shape[0], scenario, j2.dtype)
+    rank = weighted_cost(jnp.stack([j1, j2, j3, j4]), scenario.weights)
+    return jnp.where(collided | (sunk > 0), jnp.inf, rank), rank
+
+
+def compact_ranked_costs(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+    """:func:`~spso_jax.problem.cost.ranked_path_cost` of (..., M, 3) paths by the compact kernel.
+
+    Returns:
+      ``(cost, rank)``, each (...): ``cost`` +inf where infeasible, ``rank`` finite, equal to
+      ``cost`` where that is finite.
+    """
+    moved = jnp.moveaxis(points, (-2, -1), (0, 1))  # (M, 3, ...)
+    return _per_path(_ranked_path_cost, moved[:, 0], moved[:, 1], moved[:, 2], scenario)
