@@ -49,6 +49,7 @@ def registry():
             "algorithm.target must be module:function",
         ),
         (("experiment.algorithms=[evosax.CMA]",), "evosax has no strategy 'CMA'"),
+        (("suite.cost_kernel=fast",), "suite.cost_kernel must be one of unrolled, compact"),
     ],
 )
 def test_bad_input_is_refused_before_any_work(monkeypatch, tmp_path, overrides, message):

@@ -13,12 +13,14 @@ from spso_jax import cost_terms, make_scenario, spherical_path_cost, validate_sc
 from spso_jax.suite.instances import (
     GENERATED_COUNT,
     NULL_THREAT,
+    InstancesInTheMaking,
     generated_instances,
+    missing_terrains,
     stack_instances,
     suite_instances,
 )
-from spso_jax.suite.leaderboard import entrant, split_budget
-from spso_jax.suite.tracks import Entrant, check_entrant
+from spso_jax.suite.leaderboard import entrant, split_budget, with_cost_kernel
+from spso_jax.suite.tracks import Entrant, TrackProgram, check_entrant
 
 FINGERPRINTS = DATA / "generated_instances.json"  # written by the slow test below, see data/README
 
@@ -198,3 +200,47 @@ def test_all_generated_instances_are_valid_and_the_same_on_every_machine():
     for name, scenario in instances.items():
         validate_scenario(scenario)
         assert_matches_fingerprint(name, scenario, expected[name])
+
+
+def test_stand_ins_have_the_instances_shapes_and_a_program_takes_the_instances(first_terrain):
+    """What is compiled against the flat stand-ins runs on the instances: same tree, shapes and
+    dtypes; other shapes are refused."""
+    stand_ins = suite_instances("gen01,gen29", flat=True)
+    for name, scenario in first_terrain.items():
+        assert jax.tree.structure(stand_ins[name]) == jax.tree.structure(scenario)
+        for flat, made in zip(
+            jax.tree.leaves(stand_ins[name]), jax.tree.leaves(scenario), strict=True
+        ):
+            assert (np.shape(flat), jnp.result_type(flat)) == (
+                np.shape(made),
+                jnp.result_type(made),
+            )
+        assert not np.any(np.asarray(stand_ins[name].terrain.heights))
+    keys = jnp.zeros((1, 3))
+    leaves = tuple(jax.tree.leaves(stack_instances([stand_ins["gen01"]])))
+    program = TrackProgram(None, {}, (keys, *leaves), 1, 0.0, False)
+    bound = program.on([first_terrain["gen01"]])
+    assert bound.batch[0] is keys
+    np.testing.assert_array_equal(bound.batch[1:][0][0], first_terrain["gen01"].terrain.heights)
+    with pytest.raises(ValueError, match="do not have the program's shapes"):
+        program.on([first_terrain["gen29"]])  # 30 threats for 15
+
+
+def test_the_cost_kernel_joins_the_package_optimisers_settings_only():
+    spso = with_cost_kernel(entrant("spso"), "compact")
+    assert dict(spso.settings) == {"cost_kernel": "compact"}
+    assert with_cost_kernel(entrant("spso"), "unrolled") == entrant("spso")  # programs unchanged
+    custom = Entrant("mine", "planners:uniform")
+    assert with_cost_kernel(custom, "compact") == custom
+
+
+@pytest.mark.slow  # a terrain made in a second process
+def test_instances_in_the_making_are_the_suites_once_their_terrains_are_made(monkeypatch, tmp_path):
+    monkeypatch.setenv("SPSO_JAX_CACHE", str(tmp_path))
+    made = InstancesInTheMaking("paper-base,gen30")  # gen30 is on terrain 2
+    assert list(made) == ["paper-base", "gen30"] and "gen30" in made
+    assert made._maker is not None  # the terrain was missing: another process makes it
+    expected = json.loads(FINGERPRINTS.read_text())
+    assert_matches_fingerprint("gen30", made["gen30"], expected["gen30"])
+    assert missing_terrains([2]) == []  # the second process cached it
+    assert not made._maker.is_alive()

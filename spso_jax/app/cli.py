@@ -15,6 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from .. import configs  # noqa: F401  (registers the typed schema)
+from ..batching.sharding import usable_cores
 from ..optimizers.options import SETTINGS
 from ..optimizers.swarm_plan import default_update_groups
 from ..validation import check_choice
@@ -316,11 +317,6 @@ def _hydra_main(config: DictConfig) -> None:
                 file=sys.stderr,
             )
             sys.exit(128 + stopped.signal_number)
-
-
-def usable_cores() -> int:
-    """The CPU cores this process may run on."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def use_every_core() -> None:

@@ -48,6 +48,7 @@ class SuiteConf:
     dynamic_evaluations: int = 5100
     motion_radius: list[float] = field(default_factory=lambda: [50.0, 100.0, 200.0])
     one_evosax_program: bool = False
+    cost_kernel: str = "unrolled"
 
 
 @dataclass

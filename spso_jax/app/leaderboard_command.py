@@ -11,8 +11,9 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from ..files import write_atomic, write_atomic_with
+from ..optimizers.options import COST_KERNELS
 from ..problem.cost import path_cost
-from ..suite.instances import suite_instances
+from ..suite.instances import InstancesInTheMaking, suite_instances
 from ..suite.leaderboard import (
     DEFAULT_ENTRANTS,
     best_known_costs,
@@ -22,6 +23,7 @@ from ..suite.leaderboard import (
     split_budget,
 )
 from ..suite.statistics import cost_matrix
+from ..validation import check_choice
 from .leaderboard_figures import anytime_curves, instance_thumbnails, performance_profile
 from .leaderboard_report import leaderboard_markdown, write_leaderboard
 from .plotting import save_figure
@@ -65,8 +67,9 @@ def run_leaderboard_command(
             int(suite.dynamic_evaluations), dynamic_population, "suite.dynamic_evaluations"
         ),
     )
+    check_choice("suite.cost_kernel", str(suite.cost_kernel), COST_KERNELS)
     entrants = leaderboard_entrants(config)
-    instances = suite_instances(suite_name(suite.instances))
+    instances = InstancesInTheMaking(suite_name(suite.instances))
     dynamic = list(suite.dynamic_instances or ())
     outcome = run_leaderboard(
         instances,
@@ -80,6 +83,7 @@ def run_leaderboard_command(
         seed=int(config.seed),
         chunk_size=int(config.chunk_size or 2),
         one_evosax_program=bool(suite.one_evosax_program),
+        cost_kernel=str(suite.cost_kernel),
         progress=say,
     )
     wall_s = time.perf_counter() - started

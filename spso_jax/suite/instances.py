@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -40,18 +41,22 @@ def paper_instances() -> dict[str, Scenario]:
     return {f"paper-{case}": paper_scenario(terrain, case) for case in PAPER_CASES}
 
 
-def generated_instances(indices: Sequence[int] | None = None) -> dict[str, Scenario]:
+def generated_instances(
+    indices: Sequence[int] | None = None, *, flat: bool = False
+) -> dict[str, Scenario]:
     """Generated instances (:mod:`~spso_jax.suite.generator`) by index, 1..56 (default: all).
 
     A terrain takes seconds to generate: each is kept in the user's cache folder
-    (:func:`~spso_jax.problem.terrain.default_cache_dir`) after its first use.
+    (:func:`~spso_jax.problem.terrain.default_cache_dir`) after its first use. ``flat``: their
+    terrains left flat, not made (stand-ins of the instances' shapes and dtypes, to compile
+    against; :class:`InstancesInTheMaking`).
     """
     indices = range(1, GENERATED_COUNT + 1) if indices is None else indices
     for index in indices:
         if not 1 <= index <= GENERATED_COUNT:
             raise ValueError(f"generated instance must be in 1..{GENERATED_COUNT}, got {index}")
     wanted = sorted({(index - 1) % generator.TERRAINS + 1 for index in indices})
-    terrains = cached_terrain_heights(wanted)
+    terrains = _flat_heights(wanted) if flat else cached_terrain_heights(wanted)
     return {
         generated_name(index): generator.generated_scenario(
             index, terrains[(index - 1) % generator.TERRAINS + 1]
@@ -71,6 +76,15 @@ def _cached(index: int) -> np.ndarray | None:
         return None  # missing or damaged: made again
 
 
+def _flat_heights(indices: Sequence[int]) -> dict[int, np.ndarray]:
+    return {index: np.zeros((generator.GRID, generator.GRID), np.float32) for index in indices}
+
+
+def missing_terrains(indices: Sequence[int]) -> list[int]:
+    """The generated terrains among ``indices`` (1..28) that the cache does not hold."""
+    return [index for index in indices if not _terrain_path(index).is_file()]
+
+
 def cached_terrain_heights(indices: Sequence[int]) -> dict[int, np.ndarray]:
     """:func:`~spso_jax.suite.generator.terrain_heights` of each index, read from the cache where
     it is there, else made and cached (one after another: two at once on two cores each took
@@ -87,7 +101,62 @@ def cached_terrain_heights(indices: Sequence[int]) -> dict[int, np.ndarray]:
     return terrains
 
 
-def suite_instances(name: str | os.PathLike) -> dict[str, Scenario]:
+def _make_terrains(indices: Sequence[int]) -> None:
+    """Makes and caches the terrains (in the second process of :class:`InstancesInTheMaking`)."""
+    cached_terrain_heights(indices)
+
+
+class InstancesInTheMaking(Mapping):
+    """A suite's instances whose missing terrains a second process makes while this one works.
+
+    ``stand_ins`` holds every instance at once, its generated terrain flat: the instances'
+    shapes and dtypes, which is all that compiling needs (:func:`~spso_jax.run_leaderboard`
+    compiles against them). Reading an instance waits for the terrains and reads them from the
+    cache; where the second process failed, this one makes them.
+
+    Args:
+      name: as for :func:`suite_instances` (checked here, before any process starts).
+    """
+
+    def __init__(self, name: str | os.PathLike):
+        self.name = name
+        self.stand_ins = suite_instances(name, flat=True)
+        indices = {
+            (int(part[3:]) - 1) % generator.TERRAINS + 1
+            for part in self.stand_ins
+            if part.startswith("gen") and part[3:].isdigit()
+        }
+        missing = missing_terrains(sorted(indices))
+        self._made: dict[str, Scenario] | None = None
+        self._maker = None
+        if missing:
+            # spawned, not forked: JAX's threads run here; a daemon: it ends with this process
+            context = multiprocessing.get_context("spawn")
+            self._maker = context.Process(target=_make_terrains, args=(missing,), daemon=True)
+            self._maker.start()
+
+    def instances(self) -> dict[str, Scenario]:
+        """The instances, once their terrains are made (here, for any the process did not make)."""
+        if self._made is None:
+            if self._maker is not None:
+                self._maker.join()
+            self._made = suite_instances(self.name)
+        return self._made
+
+    def __getitem__(self, key: str) -> Scenario:
+        return self.instances()[key]
+
+    def __contains__(self, key) -> bool:
+        return key in self.stand_ins
+
+    def __iter__(self):
+        return iter(self.stand_ins)
+
+    def __len__(self) -> int:
+        return len(self.stand_ins)
+
+
+def suite_instances(name: str | os.PathLike, *, flat: bool = False) -> dict[str, Scenario]:
     """The instances of a suite, in order, by name.
 
     Args:
@@ -97,6 +166,8 @@ def suite_instances(name: str | os.PathLike) -> dict[str, Scenario]:
         ``"quick"`` (:data:`QUICK`: eight of them, both threat counts and both maps), a comma
         list of instance names of these, or the path of a yaml file of one's own
         (:func:`yaml_instances`).
+      flat: the generated instances' terrains left flat, not made (see
+        :func:`generated_instances`).
 
     Returns:
       An ordered mapping from instance name to :class:`~spso_jax.Scenario`; every scenario has
@@ -111,14 +182,14 @@ def suite_instances(name: str | os.PathLike) -> dict[str, Scenario]:
     if name == "paper":
         return paper_instances()
     if name == "generated":
-        return generated_instances()
+        return generated_instances(flat=flat)
     if name == "default":
-        return {**paper_instances(), **generated_instances()}
+        return {**paper_instances(), **generated_instances(flat=flat)}
     names = QUICK if name == "quick" else tuple(part.strip() for part in name.split(","))
-    return _named_instances(names, name)
+    return _named_instances(names, name, flat)
 
 
-def _named_instances(names: Sequence[str], setting: str) -> dict[str, Scenario]:
+def _named_instances(names: Sequence[str], setting: str, flat: bool) -> dict[str, Scenario]:
     known = {f"paper-{case}" for case in PAPER_CASES}
     known |= {generated_name(index) for index in range(1, GENERATED_COUNT + 1)}
     unknown = [part for part in names if part not in known]
@@ -128,7 +199,8 @@ def _named_instances(names: Sequence[str], setting: str) -> dict[str, Scenario]:
             f"(paper-base..paper-safest, gen01..gen{GENERATED_COUNT}), got {setting!r}"
         )
     paper = paper_instances() if any(part.startswith("paper-") for part in names) else {}
-    generated = generated_instances([int(part[3:]) for part in names if part.startswith("gen")])
+    indices = [int(part[3:]) for part in names if part.startswith("gen")]
+    generated = generated_instances(indices, flat=flat)
     found = {**paper, **generated}
     return {part: found[part] for part in names}
 

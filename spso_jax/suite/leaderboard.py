@@ -5,17 +5,19 @@ from __future__ import annotations
 import importlib
 import json
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from importlib import resources
 from typing import NamedTuple
 
 import jax
 import numpy as np
 
+from ..batching.sharding import usable_cores
+from ..optimizers.options import COST_KERNELS, SETTINGS
 from ..optimizers.registry import OPTIMIZERS, get_optimizer
 from ..optimizers.shared_swarm import evosax_strategy
 from ..problem.scenario import Scenario
-from ..validation import check_int
+from ..validation import check_choice, check_int
 from .tracks import Entrant, TrackRun, check_entrant, prepare, program_of
 
 # Every registered optimiser: the paper's three, spso_plus and seven evosax strategies (needs the
@@ -136,19 +138,25 @@ def run_leaderboard(
     motion_radii: Sequence[float] = (50.0, 100.0, 200.0),
     seed: int = 0,
     chunk_size: int = 2,
-    compile_threads: int = 2,
+    compile_threads: int | None = None,
     one_evosax_program: bool = False,
+    cost_kernel: str = "unrolled",
     progress: Callable[[str], None] | None = None,
 ) -> Leaderboard:
     """Runs every entrant on every instance (static track) and on the ``dynamic`` ones (dynamic
     track), at one budget each, with common random numbers: seed s is the same key for every
     entrant and instance.
 
-    Every entrant is checked first (:func:`~spso_jax.suite.tracks.check_entrant`, tracing only);
-    an entrant that fails later is reported in ``failures`` and the others' runs are kept.
+    Every entrant of a planner of one's own is checked first
+    (:func:`~spso_jax.suite.tracks.check_entrant`, tracing only; the package's optimisers satisfy
+    the protocol, as their tests show); an entrant that fails later is reported in ``failures``
+    and the others' runs are kept. Programs compile in a pool, those with the most runs first,
+    and each runs as soon as it is compiled; the records keep the order of tracks and entrants.
 
     Args:
-      instances: name -> scenario (:func:`~spso_jax.suite_instances`).
+      instances: name -> scenario (:func:`~spso_jax.suite_instances`); an
+        :class:`~spso_jax.suite.instances.InstancesInTheMaking` compiles against its stand-ins
+        while its terrains are made, and runs on its instances.
       entrants: the optimisers (:func:`entrant`).
       seeds: static runs per instance and entrant, >= 1.
       budget: ``n_nodes``, ``population``, ``iterations`` of a static plan.
@@ -158,11 +166,18 @@ def run_leaderboard(
       motion_radii: the dynamic track's radii of threat motion, grid units.
       seed: the key of seed 0 (seed s: ``seed + s``); the motion uses ``seed + 100000 + s``.
       chunk_size: instances run at once.
-      compile_threads: programs compiled at once, while earlier ones run.
+      compile_threads: programs compiled at once, while earlier ones run; None: half the usable
+        cores, at least 1. XLA's CPU compiler runs one compile on more than one core and the
+        runs take the cores too: on 2 cores, two compiles at once took longer than one at a time
+        (docs/suite.md).
       one_evosax_program: the evosax entrants of a track run one program, compiled once
         (:func:`~spso_jax.optimizers.evosax_planner.evosax_plan_any`): a compile instead of one
         per strategy, for small budgets, where compiling takes most of the time; on several CPU
         devices it runs on one, as CMA-ES's does.
+      cost_kernel: the cost kernel of every registered optimiser that has the setting
+        (``"unrolled"`` or ``"compact"``, :data:`~spso_jax.optimizers.options.COST_KERNELS`):
+        compact compiles in about half the time and runs slower, for small budgets; a custom
+        planner keeps its own.
       progress: None, or called with a line per program.
 
     Raises:
@@ -170,19 +185,17 @@ def run_leaderboard(
         not among ``instances``.
     """
     check_int("seeds", seeds, 1)
+    check_choice("suite.cost_kernel", cost_kernel, COST_KERNELS)
+    entrants = [with_cost_kernel(contender, cost_kernel) for contender in entrants]
     missing = [name for name in dynamic if name not in instances]
     if missing:
         raise ValueError(f"suite.dynamic_instances: {missing} are not instances of the suite")
-    first = next(iter(instances.values()))
+    compiled_for = getattr(instances, "stand_ins", instances)
+    first = next(iter(compiled_for.values()))
     for contender in entrants:
-        check_entrant(contender, first, budget)
+        if contender.optimizer not in SETTINGS:  # the package's own satisfy the protocol
+            check_entrant(contender, first, budget)
     say = progress or (lambda line: None)
-    records, failures, histories = [], {}, {}
-    best_paths = {name: None for name in instances}
-    best_cost = dict.fromkeys(instances, np.inf)
-    timing = {
-        track: {"compile_s": 0.0, "run_s": 0.0, "evaluations": 0} for track in ("static", "dynamic")
-    }
     plans = [("static", list(instances), seeds, budget)]
     if dynamic:
         plans.append(("dynamic", list(dynamic), dynamic_seeds, dynamic_budget))
@@ -199,48 +212,86 @@ def run_leaderboard(
             evosax_strategies=strategies,
         )
         keys = jax.random.split(jax.random.key(seed), count)
-        scenarios = [instances[name] for name in names]
+        scenarios = [compiled_for[name] for name in names]
         for contender in entrants:
             program = program_of(track, contender, track_budget, strategies)
             jobs.append((track, count, contender, names, (scenarios, keys), arguments, program))
-    done: dict[tuple, TrackRun] = {}
-    with ThreadPoolExecutor(max(1, compile_threads)) as pool:
-        programs = {}  # one compile per program identity (SPSO and PSO share one)
-        for track, _, contender, _, positional, keywords, (identity, _) in jobs:
-            if identity not in programs:
-                programs[identity] = pool.submit(prepare, track, contender, *positional, **keywords)
-        for track, count, contender, names, _, _, (identity, coefficients) in jobs:
-            if contender.name in failures:
-                continue
-            try:
-                program = programs[identity].result()
-                run = program._replace(coefficients=coefficients).run()
-            except Exception as error:  # noqa: BLE001  (one entrant's failure spares the others)
-                text = str(error).strip().splitlines()
-                failures[contender.name] = f"{type(error).__name__}: {text[0] if text else ''}"
-                say(f"{track}: {contender.name} failed: {failures[contender.name]}")
-                continue
-            say(
-                f"{track}: {contender.name} on {len(names)} instances x {count} seeds, "
-                f"compiled in {run.compile_s:.0f} s, ran in {run.wall_s.sum():.1f} s"
-            )
-            timing[track]["compile_s"] += run.compile_s
-            timing[track]["run_s"] += float(run.wall_s.sum())
-            timing[track]["evaluations"] += int(run.evaluations.sum())
-            records += _records(track, contender.name, names, run, count, motion_radii, seed)
-            done[track, contender.name] = run
-            if track == "static":
-                for row, name in enumerate(names):
-                    best = int(np.argmin(run.cost[row]))
-                    if run.cost[row, best] < best_cost[name]:
-                        best_cost[name] = float(run.cost[row, best])
-                        best_paths[name] = run.points[row, best]
-    for contender in entrants:
-        run = done.get(("static", contender.name))
-        if run is not None and contender.name not in failures:
+    runs, failures = _run_jobs(jobs, instances, compiled_for, compile_threads, say)
+    records, histories = [], {}
+    best_paths = {name: None for name in instances}
+    best_cost = dict.fromkeys(instances, np.inf)
+    timing = {
+        track: {"compile_s": 0.0, "run_s": 0.0, "evaluations": 0} for track in ("static", "dynamic")
+    }
+    for track, count, contender, names, *_ in jobs:  # in the jobs' order, whatever ran first
+        run = runs.get((track, contender.name))
+        if run is None or contender.name in failures:
+            continue
+        timing[track]["compile_s"] += run.compile_s
+        timing[track]["run_s"] += float(run.wall_s.sum())
+        timing[track]["evaluations"] += int(run.evaluations.sum())
+        records += _records(track, contender.name, names, run, count, motion_radii, seed)
+        if track == "static":
             histories[contender.name] = run.history
-    records = [r for r in records if r["algorithm"] not in failures]
+            for row, name in enumerate(names):
+                best = int(np.argmin(run.cost[row]))
+                if run.cost[row, best] < best_cost[name]:
+                    best_cost[name] = float(run.cost[row, best])
+                    best_paths[name] = run.points[row, best]
     return Leaderboard(records, failures, histories, best_paths, timing)
+
+
+def _run_jobs(jobs, instances, compiled_for, compile_threads, say) -> tuple[dict, dict]:
+    """Compiles each program once (SPSO and PSO share one) in a pool, those with the most runs
+    first, and runs each program's jobs as soon as it is compiled, so that the last program
+    compiled is one with few runs after it.
+
+    Returns:
+      ``(runs, failures)``: (track, entrant name) -> :class:`TrackRun`, and entrant name -> the
+      one-line error that stopped it.
+    """
+    by_program: dict[tuple, list] = {}
+    for job in jobs:
+        by_program.setdefault(job[-1][0], []).append(job)
+    order = sorted(by_program, key=lambda identity: -len(by_program[identity]))
+    threads = max(1, usable_cores() // 2) if compile_threads is None else max(1, compile_threads)
+    runs, failures = {}, {}
+    with ThreadPoolExecutor(threads) as pool:
+        compiling = {}
+        for identity in order:
+            track, _, contender, _, positional, keywords, _ = by_program[identity][0]
+            compiling[pool.submit(prepare, track, contender, *positional, **keywords)] = identity
+        for compiled in as_completed(compiling):
+            for track, count, contender, names, *_, (_, coefficients) in by_program[
+                compiling[compiled]
+            ]:
+                if contender.name in failures:
+                    continue
+                try:
+                    program = compiled.result()._replace(coefficients=coefficients)
+                    if compiled_for is not instances:  # compiled against stand-ins
+                        program = program.on([instances[name] for name in names])
+                    run = program.run()
+                except Exception as error:  # noqa: BLE001  (one entrant's failure spares the rest)
+                    text = str(error).strip().splitlines()
+                    failures[contender.name] = f"{type(error).__name__}: {text[0] if text else ''}"
+                    say(f"{track}: {contender.name} failed: {failures[contender.name]}")
+                    continue
+                say(
+                    f"{track}: {contender.name} on {len(names)} instances x {count} seeds, "
+                    f"compiled in {run.compile_s:.0f} s, ran in {run.wall_s.sum():.1f} s"
+                )
+                runs[track, contender.name] = run
+    return runs, failures
+
+
+def with_cost_kernel(contender: Entrant, cost_kernel: str) -> Entrant:
+    """The entrant with ``cost_kernel`` among its settings where its optimiser has that setting
+    and it is not the default (so that default runs keep their programs)."""
+    if cost_kernel == "unrolled" or "cost_kernel" not in SETTINGS.get(contender.optimizer, {}):
+        return contender
+    settings = (*dict(contender.settings).items(), ("cost_kernel", cost_kernel))
+    return contender._replace(settings=settings)
 
 
 def _records(track, algorithm, names, run: TrackRun, count, motion_radii, seed) -> list[dict]:

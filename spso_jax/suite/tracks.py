@@ -80,6 +80,23 @@ class TrackProgram(NamedTuple):
     compile_s: float
     spread: bool
 
+    def on(self, scenarios: Sequence[Scenario]) -> TrackProgram:
+        """The program with the batch of ``scenarios`` in place of those it was prepared with
+        (stand-ins of the same shapes and dtypes, :class:`~spso_jax.suite.InstancesInTheMaking`).
+
+        Raises:
+          ValueError: a scenario's shapes or dtypes differ from the program's.
+        """
+        leaves = jax.tree_util.tree_leaves(stack_instances(scenarios))
+        members = self.batch[: len(self.batch) - len(leaves)]
+        for old, new in zip(self.batch[len(members) :], leaves, strict=True):
+            if old.shape != new.shape or old.dtype != new.dtype:
+                raise ValueError(
+                    f"the scenarios do not have the program's shapes: {new.shape} {new.dtype} "
+                    f"for {old.shape} {old.dtype}"
+                )
+        return self._replace(batch=(*members, *leaves))
+
     def run(self) -> TrackRun:
         """Runs every chunk of the instances: the :class:`TrackRun`."""
         count = len(self.batch[-1])
