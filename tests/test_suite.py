@@ -219,11 +219,11 @@ def test_stand_ins_have_the_instances_shapes_and_a_program_takes_the_instances(f
     keys = jnp.zeros((1, 3))
     leaves = tuple(jax.tree.leaves(stack_instances([stand_ins["gen01"]])))
     program = TrackProgram(None, {}, (keys, *leaves), 1, 0.0, False)
-    bound = program.on([first_terrain["gen01"]])
+    bound = program.on(stack_instances([first_terrain["gen01"]]))
     assert bound.batch[0] is keys
     np.testing.assert_array_equal(bound.batch[1:][0][0], first_terrain["gen01"].terrain.heights)
     with pytest.raises(ValueError, match="do not have the program's shapes"):
-        program.on([first_terrain["gen29"]])  # 30 threats for 15
+        program.on(stack_instances([first_terrain["gen29"]]))  # 30 threats for 15
 
 
 def test_the_cost_kernel_joins_the_package_optimisers_settings_only():

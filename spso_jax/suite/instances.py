@@ -112,7 +112,8 @@ class InstancesInTheMaking(Mapping):
     ``stand_ins`` holds every instance at once, its generated terrain flat: the instances'
     shapes and dtypes, which is all that compiling needs (:func:`~spso_jax.run_leaderboard`
     compiles against them). Reading an instance waits for the terrains and reads them from the
-    cache; where the second process failed, this one makes them.
+    cache; where the second process failed, this one makes them. The process is spawned, so a
+    script that makes one needs the usual ``if __name__ == "__main__":`` guard.
 
     Args:
       name: as for :func:`suite_instances` (checked here, before any process starts).

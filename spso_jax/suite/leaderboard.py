@@ -18,6 +18,7 @@ from ..optimizers.registry import OPTIMIZERS, get_optimizer
 from ..optimizers.shared_swarm import evosax_strategy
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_int
+from .instances import stack_instances
 from .tracks import Entrant, TrackRun, check_entrant, prepare, program_of
 
 # Every registered optimiser: the paper's three, spso_plus and seven evosax strategies (needs the
@@ -255,7 +256,7 @@ def _run_jobs(jobs, instances, compiled_for, compile_threads, say) -> tuple[dict
         by_program.setdefault(job[-1][0], []).append(job)
     order = sorted(by_program, key=lambda identity: -len(by_program[identity]))
     threads = max(1, usable_cores() // 2) if compile_threads is None else max(1, compile_threads)
-    runs, failures = {}, {}
+    runs, failures, stacked = {}, {}, {}  # stacked: instance names -> the instances stacked
     with ThreadPoolExecutor(threads) as pool:
         compiling = {}
         for identity in order:
@@ -270,7 +271,10 @@ def _run_jobs(jobs, instances, compiled_for, compile_threads, say) -> tuple[dict
                 try:
                     program = compiled.result()._replace(coefficients=coefficients)
                     if compiled_for is not instances:  # compiled against stand-ins
-                        program = program.on([instances[name] for name in names])
+                        if tuple(names) not in stacked:
+                            made = [instances[name] for name in names]
+                            stacked[tuple(names)] = stack_instances(made)
+                        program = program.on(stacked[tuple(names)])
                     run = program.run()
                 except Exception as error:  # noqa: BLE001  (one entrant's failure spares the rest)
                     text = str(error).strip().splitlines()

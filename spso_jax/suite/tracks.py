@@ -80,14 +80,16 @@ class TrackProgram(NamedTuple):
     compile_s: float
     spread: bool
 
-    def on(self, scenarios: Sequence[Scenario]) -> TrackProgram:
-        """The program with the batch of ``scenarios`` in place of those it was prepared with
-        (stand-ins of the same shapes and dtypes, :class:`~spso_jax.suite.InstancesInTheMaking`).
+    def on(self, stacked: Scenario) -> TrackProgram:
+        """The program with the batch of the ``stacked`` instances
+        (:func:`~spso_jax.suite.instances.stack_instances`) in place of those it was prepared with
+        (stand-ins of the same shapes and dtypes,
+        :class:`~spso_jax.suite.instances.InstancesInTheMaking`).
 
         Raises:
-          ValueError: a scenario's shapes or dtypes differ from the program's.
+          ValueError: the instances' shapes or dtypes differ from the program's.
         """
-        leaves = jax.tree_util.tree_leaves(stack_instances(scenarios))
+        leaves = jax.tree_util.tree_leaves(stacked)
         members = self.batch[: len(self.batch) - len(leaves)]
         for old, new in zip(self.batch[len(members) :], leaves, strict=True):
             if old.shape != new.shape or old.dtype != new.dtype:
