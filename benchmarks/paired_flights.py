@@ -15,7 +15,7 @@ import numpy as np
 from scipy import stats
 
 from spso_jax.app.results_file import read_results
-from spso_jax.app.tables import _cell, summarize_costs
+from spso_jax.app.tables import cost_cell, summarize_costs
 
 
 def flown_costs(path: str) -> dict:
@@ -30,7 +30,7 @@ def flown_costs(path: str) -> dict:
 def mean_se(values: np.ndarray) -> str:
     """``mean ± standard error`` of (flights,) values, as the results' tables write it."""
     ((mean, std, infinite),) = summarize_costs(values[:, None])
-    return _cell(mean, std, len(values), infinite)
+    return cost_cell(mean, std, len(values), infinite)
 
 
 def main() -> None:

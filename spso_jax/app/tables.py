@@ -95,8 +95,9 @@ def summarize_costs(costs: np.ndarray) -> list[tuple[float, float, int]]:
     return columns
 
 
-def _cell(mean: float, std: float, runs: int, infeasible: int) -> str:
-    """Mean ± standard error of the finite runs, and how many were infinite."""
+def cost_cell(mean: float, std: float, runs: int, infeasible: int) -> str:
+    """A table cell of ``runs`` costs: the mean ± standard error of the finite ones (from their
+    ``mean`` and standard deviation ``std``), and how many (``infeasible``) were infinite."""
     if not math.isfinite(mean):
         return "inf"
     finite = runs - infeasible
@@ -203,7 +204,8 @@ def render_tables(records: list[dict], *, terrain_sha256: str | None, header: st
         for case, radius, algorithm in order:
             runs = rows[(case, radius, algorithm)]
             costs = np.asarray([record["checkpoint_costs"] for record in runs], float)
-            cells = [_cell(mean, std, len(runs), bad) for mean, std, bad in summarize_costs(costs)]
+            summaries = summarize_costs(costs)
+            cells = [cost_cell(mean, std, len(runs), bad) for mean, std, bad in summaries]
             feasible = sum(record["feasible"] for record in runs)
             clearance = min(record["min_clearance"] for record in runs)
             radius_text = "-" if radius is None else f"{radius:g}"
