@@ -120,8 +120,8 @@ def evosax_plan(
         than the path.
       settings: any of the planner's settings (:data:`spso_jax.optimizers.options.SETTINGS`
         ``["evosax"]``): ``strategy`` (a name of :func:`strategy_names`, static),
-        ``std_init``, and the box's ``angle_range``, ``azimuth_range``, ``step_floor`` as for
-        :func:`~spso_jax.spso`.
+        ``std_init``, ``cost_kernel`` (static), and the box's ``angle_range``,
+        ``azimuth_range``, ``step_floor`` as for :func:`~spso_jax.spso`.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``history`` is the best cost after each of the T generations.

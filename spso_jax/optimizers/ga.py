@@ -208,7 +208,7 @@ def ga(
       settings: any of the GA's settings, with their defaults and ranges in
         :data:`spso_jax.optimizers.options.SETTINGS` ``["ga"]``: ``tournament_size`` (in
         [1, P]), ``crossover_rate``, ``crossover_eta``, ``mutation_rate``, ``mutation_eta``,
-        ``elites`` (in [0, P - 1]), ``max_init_draws``.
+        ``elites`` (in [0, P - 1]), ``max_init_draws``, ``cost_kernel``.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the

@@ -38,7 +38,7 @@ def pso(
         not finite.
       settings: any of PSO's settings (:data:`spso_jax.optimizers.options.SETTINGS` ``["pso"]``):
         ``inertia``, ``inertia_damping``, ``cognitive``, ``social``, ``velocity_fraction``,
-        ``max_init_draws``, ``update_groups``.
+        ``max_init_draws``, ``update_groups``, ``cost_kernel``.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the spherical steps between the

@@ -32,7 +32,8 @@ def spso(
 
     The planner is jit-compiled once per combination of static settings (``n_nodes``,
     ``population``, ``iterations``, ``inertia_damping``, ``inertia_schedule``,
-    ``azimuth_window``, ``max_init_draws``, ``update_groups``, ``polish_steps``); keys, scenario
+    ``azimuth_window``, ``max_init_draws``, ``update_groups``, ``polish_steps``,
+    ``cost_kernel``); keys, scenario
     leaves and the numeric coefficients are traced, so ``jax.vmap`` over any of them gives
     independent runs without recompiling. Settings are checked eagerly; scenario values when
     they are concrete.
@@ -56,7 +57,7 @@ def spso(
         them): ``inertia``, ``inertia_damping``, ``cognitive``, ``social``,
         ``velocity_fraction``, ``max_init_draws``, ``update_groups``, ``angle_range``,
         ``azimuth_window``, ``polish_steps``, ``polish_learning_rate``, ``step_floor``,
-        ``azimuth_range``.
+        ``azimuth_range``, ``cost_kernel``.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the best particle's steps.
