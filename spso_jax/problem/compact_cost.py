@@ -150,12 +150,11 @@ def compact_path_cost(points: jax.Array, scenario: Scenario) -> jax.Array:
     return weighted_cost(compact_cost_terms(points, scenario), scenario.weights)
 
 
-def _per_path(cost: Callable, x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario):
-    """``cost`` of each path given by axis, x, y, z each (M, ...): one vmapped call a path."""
-    shape = x.shape[1:]
-    points = jnp.stack([x, y, z], axis=-1).reshape(x.shape[0], -1, 3)
-    values = jax.vmap(lambda path: cost(path, scenario))(jnp.swapaxes(points, 0, 1))
-    return jax.tree.map(lambda value: value.reshape(shape), values)
+def _per_path(cost: Callable, paths: jax.Array, scenario: Scenario):
+    """``cost`` of each of the (..., M, 3) paths: one vmapped call a path."""
+    flat = paths.reshape(-1, *paths.shape[-2:])
+    values = jax.vmap(lambda path: cost(path, scenario))(flat)
+    return jax.tree.map(lambda value: value.reshape(paths.shape[:-2]), values)
 
 
 def compact_costs(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) -> jax.Array:
@@ -165,7 +164,8 @@ def compact_costs(x: jax.Array, y: jax.Array, z: jax.Array, scenario: Scenario) 
     The swarms' compact cost kernel (``cost_kernel="compact"``): about half the program of the
     unrolled kernel for the same values within float32 rounding, slower to run on many paths.
     """
-    return _per_path(compact_path_cost, x, y, z, scenario)
+    paths = jnp.moveaxis(jnp.stack([x, y, z], axis=-1), 0, -2)  # (..., M, 3)
+    return _per_path(compact_path_cost, paths, scenario)
 
 
 def _ranked_path_cost(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
@@ -182,5 +182,4 @@ def compact_ranked_costs(points: jax.Array, scenario: Scenario) -> tuple[jax.Arr
       ``(cost, rank)``, each (...): ``cost`` +inf where infeasible, ``rank`` finite, equal to
       ``cost`` where that is finite.
     """
-    moved = jnp.moveaxis(points, (-2, -1), (0, 1))  # (M, 3, ...)
-    return _per_path(_ranked_path_cost, moved[:, 0], moved[:, 1], moved[:, 2], scenario)
+    return _per_path(_ranked_path_cost, points, scenario)
