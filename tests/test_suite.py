@@ -244,3 +244,6 @@ def test_instances_in_the_making_are_the_suites_once_their_terrains_are_made(mon
     assert_matches_fingerprint("gen30", made["gen30"], expected["gen30"])
     assert missing_terrains([2]) == []  # the second process cached it
     assert not made._maker.is_alive()
+    again = InstancesInTheMaking("paper-base,gen30")
+    assert again.stand_ins is None and again._maker is None  # all cached: made at once
+    np.testing.assert_array_equal(again["gen30"].terrain.heights, made["gen30"].terrain.heights)

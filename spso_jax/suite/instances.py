@@ -35,6 +35,16 @@ def generated_name(index: int) -> str:
     return f"gen{index:02d}"
 
 
+def terrain_of(index: int) -> int:
+    """The terrain (1..28) of generated instance ``index`` (1..56): i and i + 28 share one."""
+    return (index - 1) % generator.TERRAINS + 1
+
+
+def _generated_indices(names) -> list[int]:
+    """The indices of the generated instances among instance ``names`` (``gen01`` -> 1)."""
+    return [int(part[3:]) for part in names if part.startswith("gen")]
+
+
 def paper_instances() -> dict[str, Scenario]:
     """The paper's Christmas map in its four weight cases, ``paper-base`` .. ``paper-safest``."""
     terrain = christmas_terrain()
@@ -55,12 +65,10 @@ def generated_instances(
     for index in indices:
         if not 1 <= index <= GENERATED_COUNT:
             raise ValueError(f"generated instance must be in 1..{GENERATED_COUNT}, got {index}")
-    wanted = sorted({(index - 1) % generator.TERRAINS + 1 for index in indices})
+    wanted = sorted({terrain_of(index) for index in indices})
     terrains = _flat_heights(wanted) if flat else cached_terrain_heights(wanted)
     return {
-        generated_name(index): generator.generated_scenario(
-            index, terrains[(index - 1) % generator.TERRAINS + 1]
-        )
+        generated_name(index): generator.generated_scenario(index, terrains[terrain_of(index)])
         for index in indices
     }
 
@@ -112,8 +120,10 @@ class InstancesInTheMaking(Mapping):
     ``stand_ins`` holds every instance at once, its generated terrain flat: the instances'
     shapes and dtypes, which is all that compiling needs (:func:`~spso_jax.run_leaderboard`
     compiles against them). Reading an instance waits for the terrains and reads them from the
-    cache; where the second process failed, this one makes them. The process is spawned, so a
-    script that makes one needs the usual ``if __name__ == "__main__":`` guard.
+    cache; where the second process failed, this one makes them. Where the cache holds every
+    terrain, nothing is made: the instances are read at once and ``stand_ins`` is None. The
+    process is spawned, so a script that makes one needs the usual
+    ``if __name__ == "__main__":`` guard.
 
     Args:
       name: as for :func:`suite_instances` (checked here, before any process starts).
@@ -121,14 +131,13 @@ class InstancesInTheMaking(Mapping):
 
     def __init__(self, name: str | os.PathLike):
         self.name = name
-        self.stand_ins = suite_instances(name, flat=True)
-        indices = {
-            (int(part[3:]) - 1) % generator.TERRAINS + 1
-            for part in self.stand_ins
-            if part.startswith("gen") and part[3:].isdigit()
-        }
-        missing = missing_terrains(sorted(indices))
-        self._made: dict[str, Scenario] | None = None
+        stand_ins = suite_instances(name, flat=True)
+        self._names = tuple(stand_ins)
+        generated = () if os.fspath(name).endswith((".yaml", ".yml")) else self._names
+        indices = sorted({terrain_of(index) for index in _generated_indices(generated)})
+        missing = missing_terrains(indices)
+        self.stand_ins: dict[str, Scenario] | None = stand_ins if missing else None
+        self._made = None if missing else suite_instances(name)
         self._maker = None
         if missing:
             # spawned, not forked: JAX's threads run here; a daemon: it ends with this process
@@ -148,13 +157,13 @@ class InstancesInTheMaking(Mapping):
         return self.instances()[key]
 
     def __contains__(self, key) -> bool:
-        return key in self.stand_ins
+        return key in self._names
 
     def __iter__(self):
-        return iter(self.stand_ins)
+        return iter(self._names)
 
     def __len__(self) -> int:
-        return len(self.stand_ins)
+        return len(self._names)
 
 
 def suite_instances(name: str | os.PathLike, *, flat: bool = False) -> dict[str, Scenario]:
@@ -200,8 +209,7 @@ def _named_instances(names: Sequence[str], setting: str, flat: bool) -> dict[str
             f"(paper-base..paper-safest, gen01..gen{GENERATED_COUNT}), got {setting!r}"
         )
     paper = paper_instances() if any(part.startswith("paper-") for part in names) else {}
-    indices = [int(part[3:]) for part in names if part.startswith("gen")]
-    generated = generated_instances(indices, flat=flat)
+    generated = generated_instances(_generated_indices(names), flat=flat)
     found = {**paper, **generated}
     return {part: found[part] for part in names}
 

@@ -191,7 +191,8 @@ def run_leaderboard(
     missing = [name for name in dynamic if name not in instances]
     if missing:
         raise ValueError(f"suite.dynamic_instances: {missing} are not instances of the suite")
-    compiled_for = getattr(instances, "stand_ins", instances)
+    stand_ins = getattr(instances, "stand_ins", None)  # InstancesInTheMaking's, while made
+    compiled_for = instances if stand_ins is None else stand_ins
     first = next(iter(compiled_for.values()))
     for contender in entrants:
         if contender.optimizer not in SETTINGS:  # the package's own satisfy the protocol
