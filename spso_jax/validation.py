@@ -13,6 +13,16 @@ def check_int(name: str, value, minimum: int) -> int:
     return value
 
 
+def check_level(name: str, value) -> int | None:
+    """Returns ``value``, None or an XLA backend optimisation level (0 to 3), or raises
+    ``ValueError`` naming the setting and its range."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not hasattr(value, "__index__") or not 0 <= int(value) <= 3:
+        raise ValueError(f"{name} must be null or an integer from 0 to 3, got {value!r}")
+    return int(value)
+
+
 def check_choice(name: str, value, choices) -> None:
     """Raises ``ValueError`` naming the setting and its choices unless ``value`` is one of them."""
     if value not in choices:

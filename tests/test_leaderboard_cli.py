@@ -50,6 +50,7 @@ def registry():
         ),
         (("experiment.algorithms=[evosax.CMA]",), "evosax has no strategy 'CMA'"),
         (("suite.cost_kernel=fast",), "suite.cost_kernel must be one of unrolled, compact"),
+        (("suite.optimization_level=4",), "suite.optimization_level must be null or an integer"),
     ],
 )
 def test_bad_input_is_refused_before_any_work(monkeypatch, tmp_path, overrides, message):

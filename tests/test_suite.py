@@ -20,7 +20,7 @@ from spso_jax.suite.instances import (
     suite_instances,
 )
 from spso_jax.suite.leaderboard import entrant, split_budget, with_cost_kernel
-from spso_jax.suite.tracks import Entrant, TrackProgram, check_entrant
+from spso_jax.suite.tracks import Entrant, TrackProgram, check_entrant, prepare
 
 FINGERPRINTS = DATA / "generated_instances.json"  # written by the slow test below, see data/README
 
@@ -232,6 +232,24 @@ def test_the_cost_kernel_joins_the_package_optimisers_settings_only():
     assert with_cost_kernel(entrant("spso"), "unrolled") == entrant("spso")  # programs unchanged
     custom = Entrant("mine", "planners:uniform")
     assert with_cost_kernel(custom, "compact") == custom
+
+
+def test_a_program_at_another_optimisation_level_plans_the_same():
+    """XLA's backend optimisation level (the quick suite's 1) changes how the program is compiled,
+    not what it computes: the same plans within float32 rounding, and the same counts."""
+    keys = jax.random.split(jax.random.key(3), 2)
+    budget = dict(n_nodes=3, population=12, iterations=6)
+    scenarios = list(suite_instances("paper-base").values())
+    runs = [
+        prepare(
+            "static", entrant("spso"), scenarios, keys, budget=budget, optimization_level=level
+        ).run()
+        for level in (None, 1)
+    ]
+    np.testing.assert_array_equal(runs[0].evaluations, runs[1].evaluations)
+    np.testing.assert_array_equal(np.isfinite(runs[0].cost), np.isfinite(runs[1].cost))
+    np.testing.assert_allclose(runs[1].history, runs[0].history, rtol=1e-5)
+    assert np.any(np.isfinite(runs[0].cost))
 
 
 @pytest.mark.slow  # a terrain made in a second process

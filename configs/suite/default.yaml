@@ -10,3 +10,4 @@ dynamic_evaluations: 5100  # evaluations per plan of a flight (100 x 50)
 motion_radius: [50.0, 100.0, 200.0]
 one_evosax_program: false  # true: the evosax strategies of a track compile as one program (small budgets)
 cost_kernel: unrolled      # the optimizers' cost kernel: unrolled (fast to run) or compact (fast to compile)
+optimization_level: null   # XLA's backend optimisation level, 0 to 3 (null: XLA's default; 1: faster compiles)

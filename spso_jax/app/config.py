@@ -49,6 +49,7 @@ class SuiteConf:
     motion_radius: list[float] = field(default_factory=lambda: [50.0, 100.0, 200.0])
     one_evosax_program: bool = False
     cost_kernel: str = "unrolled"
+    optimization_level: int | None = None  # XLA's backend optimisation level; None: its default
 
 
 @dataclass

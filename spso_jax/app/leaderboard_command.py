@@ -23,7 +23,7 @@ from ..suite.leaderboard import (
     split_budget,
 )
 from ..suite.statistics import cost_matrix
-from ..validation import check_choice
+from ..validation import check_choice, check_level
 from .leaderboard_figures import anytime_curves, instance_thumbnails, performance_profile
 from .leaderboard_report import leaderboard_markdown, write_leaderboard
 from .plotting import save_figure
@@ -68,6 +68,7 @@ def run_leaderboard_command(
         ),
     )
     check_choice("suite.cost_kernel", str(suite.cost_kernel), COST_KERNELS)
+    level = check_level("suite.optimization_level", suite.get("optimization_level"))
     entrants = leaderboard_entrants(config)
     instances = InstancesInTheMaking(suite_name(suite.instances))
     dynamic = list(suite.dynamic_instances or ())
@@ -84,6 +85,7 @@ def run_leaderboard_command(
         chunk_size=int(config.chunk_size or 2),
         one_evosax_program=bool(suite.one_evosax_program),
         cost_kernel=str(suite.cost_kernel),
+        optimization_level=level,
         progress=say,
     )
     wall_s = time.perf_counter() - started

@@ -17,7 +17,7 @@ from ..optimizers.options import COST_KERNELS, SETTINGS
 from ..optimizers.registry import OPTIMIZERS, get_optimizer
 from ..optimizers.shared_swarm import evosax_strategy
 from ..problem.scenario import Scenario
-from ..validation import check_choice, check_int
+from ..validation import check_choice, check_int, check_level
 from .instances import stack_instances
 from .tracks import Entrant, TrackRun, check_entrant, prepare, program_of
 
@@ -142,6 +142,7 @@ def run_leaderboard(
     compile_threads: int | None = None,
     one_evosax_program: bool = False,
     cost_kernel: str = "unrolled",
+    optimization_level: int | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Leaderboard:
     """Runs every entrant on every instance (static track) and on the ``dynamic`` ones (dynamic
@@ -179,6 +180,9 @@ def run_leaderboard(
         (``"unrolled"`` or ``"compact"``, :data:`~spso_jax.optimizers.options.COST_KERNELS`):
         compact compiles in about half the time and runs slower, for small budgets; a custom
         planner keeps its own.
+      optimization_level: XLA's backend optimisation level of every program, 0 to 3, or None
+        for XLA's default: on CPU, 1 compiles the evosax programs in a half to two thirds of the
+        time and runs them slower, for small budgets (docs/suite.md).
       progress: None, or called with a line per program.
 
     Raises:
@@ -187,6 +191,7 @@ def run_leaderboard(
     """
     check_int("seeds", seeds, 1)
     check_choice("suite.cost_kernel", cost_kernel, COST_KERNELS)
+    check_level("suite.optimization_level", optimization_level)
     entrants = [with_cost_kernel(contender, cost_kernel) for contender in entrants]
     missing = [name for name in dynamic if name not in instances]
     if missing:
@@ -212,6 +217,7 @@ def run_leaderboard(
             motion_keys=jax.random.split(jax.random.key(seed + 100000), count),
             chunk_size=chunk_size,
             evosax_strategies=strategies,
+            optimization_level=optimization_level,
         )
         keys = jax.random.split(jax.random.key(seed), count)
         scenarios = [compiled_for[name] for name in names]

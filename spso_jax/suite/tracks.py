@@ -23,6 +23,8 @@ TRACKS = ("static", "dynamic")
 # Strategies whose programs run on one device where there are several CPU devices: CMA-ES's
 # eigendecomposition never returns when two CPU devices run it at once (jax 0.10.2).
 ONE_CPU_DEVICE = frozenset({"CMA_ES"})
+# The XLA compiler option that :func:`prepare`'s ``optimization_level`` sets.
+LEVEL_OPTION = "xla_backend_optimization_level"
 
 
 class Entrant(NamedTuple):
@@ -149,6 +151,7 @@ def prepare(
     motion_keys: jax.Array | None = None,
     chunk_size: int = 2,
     evosax_strategies: tuple[str, ...] = (),
+    optimization_level: int | None = None,
 ) -> TrackProgram:
     """Compiles one entrant's runs on I instances and S seeds (x R radii).
 
@@ -168,6 +171,9 @@ def prepare(
       motion_keys: (S,) PRNG keys of the motion (dynamic), the same for every entrant.
       chunk_size: instances run at once.
       evosax_strategies: evosax strategies compiled as one program (:func:`program_of`).
+      optimization_level: XLA's backend optimisation level of the program (0 to 3), or None for
+        XLA's default; on CPU, 1 compiles the evosax programs in a half to two thirds of the
+        time and runs them slower (docs/suite.md).
 
     Returns:
       A :class:`TrackProgram`; its run's arrays have (I, S), or (I, R x S) radius major. Another
@@ -197,8 +203,9 @@ def prepare(
     chunk_size = -(-min(chunk_size, count) // devices) * devices
     per_instance = tuple(jnp.broadcast_to(m, (count, *m.shape)) for m in members)
     batch = (*per_instance, *leaves)
+    options = {} if optimization_level is None else {LEVEL_OPTION: int(optimization_level)}
     compiled, compile_s = _compiled(
-        body, treedef, len(members), batch, chunk_size, coefficients, spread
+        body, treedef, len(members), batch, chunk_size, coefficients, spread, options
     )
     return TrackProgram(compiled, coefficients, batch, chunk_size, compile_s, spread)
 
@@ -220,7 +227,7 @@ def _planner_budget(track: str, budget: Mapping) -> dict:
     return {name: int(budget[name]) for name in (*names, "population", "iterations")}
 
 
-def _compiled(body, treedef, member_count, batch, chunk_size, coefficients, spread):
+def _compiled(body, treedef, member_count, batch, chunk_size, coefficients, spread, options):
     """The program of one chunk of ``chunk_size`` instances, and the seconds it took to build."""
     started = time.perf_counter()
 
@@ -236,7 +243,7 @@ def _compiled(body, treedef, member_count, batch, chunk_size, coefficients, spre
     example = chunk_members(batch, first, chunk_size)
     if spread:
         example, coefficients = spread_over_devices(example)[0], replicated(coefficients)
-    compiled = program.lower(*example, coefficients).compile()
+    compiled = program.lower(*example, coefficients).compile(options)
     return compiled, time.perf_counter() - started
 
 
