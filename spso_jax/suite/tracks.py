@@ -172,8 +172,7 @@ def prepare(
       chunk_size: instances run at once.
       evosax_strategies: evosax strategies compiled as one program (:func:`program_of`).
       optimization_level: XLA's backend optimisation level of the program (0 to 3), or None for
-        XLA's default; on CPU, 1 compiles the evosax programs in a half to two thirds of the
-        time and runs them slower (docs/suite.md).
+        XLA's default (:func:`~spso_jax.run_leaderboard` says what it trades).
 
     Returns:
       A :class:`TrackProgram`; its run's arrays have (I, S), or (I, R x S) radius major. Another
