@@ -16,7 +16,9 @@ from spso_jax import (
     path_cost,
     synthetic_terrain,
 )
-from spso_jax.flight.dynamic import HOLD, START_STREAM, _fallback_ladder, plan_dynamic
+from spso_jax.flight.dynamic import HOLD, START_STREAM, _fallback_ladder, _flyable, plan_dynamic
+from spso_jax.flight.motion import CLEARANCE_MARGIN
+from spso_jax.optimizers.result import PlanResult
 from spso_jax.problem.geometry import segment_clearance
 
 SHORT = dict(
@@ -184,6 +186,35 @@ def _enclosed():
     angles = np.arange(6) * np.pi / 3
     threats = [(500.0 + 120.0 * np.cos(a), 400.0 + 120.0 * np.sin(a), 100.0, 60.0) for a in angles]
     return make_scenario(synthetic_terrain(), (500.0, 400.0, 150.0), (500.0, 800.0, 150.0), threats)
+
+
+@pytest.mark.parametrize(
+    ("gap", "cost", "expected"),
+    [
+        (CLEARANCE_MARGIN / 2, 900.0, False),
+        (2 * CLEARANCE_MARGIN, 900.0, True),
+        (5.0, np.inf, False),
+    ],
+)
+def test_a_plan_is_flown_only_if_finite_and_its_first_segment_clears_the_zones(gap, cost, expected):
+    # the UAV at (500, 400) after one flown segment (pinned_nodes 1); the first segment it would
+    # fly next runs north, passing a threat at `gap` beyond its collision zone (R + D = 61)
+    threat = (500.0 + 61.0 + gap, 450.0, 100.0, 60.0)
+    here = make_scenario(
+        synthetic_terrain(), (500.0, 400.0, 150.0), (500.0, 800.0, 150.0), [threat]
+    )._replace(pinned_nodes=1)
+    points = jnp.asarray(
+        [[500.0, 400.0, 150.0], [500.0, 400.0, 150.0], [500.0, 500.0, 150.0], [500.0, 800.0, 150.0]]
+    )
+    plan = PlanResult(
+        best_omega=jnp.zeros((2, 3)),
+        best_points=points,
+        best_cost=jnp.float32(cost),
+        best_terms=jnp.zeros(4),
+        history=jnp.zeros(1),
+        evaluations=jnp.int32(1),
+    )
+    assert bool(_flyable(plan, here)) is expected
 
 
 def test_a_blocked_window_falls_back_to_a_wider_one_and_the_flight_stays_clear():

@@ -16,20 +16,21 @@ import jax.numpy as jnp
 from .._xla import batched_like
 from ..optimizers.options import SETTINGS
 from ..optimizers.registry import get_optimizer, takes_setting
+from ..optimizers.result import PlanResult
 from ..problem.checks import validate_scenario
 from ..problem.compact_cost import compact_cost_terms
 from ..problem.cost import weighted_cost
 from ..problem.geometry import segment_clearance
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_int, check_range
-from .motion import drift_threats, initial_headings, move_threats
+from .motion import CLEARANCE_MARGIN, drift_threats, initial_headings, move_threats
 from .prediction import estimate_velocities, observe
 
 MOTION_MODELS = ("random_walk", "drifting")
 PLANNERS = ("reactive", "predictive")
 # What a checkpoint's plan needed, by its code in DynamicResult.fallbacks: 0 the plain search;
 # 1 and 2 fresh searches (spherical optimisers: azimuth windows of +-90 and +-180 degrees);
-# 3 no finite plan at all, so the UAV holds position for one segment.
+# 3 no flyable plan at all (finite, its first segment clear), so the UAV holds for one segment.
 FALLBACKS = ("none", "wide", "full", "hold")
 HOLD = 3
 WIDER_AZIMUTHS = (math.pi / 2, math.pi)  # half-windows of fallbacks 1 and 2, radians
@@ -64,7 +65,7 @@ class DynamicResult(NamedTuple):
       evaluations: () int32 cost evaluations of all plans, fallback searches included.
       fallbacks: (C,) int32 what each checkpoint's plan needed: an index of :data:`FALLBACKS`
         (0 the plain search, 1 and 2 fresh searches with a wider azimuth window, 3 holding
-        position: no finite plan was found, so the UAV flew a zero-length step).
+        position: no flyable plan was found, so the UAV flew a zero-length step).
     """
 
     checkpoint_costs: jax.Array
@@ -141,14 +142,17 @@ def plan_dynamic(
 
     Safety, by construction:
 
-    - A plan is flown only if its cost is finite. When the search finds no finite plan (a
-      threat beside the UAV can block the whole +-45 degree azimuth window), fresh searches
-      follow with their own keys: for optimisers with an azimuth window (SPSO) the window
-      widens to +-90, then +-180 degrees; the Cartesian ones search their whole box again. If
-      none is finite the UAV holds position for one segment (a zero-length step: the motion
-      keeps every threat off the UAV). ``fallbacks`` records each checkpoint's step on this
-      ladder; the extra searches' evaluations are counted. Under ``vmap`` a fallback search
-      runs, masked, for the whole batch whenever one member needs it.
+    - A plan is flown only if its cost is finite and its first segment clears every collision
+      zone by more than :data:`~spso_jax.flight.motion.CLEARANCE_MARGIN` (the search's kernel
+      and the flown path's check round the same distance differently). When the search finds
+      no such plan (a threat beside the UAV can block the whole +-45 degree azimuth window),
+      fresh searches follow with their own keys: for optimisers with an azimuth window (SPSO)
+      the window widens to +-90, then +-180 degrees; the Cartesian ones search their whole box
+      again. If none is flyable the UAV holds position for one segment (a zero-length step: the
+      motion keeps every threat off the UAV) and the checkpoint's cost is +inf. ``fallbacks``
+      records each checkpoint's step on this ladder; the extra searches' evaluations are
+      counted. Under ``vmap`` a fallback search runs, masked, for the whole batch whenever one
+      member needs it.
     - Each move keeps every collision zone clear of the UAV's current segment, from the UAV to
       the next node of the plan it flies (the final segment to the goal included), and of the
       goal (:func:`~spso_jax.move_threats`). The flown segment is clear of the threats of its
@@ -189,7 +193,9 @@ def plan_dynamic(
         (progress of a long jitted flight); under ``vmap`` it is called once for the whole batch,
         not per flight. Calls are not ordered effects: a very short flight may report out of
         order. Static.
-      **optimizer_settings: passed to the optimiser (``population``, ``iterations``, ...).
+      **optimizer_settings: passed to the optimiser (``population``, ``iterations``, ...). An
+        optimiser that takes ``threat_reach`` (SPSO's motion risk) gets ``motion_radius``
+        unless the settings give it.
 
     Returns:
       A :class:`DynamicResult`.
@@ -207,6 +213,8 @@ def plan_dynamic(
         if name in optimizer_settings:
             raise ValueError(f"{name} is set by the planner, not by the optimizer settings")
     validate_scenario(scenario)
+    if takes_setting(optimizer, "threat_reach") and optimizer_settings.get("threat_reach") is None:
+        optimizer_settings = {**optimizer_settings, "threat_reach": motion_radius}
     if motion_key is None:
         motion_key = jax.random.fold_in(key, MOTION_STREAM)
     checkpoints = n_waypoints - 2
@@ -328,14 +336,32 @@ def plan_dynamic(
     )
 
 
-def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Callable:
-    """``(key, scenario, warm_start) -> (PlanResult, fallback)``: a plan, re-searched until finite.
+def _flyable(plan: PlanResult, scenario: Scenario) -> jax.Array:
+    """() bool: the plan is finite and its first segment, the one flown next, clears every
+    collision zone by more than :data:`~spso_jax.flight.motion.CLEARANCE_MARGIN`.
 
-    Search 0 is the plain one; searches 1 and 2 follow only while no finite plan is found, each
-    with its own key (``fold_in(key, search)``) and, for optimisers with an azimuth window, the
-    windows of :data:`WIDER_AZIMUTHS`. The fallback code is the last search made, or
-    :data:`HOLD` if none was finite. All searches are one ``while_loop`` body, so the program
-    holds the optimiser once; the result's evaluations are those of every search.
+    The search's cost kernel and the flown path's check compute the same distances with other
+    roundings; a plan that grazes a collision zone could pass the one and fail the other.
+
+    Args:
+      plan: a plan from ``scenario.start`` (its node ``pinned_nodes + 1`` is flown to next).
+      scenario: the problem at the checkpoint, its threats as the flown segment will see them.
+    """
+    first = plan.best_points[jnp.asarray(scenario.pinned_nodes) + 1]
+    segment = jnp.stack([scenario.start, first.astype(scenario.start.dtype)])
+    clearance = segment_clearance(segment, scenario.threats[None], scenario.drone_size)
+    return jnp.isfinite(plan.best_cost) & jnp.all(clearance > CLEARANCE_MARGIN)
+
+
+def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Callable:
+    """``(key, scenario, warm_start) -> (PlanResult, fallback)``: a plan, re-searched until flyable.
+
+    Search 0 is the plain one; searches 1 and 2 follow only while no flyable plan
+    (:func:`_flyable`) is found, each with its own key (``fold_in(key, search)``) and, for
+    optimisers with an azimuth window, the windows of :data:`WIDER_AZIMUTHS`. The fallback code
+    is the last search made, or :data:`HOLD` (the plan's cost then +inf) if none was flyable.
+    All searches are one ``while_loop`` body, so the program holds the optimiser once; the
+    result's evaluations are those of every search.
     """
     widens = takes_setting(optimizer, "azimuth_range")
     first_window = settings.get("azimuth_range")  # a number, or a traced () array
@@ -361,7 +387,7 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
 
         def unfinished(carry):
             index, result, _ = carry
-            return (index < 0) | ((index < len(WIDER_AZIMUTHS)) & ~jnp.isfinite(result.best_cost))
+            return (index < 0) | ((index < len(WIDER_AZIMUTHS)) & ~_flyable(result, scenario))
 
         def next_search(carry):
             index, _, evaluations = carry
@@ -379,7 +405,9 @@ def _fallback_ladder(optimizer: Callable, n_nodes: int, settings: dict) -> Calla
         )
         start = batched_like((jnp.int32(-1), nothing, jnp.int32(0)), (key, scenario, warm_start))
         index, result, evaluations = jax.lax.while_loop(unfinished, next_search, start)
-        fallback = jnp.where(jnp.isfinite(result.best_cost), index, HOLD).astype(jnp.int32)
-        return result._replace(evaluations=evaluations), fallback
+        found = _flyable(result, scenario)
+        fallback = jnp.where(found, index, HOLD).astype(jnp.int32)
+        cost = jnp.where(found, result.best_cost, jnp.inf).astype(result.best_cost.dtype)
+        return result._replace(best_cost=cost, evaluations=evaluations), fallback
 
     return plan
