@@ -16,6 +16,9 @@ settings:
   polish_learning_rate: 0.001  # the polish's Adam step size, in units of each variable's search-box width; (0, 1]
   step_floor: null  # null: the experiment's (experiment.step_floor)
   azimuth_range: null  # half-width of the azimuth window alone, radians; null: angle_range; (0, 3.14159], or null
+  risk_nodes: 0  # next way-points whose motion risk the search adds to the cost: the expected depth in a danger band once the threats have moved (0: none); integer >= 0
+  motion_risk: 2.0  # the motion risk's weight, in units of the threat weight b2; [0, inf]
+  threat_reach: null  # how far a threat may move at each way-point, grid units; null: a dynamic flight's motion radius (a static plan: no motion risk); [0, inf], or null
   cost_kernel: unrolled  # the members' cost kernel: unrolled (fast to run) or compact (about half the compile time, slower to run; for small studies); unrolled, compact
   first_window: 0.3  # half-width of both angle windows of a first search of T // 2 iterations, whose best path warm-starts a second at the usual windows, radians; null: one search; (0, 1.5708], or null
   swarms: 1  # independent swarms sharing the population, the best plan kept; integer >= 1

@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 
 from ..problem.compact_cost import compact_cost_terms, compact_path_cost
+from ..problem.cost import weighted_cost
 from ..problem.paths import encode_spherical
 from ..problem.scenario import Scenario
 from .population import warm_start_path
@@ -47,6 +48,7 @@ def run_algorithm(
     warm_start: jax.Array | None = None,
     step_inputs: Any = None,
     refine: Callable[[Any, Scenario], Any] | None = None,
+    path_cost: Callable[[jax.Array, Scenario], jax.Array] = compact_path_cost,
 ) -> PlanResult:
     """A whole plan: ``init``, ``iterations`` in a ``lax.scan`` of ``step``, ``result``.
 
@@ -67,6 +69,8 @@ def run_algorithm(
       step_inputs: None, or a pytree of arrays with a leading axis of the steps' count, scanned
         over and passed to each step (the swarm's inertia schedule).
       refine: None, or ``(state, scenario) -> state`` applied after the last step (the polish).
+      path_cost: ``(path, scenario) -> ()`` the objective of one (N + 2, 3) path, as the
+        members are costed: the warm start's, compared with the result's ``best_cost``.
 
     Returns:
       A :class:`~spso_jax.PlanResult`; ``history`` holds the best cost after each iteration.
@@ -87,7 +91,7 @@ def run_algorithm(
     result = algorithm.result(state, scenario, params, settings, history)
     if warm_start is None:
         return result
-    return keep_better(result, warm_start, scenario)
+    return keep_better(result, warm_start, scenario, path_cost)
 
 
 def checked_warm_start(warm_start, n_nodes: int) -> jax.Array | None:
@@ -107,7 +111,12 @@ def checked_warm_start(warm_start, n_nodes: int) -> jax.Array | None:
     return warm_start
 
 
-def keep_better(result: PlanResult, warm_start: jax.Array, scenario: Scenario) -> PlanResult:
+def keep_better(
+    result: PlanResult,
+    warm_start: jax.Array,
+    scenario: Scenario,
+    path_cost: Callable[[jax.Array, Scenario], jax.Array] = compact_path_cost,
+) -> PlanResult:
     """``result``, or the warm start where that path costs less: a warm start never ends worse.
 
     Args:
@@ -115,9 +124,10 @@ def keep_better(result: PlanResult, warm_start: jax.Array, scenario: Scenario) -
       warm_start: (N + 2, 3) the known path; its ends are replaced by the scenario's.
       scenario: the problem it is costed on (+inf or NaN: never preferred); the comparison
         counts as one more evaluation.
+      path_cost: the objective of one path that ``result.best_cost`` is the value of.
     """
     path = warm_start_path(warm_start, scenario, result.best_points.dtype)
-    cost = compact_path_cost(path, scenario)
+    cost = path_cost(path, scenario)
     better = cost < result.best_cost  # False for NaN
     finite_cost = jnp.where(jnp.isfinite(cost), cost, jnp.inf)
     return PlanResult(
@@ -129,4 +139,17 @@ def keep_better(result: PlanResult, warm_start: jax.Array, scenario: Scenario) -
         best_terms=jnp.where(better, compact_cost_terms(path, scenario), result.best_terms),
         history=jnp.minimum(result.history, finite_cost),  # the warm start was there from the start
         evaluations=result.evaluations + 1,
+    )
+
+
+def recosted(plan: PlanResult, scenario: Scenario) -> PlanResult:
+    """The plan with its cost and terms taken against ``scenario`` (+inf stays +inf): the cost
+    of a plan that a search found by another objective (a wider danger band, a motion risk)."""
+    terms = compact_cost_terms(plan.best_points, scenario)
+    feasible = jnp.isfinite(plan.best_cost)
+    return plan._replace(
+        best_cost=jnp.where(feasible, weighted_cost(terms, scenario.weights), jnp.inf).astype(
+            plan.best_cost.dtype
+        ),
+        best_terms=jnp.where(feasible, terms, plan.best_terms).astype(plan.best_terms.dtype),
     )

@@ -169,6 +169,23 @@ SETTINGS: dict[str, dict[str, Setting]] = {
         ),
         "step_floor": _BOX["step_floor"],
         "azimuth_range": _BOX["azimuth_range"],
+        "risk_nodes": Setting(
+            0,
+            "next way-points whose motion risk the search adds to the cost: the expected depth "
+            "in a danger band once the threats have moved (0: none)",
+            low=0,
+            integer=True,
+        ),
+        "motion_risk": Setting(
+            2.0, "the motion risk's weight, in units of the threat weight b2", low=0.0
+        ),
+        "threat_reach": Setting(
+            None,
+            "how far a threat may move at each way-point, grid units; null: a dynamic flight's "
+            "motion radius (a static plan: no motion risk)",
+            low=0.0,
+            nullable=True,
+        ),
         **_KERNEL,
     },
     "pso": {**_SWARM, **_KERNEL},

@@ -74,9 +74,10 @@ def shared_program(
     filled in, checked here) and encoding are () arrays of the default float dtype and bool,
     under ``"spherical"`` for the encoding, and the static settings drop those at SPSO's
     defaults. Other optimisers keep every setting static and have no coefficients, and so do
-    SPSO with a polish or an inertia schedule and PSO given SPSO's own settings (which then fail
-    as they would). An evosax strategy among two or more ``evosax_strategies`` becomes
-    :data:`SHARED_EVOSAX`: ``strategies`` static, its ``strategy_index`` a () int32 coefficient
+    SPSO with a polish, a motion risk or an inertia schedule and PSO given SPSO's own settings
+    (which then fail as they would). An evosax strategy among two or more
+    ``evosax_strategies`` becomes :data:`SHARED_EVOSAX`: ``strategies`` static, its
+    ``strategy_index`` a () int32 coefficient
     (:func:`~spso_jax.optimizers.evosax_planner.evosax_plan_any`).
 
     Args:
@@ -99,6 +100,7 @@ def shared_program(
     if (
         optimizer not in ENCODING_OF
         or settings.get("polish_steps")
+        or settings.get("risk_nodes")
         or settings.get("inertia_schedule") is not None
     ):
         return optimizer, settings, {}

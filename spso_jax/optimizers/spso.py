@@ -7,9 +7,10 @@ from collections.abc import Callable
 import jax
 
 from ..problem.scenario import Scenario
+from .driver import recosted
 from .options import ITERATIONS, N_NODES, POPULATION, resolve
 from .result import PlanResult
-from .swarm_plan import plan_with_swarm
+from .swarm_plan import plan_with_swarm, weighs_motion_risk
 
 
 def spso(
@@ -57,15 +58,22 @@ def spso(
         them): ``inertia``, ``inertia_damping``, ``cognitive``, ``social``,
         ``velocity_fraction``, ``max_init_draws``, ``update_groups``, ``angle_range``,
         ``azimuth_window``, ``polish_steps``, ``polish_learning_rate``, ``step_floor``,
-        ``azimuth_range``, ``cost_kernel``.
+        ``azimuth_range``, ``risk_nodes``, ``motion_risk``, ``threat_reach``, ``cost_kernel``.
+        With ``risk_nodes`` > 0 and a ``threat_reach`` (None, the default, in a static plan) the
+        search's objective is the cost plus ``motion_risk`` x b2 x the
+        :func:`~spso_jax.problem.motion_risk.motion_risk` of that many next way-points, for
+        threats that move up to ``threat_reach`` a way-point.
 
     Returns:
-      A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the best particle's steps.
+      A :class:`~spso_jax.PlanResult`; ``best_omega`` holds the best particle's steps. With a
+      motion risk, ``best_cost`` and ``best_terms`` are the plan's cost, ``history`` the
+      objective's, and a ``warm_start`` is never bettered in the objective.
 
     Raises:
       ValueError: an unknown setting, or one out of range, naming it and the allowed range.
     """
-    return plan_with_swarm(
+    settings = resolve("spso", settings)
+    plan = plan_with_swarm(
         key,
         scenario,
         encoding="spherical",
@@ -74,5 +82,6 @@ def spso(
         iterations=iterations,
         warm_start=warm_start,
         inertia_schedule=inertia_schedule,
-        **resolve("spso", settings),
+        **settings,
     )
+    return recosted(plan, scenario) if weighs_motion_risk(settings) else plan

@@ -5,15 +5,14 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..problem.compact_cost import compact_cost_terms
-from ..problem.cost import weighted_cost
 from ..problem.paths import spherical_search_box
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_int
+from .driver import recosted
 from .options import ITERATIONS, N_NODES, POPULATION, resolve
 from .refine import refine_plan, refine_strategy_names
 from .result import PlanResult
-from .spso import spso
+from .swarm_plan import plan_with_swarm, weighs_motion_risk
 
 
 def spso_plus(
@@ -43,6 +42,11 @@ def spso_plus(
     counted on top; the first search draws its swarm once. With ``danger_margin`` m > 0 the
     searches and the refinement run with the danger band S widened to S + m, so that the plan
     keeps clear of where the threats may move, and the plan found is then costed at the true S.
+    With ``risk_nodes`` n > 0 (default 0: none) and a ``threat_reach`` (a dynamic flight gives
+    its motion radius; a static plan has none) the searches' objective adds to the cost
+    ``motion_risk`` x b2 x the expected depth of the next n way-points in the threats' danger
+    bands once they have moved (:func:`~spso_jax.problem.motion_risk.motion_risk`), and the
+    plan found is then costed without it.
 
     Args:
       key: PRNG key.
@@ -57,14 +61,15 @@ def spso_plus(
     Returns:
       A :class:`~spso_jax.PlanResult`; its history runs over both searches (the second search's
       initial draws take one entry, holding the first search's best) and the refinement. With a
-      ``danger_margin`` the history is the search's cost on the wider band and ``best_cost``
-      and ``best_terms`` the plan's at the true one; a ``warm_start`` is never bettered in the
-      wider band's cost, not necessarily in the true one.
+      ``danger_margin`` or a motion risk the history is the searches' objective and
+      ``best_cost`` and ``best_terms`` the plan's cost; a ``warm_start`` is never bettered in
+      the objective, not necessarily in the cost.
 
     Raises:
       ValueError: a setting out of range, ``swarms`` not dividing ``population`` into swarms
-        of at least 2 particles, ``refine_generations`` not below ``iterations``, or a
-        ``refine_strategy`` evosax does not have among its distribution-based strategies.
+        of at least 2 particles, ``refine_generations`` not below ``iterations`` or not 0 with
+        a motion risk, or a ``refine_strategy`` evosax does not have among its
+        distribution-based strategies.
       ImportError: ``refine_generations`` > 0 without evosax installed.
     """
     settings = resolve("spso_plus", settings)
@@ -87,6 +92,11 @@ def spso_plus(
         )
     if generations:
         check_choice("refine_strategy", refinement["strategy"], refine_strategy_names())
+        if weighs_motion_risk(settings):
+            raise ValueError(
+                f"refine_generations must be 0 with risk_nodes > 0 (the refinement lowers the "
+                f"cost alone), got {generations}"
+            )
     sizes = dict(n_nodes=n_nodes, population=population, swarms=swarms)
     searched_scenario = _widened(scenario, margin)
     searched = _searches(
@@ -94,7 +104,8 @@ def spso_plus(
     )
     if generations:
         searched = _refined(key, searched_scenario, searched, sizes, settings, refinement)
-    return searched if searched_scenario is scenario else _costed(searched, scenario)
+    objective_is_cost = searched_scenario is scenario and not weighs_motion_risk(settings)
+    return searched if objective_is_cost else recosted(searched, scenario)
 
 
 def _widened(scenario: Scenario, margin) -> Scenario:
@@ -103,18 +114,6 @@ def _widened(scenario: Scenario, margin) -> Scenario:
         return scenario
     danger = scenario.danger_distance
     return scenario._replace(danger_distance=danger + jnp.asarray(margin, danger.dtype))
-
-
-def _costed(plan: PlanResult, scenario: Scenario) -> PlanResult:
-    """The plan with its cost and terms taken against ``scenario``; +inf stays +inf."""
-    terms = compact_cost_terms(plan.best_points, scenario)
-    feasible = jnp.isfinite(plan.best_cost)
-    return plan._replace(
-        best_cost=jnp.where(feasible, weighted_cost(terms, scenario.weights), jnp.inf).astype(
-            plan.best_cost.dtype
-        ),
-        best_terms=jnp.where(feasible, terms, plan.best_terms).astype(plan.best_terms.dtype),
-    )
 
 
 def _refined(key, scenario, searched, sizes, settings, refinement) -> PlanResult:
@@ -167,9 +166,10 @@ def _search(key, scenario, sizes, iterations, warm_start, settings) -> PlanResul
     swarms = sizes["swarms"]
 
     def one_swarm(swarm_key):
-        return spso(
+        return plan_with_swarm(
             swarm_key,
             scenario,
+            encoding="spherical",
             n_nodes=sizes["n_nodes"],
             population=sizes["population"] // swarms,
             iterations=iterations,

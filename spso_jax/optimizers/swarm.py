@@ -10,9 +10,10 @@ import jax
 import jax.numpy as jnp
 
 from .._xla import batched_like, kept_apart, rows_unless_vmapped, stored, unfoldable_one
-from ..problem.compact_cost import compact_cost_terms, compact_costs
+from ..problem.compact_cost import compact_cost_terms, compact_costs, compact_path_cost
 from ..problem.cost import cost_by_axis, cost_of_rows
 from ..problem.layout import CARTESIAN_COSTS
+from ..problem.motion_risk import motion_risk, path_motion_risk
 from ..problem.paths import (
     SearchBox,
     cartesian_search_box,
@@ -55,6 +56,10 @@ class SwarmParams(NamedTuple):
       angle_range: () half-width of the elevation (and default azimuth) window, radians (SPSO).
       azimuth_range: () half-width of the azimuth window, radians, in (0, pi] (SPSO).
       step_floor: () smallest step r as a fraction of the even spacing, in [0, 2] (SPSO).
+      motion_risk: () weight of the motion risk in the objective, in units of b2, >= 0 (SPSO,
+        with ``SwarmSettings.risk_nodes`` > 0).
+      threat_reach: () how far a threat may move at each way-point, grid units, >= 0 (0: the
+        threats stand still and the motion risk is 0).
       spherical: None, or () bool: the encoding where the settings' is :data:`SWITCHED`
         (true: SPSO's spherical steps, false: PSO's Cartesian nodes).
     """
@@ -67,6 +72,8 @@ class SwarmParams(NamedTuple):
     angle_range: jax.Array
     azimuth_range: jax.Array
     step_floor: jax.Array
+    motion_risk: jax.Array
+    threat_reach: jax.Array
     spherical: jax.Array | None = None
 
 
@@ -84,6 +91,9 @@ class SwarmSettings(NamedTuple):
       azimuth_window: ``"bearing"`` or ``"reference"`` (SPSO).
       cost_kernel: ``"unrolled"`` (:func:`~spso_jax.problem.cost.cost_of_rows`) or
         ``"compact"`` (:func:`~spso_jax.problem.compact_cost.compact_costs`).
+      risk_nodes: free nodes ahead whose motion risk the objective adds
+        (:func:`~spso_jax.problem.motion_risk.motion_risk`, weighted by
+        ``SwarmParams.motion_risk`` x b2); 0: none, the objective is the cost (spherical only).
     """
 
     encoding: str
@@ -93,6 +103,7 @@ class SwarmSettings(NamedTuple):
     max_init_draws: int = 20
     azimuth_window: str = "bearing"
     cost_kernel: str = "unrolled"
+    risk_nodes: int = 0
 
 
 class SwarmState(NamedTuple):
@@ -186,7 +197,14 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
     kernel = _EVALUATE[settings.cost_kernel, settings.encoding]
 
     def evaluate(position: Rows) -> jax.Array:
-        return kernel(position, scenario)
+        cost = kernel(position, scenario)
+        if not settings.risk_nodes:
+            return cost
+        xs, ys, _ = decode_by_axis(position, scenario)
+        risk = motion_risk(
+            jnp.stack(xs), jnp.stack(ys), scenario, params.threat_reach, settings.risk_nodes
+        )
+        return cost + risk_weight(params, scenario).astype(cost.dtype) * risk
 
     if settings.encoding == "spherical":
         box = spherical_search_box(
@@ -206,6 +224,25 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
         lambda nodes: with_endpoints(nodes, scenario),
         nodes_in_box,
     )
+
+
+def risk_weight(params: SwarmParams, scenario: Scenario) -> jax.Array:
+    """() the motion risk's weight in the objective: ``params.motion_risk`` x b2."""
+    return params.motion_risk * scenario.weights[1]
+
+
+def objective_path_cost(params: SwarmParams, settings: SwarmSettings) -> Callable:
+    """``(path, scenario) -> ()``: the objective of one (N + 2, 3) path, as the swarm's
+    members are costed: the cost, plus the weighted motion risk where ``risk_nodes`` > 0."""
+
+    def path_cost(path: jax.Array, scenario: Scenario) -> jax.Array:
+        cost = compact_path_cost(path, scenario)
+        if not settings.risk_nodes:
+            return cost
+        risk = path_motion_risk(path, scenario, params.threat_reach, settings.risk_nodes)
+        return cost + risk_weight(params, scenario).astype(cost.dtype) * risk
+
+    return path_cost
 
 
 def _switched_problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -> _Problem:
@@ -503,6 +540,9 @@ def swarm_result(
     history: jax.Array,
 ) -> PlanResult:
     """The swarm's global best as a :class:`~spso_jax.PlanResult`.
+
+    Its ``best_cost`` (and the ``history``) is the objective's: with ``risk_nodes`` > 0 the cost
+    plus the weighted motion risk; ``best_terms`` are the path's J1..J4.
 
     Args:
       history: (T,) the best cost after each iteration, as the caller recorded it.

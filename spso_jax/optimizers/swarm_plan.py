@@ -16,7 +16,7 @@ from .driver import checked_warm_start, run_algorithm
 from .options import SETTINGS, check_setting, defaults
 from .polish import polish
 from .result import PlanResult
-from .swarm import ENCODINGS, SWARM, SWITCHED, SwarmParams, SwarmSettings
+from .swarm import ENCODINGS, SWARM, SWITCHED, SwarmParams, SwarmSettings, objective_path_cost
 
 GROUP_SIZE = 50
 _SPSO = SETTINGS["spso"]
@@ -44,9 +44,10 @@ def swarm_params(*, spherical: bool | jax.Array | None = None, **coefficients) -
       spherical: None, or the () bool encoding of a :data:`~spso_jax.optimizers.swarm.SWITCHED`
         swarm.
       coefficients: any of :data:`COEFFICIENTS` (``inertia``, ``inertia_damping``, ``cognitive``,
-        ``social``, ``velocity_fraction``, ``angle_range``, ``azimuth_range``, ``step_floor``);
-        the others take SPSO's defaults (:data:`~spso_jax.optimizers.options.SETTINGS`).
-        ``azimuth_range=None`` is ``angle_range``.
+        ``social``, ``velocity_fraction``, ``angle_range``, ``azimuth_range``, ``step_floor``,
+        ``motion_risk``, ``threat_reach``); the others take SPSO's defaults
+        (:data:`~spso_jax.optimizers.options.SETTINGS`). ``azimuth_range=None`` is
+        ``angle_range``, ``threat_reach=None`` 0.
 
     Raises:
       ValueError: an unknown coefficient, or one out of range, naming it and the allowed range.
@@ -59,6 +60,8 @@ def swarm_params(*, spherical: bool | jax.Array | None = None, **coefficients) -
     values = {name: coefficients.get(name, _SPSO[name].default) for name in COEFFICIENTS}
     if values["azimuth_range"] is None:
         values["azimuth_range"] = values["angle_range"]
+    if values["threat_reach"] is None:
+        values["threat_reach"] = 0.0
     for name, value in values.items():
         if value is None:
             raise ValueError(f"{name} must be a number, got None")
@@ -79,6 +82,7 @@ def swarm_settings(
     max_init_draws: int = _SPSO["max_init_draws"].default,
     azimuth_window: str = _SPSO["azimuth_window"].default,
     cost_kernel: str = _SPSO["cost_kernel"].default,
+    risk_nodes: int = _SPSO["risk_nodes"].default,
 ) -> SwarmSettings:
     """Checked :class:`SwarmSettings`; ``update_groups=None`` picks :func:`default_update_groups`.
 
@@ -96,6 +100,11 @@ def swarm_settings(
         )
     check_setting("spso", "azimuth_window", azimuth_window)
     check_setting("spso", "cost_kernel", cost_kernel)
+    check_setting("spso", "risk_nodes", risk_nodes)
+    if risk_nodes and encoding != "spherical":
+        raise ValueError(
+            f"risk_nodes must be 0 unless the particles are spherical steps, got {risk_nodes}"
+        )
     return SwarmSettings(
         encoding,
         int(n_nodes),
@@ -104,7 +113,14 @@ def swarm_settings(
         int(max_init_draws),
         "bearing" if encoding == "cartesian" else azimuth_window,
         cost_kernel,
+        int(risk_nodes),
     )
+
+
+def weighs_motion_risk(settings: dict) -> bool:
+    """Whether SPSO's ``settings`` add a motion risk to the objective: ``risk_nodes`` > 0 and a
+    ``threat_reach`` given (a dynamic flight gives its motion radius; a static plan has none)."""
+    return bool(settings.get("risk_nodes")) and settings.get("threat_reach") is not None
 
 
 def plan_with_swarm(
@@ -141,6 +157,12 @@ def plan_with_swarm(
                 "polish_steps must be 0 when the encoding is chosen at run time, got "
                 f"{settings['polish_steps']}"
             )
+    risk_nodes = settings["risk_nodes"] if weighs_motion_risk(settings) else 0
+    if settings["polish_steps"] and risk_nodes:
+        raise ValueError(
+            f"polish_steps must be 0 with risk_nodes > 0 (the polish lowers the cost alone), "
+            f"got {settings['polish_steps']}"
+        )
     swarm = swarm_settings(
         encoding=encoding,
         n_nodes=n_nodes,
@@ -149,6 +171,7 @@ def plan_with_swarm(
         max_init_draws=settings["max_init_draws"],
         azimuth_window=settings["azimuth_window"],
         cost_kernel=settings["cost_kernel"],
+        risk_nodes=risk_nodes,
     )
     check_int("iterations", iterations, 1)  # (swarm_settings checked the other sizes)
     params = swarm_params(spherical=spherical, **{name: settings[name] for name in COEFFICIENTS})
@@ -214,4 +237,5 @@ def _swarm_plan(
         warm_start=warm_start,
         step_inputs=inertia_weights,
         refine=polished if polish_steps else None,
+        path_cost=objective_path_cost(params, settings),
     )
