@@ -204,7 +204,7 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
         risk = motion_risk(
             jnp.stack(xs), jnp.stack(ys), scenario, params.threat_reach, settings.risk_nodes
         )
-        return cost + risk_weight(params, scenario).astype(cost.dtype) * risk
+        return _with_risk(cost, risk, params, scenario)
 
     if settings.encoding == "spherical":
         box = spherical_search_box(
@@ -226,9 +226,9 @@ def _problem(scenario: Scenario, params: SwarmParams, settings: SwarmSettings) -
     )
 
 
-def risk_weight(params: SwarmParams, scenario: Scenario) -> jax.Array:
-    """() the motion risk's weight in the objective: ``params.motion_risk`` x b2."""
-    return params.motion_risk * scenario.weights[1]
+def _with_risk(cost: jax.Array, risk: jax.Array, params: SwarmParams, scenario: Scenario):
+    """The objective of members of ``cost`` and motion ``risk``: cost + motion_risk x b2 x risk."""
+    return cost + (params.motion_risk * scenario.weights[1]).astype(cost.dtype) * risk
 
 
 def objective_path_cost(params: SwarmParams, settings: SwarmSettings) -> Callable:
@@ -240,7 +240,7 @@ def objective_path_cost(params: SwarmParams, settings: SwarmSettings) -> Callabl
         if not settings.risk_nodes:
             return cost
         risk = path_motion_risk(path, scenario, params.threat_reach, settings.risk_nodes)
-        return cost + risk_weight(params, scenario).astype(cost.dtype) * risk
+        return _with_risk(cost, risk, params, scenario)
 
     return path_cost
 
