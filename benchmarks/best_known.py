@@ -5,7 +5,7 @@
 
 The entrants (default SPSO) plan every instance of the suite at the given budget, by default
 twice the paper's per plan; an instance's best-known cost is the lowest of their runs and of the
-file's earlier value, so rerunning never raises one.
+file's earlier value, so rerunning never raises one. The file lists every run that made it.
 """
 
 import argparse
@@ -45,17 +45,22 @@ def main() -> None:
     )
     if board.failures:
         raise SystemExit(f"best_known.py: {board.failures}")
-    old = json.loads(FILE.read_text())["costs"] if FILE.exists() else {}
+    previous = json.loads(FILE.read_text()) if FILE.exists() else {}
+    old = previous.get("costs", {})
     costs = dict(old)
     for record in board.records:
         cost = record["best_cost"]
         if cost is not None and cost < costs.get(record["instance"], float("inf")):
             costs[record["instance"]] = cost
-    document = {
-        "command": "python benchmarks/best_known.py " + " ".join(sys.argv[1:]),
+    run = {
+        "command": " ".join(["python benchmarks/best_known.py", *sys.argv[1:]]),
         "made": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
         "budget": f"{arguments.entrants}, {arguments.seeds} seeds, "
         f"{arguments.population} x {arguments.iterations} per plan",
+    }
+    earlier = previous.get("runs", [])
+    document = {
+        "runs": [*earlier, run],  # every run that made the file, oldest first
         "costs": {name: costs[name] for name in instances if name in costs},
     }
     FILE.write_text(json.dumps(document, indent=1) + "\n")
