@@ -1,6 +1,7 @@
 """Where SPSO-DPP flights' threat cost comes from: each flown segment's, and the part forced on it.
 
 python benchmarks/flight_threat_costs.py --case safer --flights 30 --optimizers spso spso_plus
+python benchmarks/flight_threat_costs.py --optimizers spso_plus:risk_nodes=3   # with settings
 
 The flights are those of `spso-jax experiment=averaged runs=30` on the paper's map (seed r and
 motion seed 100000 + r, R = 50, 10 way-points, 500 x 200 a plan, step floor 0.5). A segment is
@@ -22,7 +23,17 @@ from spso_jax import OPTIMIZERS, christmas_terrain, paper_scenario, plan_dynamic
 from spso_jax.flight.dynamic import flown_path_terms
 
 
-def flights(scenario, optimizer: str, count: int):
+def parsed(entrant: str) -> tuple[str, dict]:
+    """``name`` or ``name:setting=value,...`` -> the optimiser's name and its numeric settings."""
+    name, _, given = entrant.partition(":")
+    settings = {}
+    for pair in filter(None, given.split(",")):
+        setting, _, value = pair.partition("=")
+        settings[setting] = int(value) if value.lstrip("-").isdigit() else float(value)
+    return name, settings
+
+
+def flights(scenario, optimizer: str, count: int, settings: dict | None = None):
     """Flown costs (F,), each segment's J2 (F, W - 1) and the part forced at its start."""
 
     def flight(run):
@@ -36,6 +47,7 @@ def flights(scenario, optimizer: str, count: int):
             population=500,
             iterations=200,
             step_floor=0.5,
+            **(settings or {}),
         )
         _, segment_costs = flown_path_terms(result.waypoints, result.threat_layouts, scenario)
         return result.flown_cost, segment_costs, result.waypoints, result.threat_layouts
@@ -61,7 +73,8 @@ def main() -> None:
     segments = None
     rows = []
     for name in arguments.optimizers:
-        cost, per_segment, forced = flights(scenario, name, arguments.flights)
+        optimizer, settings = parsed(name)
+        cost, per_segment, forced = flights(scenario, optimizer, arguments.flights, settings)
         segments = per_segment.shape[1]
         threat = weight * per_segment.sum(axis=1)
         rows.append(
