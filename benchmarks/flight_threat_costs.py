@@ -24,12 +24,16 @@ from spso_jax.flight.dynamic import flown_path_terms
 
 
 def parsed(entrant: str) -> tuple[str, dict]:
-    """``name`` or ``name:setting=value,...`` -> the optimiser's name and its numeric settings."""
+    """``name`` or ``name:setting=value,...`` -> the optimiser's name and its settings (numbers
+    where they read as numbers, names otherwise)."""
     name, _, given = entrant.partition(":")
     settings = {}
     for pair in filter(None, given.split(",")):
         setting, _, value = pair.partition("=")
-        settings[setting] = int(value) if value.lstrip("-").isdigit() else float(value)
+        try:
+            settings[setting] = int(value) if value.lstrip("-").isdigit() else float(value)
+        except ValueError:
+            settings[setting] = value
     return name, settings
 
 

@@ -7,7 +7,10 @@ import pytest
 from conftest import SMALL
 
 from spso_jax import OPTIMIZERS, path_cost, spherical_search_box, spso
+from spso_jax.optimizers.evosax_planner import cube_costs
+from spso_jax.optimizers.options import resolve
 from spso_jax.optimizers.refine import refine_plan
+from spso_jax.optimizers.spso_plus import _feasible_window
 
 
 @pytest.fixture(scope="module")
@@ -111,3 +114,55 @@ def test_a_danger_margin_searches_a_wider_band_and_costs_the_true_one(scenario):
     # its plan costed at the true band, which a wider band never undercuts
     np.testing.assert_allclose(path_cost(plus.best_points, scenario), plus.best_cost, rtol=1e-5)
     assert float(plus.best_cost) <= float(searched.best_cost)
+
+
+def test_a_fresh_second_search_keeps_the_cheaper_of_two(scenario):
+    seeded = OPTIMIZERS["spso_plus"](jax.random.key(4), scenario, **SMALL)
+    fresh = OPTIMIZERS["spso_plus"](jax.random.key(4), scenario, second_search="fresh", **SMALL)
+    first = SMALL["iterations"] // 2 + 1  # the first search's history, the same in both
+    np.testing.assert_array_equal(fresh.history[:first], seeded.history[:first])
+    # no warm start of the second search: exactly SPSO's budget
+    assert int(fresh.evaluations) == SMALL["population"] * (SMALL["iterations"] + 1)
+    assert float(fresh.best_cost) <= float(fresh.history[first - 1])
+    assert float(fresh.best_cost) == float(fresh.history[-1])
+    np.testing.assert_allclose(path_cost(fresh.best_points, scenario), fresh.best_cost, rtol=1e-5)
+
+
+@pytest.fixture(scope="module")
+def blocked(small_scenario):
+    """A threat across the straight line from start to goal, which no path within 0.05 rad of
+    the goal's bearing passes."""
+    return small_scenario._replace(
+        threats=small_scenario.threats[:1].at[0].set(jax.numpy.array([500.0, 450.0, 150.0, 120.0]))
+    )
+
+
+def test_the_first_window_widens_until_a_draw_is_feasible(scenario, blocked):
+    settings = resolve("spso", {})
+    sizes = dict(n_nodes=SMALL["n_nodes"], population=64)
+    usual = settings["angle_range"]
+    open_window, open_draws = _feasible_window(
+        jax.random.key(1), scenario, sizes, settings, 0.05, 0.1
+    )
+    assert float(open_window) == pytest.approx(0.05) and int(open_draws) == 1
+    window, draws = _feasible_window(jax.random.key(1), blocked, sizes, settings, 0.05, 0.1)
+    assert 2 <= int(draws) and 0.05 < float(window) <= usual
+    assert float(window) == pytest.approx(min(0.05 + 0.1 * (int(draws) - 1), usual), rel=1e-6)
+    # the search's own draws there find a feasible path, where the narrow window finds none
+    box = spherical_search_box(blocked, sizes["n_nodes"], angle_range=0.05)
+    units = jax.random.uniform(jax.random.key(2), (256, 3 * sizes["n_nodes"]))
+    assert not np.any(np.isfinite(cube_costs(units, box, blocked)[0]))
+
+
+@pytest.mark.slow  # a plan of its own program
+def test_a_widened_first_window_counts_its_draws(blocked):
+    sizes = dict(n_nodes=SMALL["n_nodes"], population=SMALL["population"])
+    key = jax.random.key(6)
+    plus = OPTIMIZERS["spso_plus"](key, blocked, first_window=0.05, first_window_step=0.1, **SMALL)
+    _, draws = _feasible_window(
+        jax.random.fold_in(key, 3), blocked, sizes, resolve("spso", {}), 0.05, 0.1
+    )
+    budget = SMALL["population"] * (SMALL["iterations"] + 1)
+    assert int(plus.evaluations) == budget + 1 + int(draws) * SMALL["population"]
+    assert np.isfinite(float(plus.best_cost))
+    np.testing.assert_allclose(path_cost(plus.best_points, blocked), plus.best_cost, rtol=1e-5)

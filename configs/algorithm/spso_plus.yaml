@@ -21,6 +21,8 @@ settings:
   threat_reach: null  # how far a threat may move at each way-point, grid units; null: a dynamic flight's motion radius (a static plan: no motion risk); [0, inf], or null
   cost_kernel: unrolled  # the members' cost kernel: unrolled (fast to run) or compact (about half the compile time, slower to run; for small studies); unrolled, compact
   first_window: 0.3  # half-width of both angle windows of a first search of T // 2 iterations, whose best path warm-starts a second at the usual windows, radians; null: one search; (0, 1.5708], or null
+  first_window_step: 0.0  # radians added to both of the first search's windows while a draw of P paths in them has no feasible one, up to the usual windows (each draw P evaluations); 0: one window; [0, inf]
+  second_search: seeded  # after a first search: seeded (its best path one of the second search's particles) or fresh (the second search starts afresh and the cheaper plan of the two is kept); seeded, fresh
   swarms: 1  # independent swarms sharing the population, the best plan kept; integer >= 1
   refine_generations: 0  # generations of an evosax strategy refining the searches' best path, taken from the last search's iterations (0: none; needs evosax); integer >= 0
   refine_strategy: Sep_CMA_ES  # the refinement's distribution-based evosax strategy (Sep_CMA_ES, SNES, ...; CMA_ES's eigendecomposition can hang where two CPU devices run it at once); a name

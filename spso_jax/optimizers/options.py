@@ -246,6 +246,18 @@ SETTINGS["spso_plus"] = {
         low_open=True,
         nullable=True,
     ),
+    "first_window_step": Setting(
+        0.0,
+        "radians added to both of the first search's windows while a draw of P paths in them "
+        "has no feasible one, up to the usual windows (each draw P evaluations); 0: one window",
+        low=0.0,
+    ),
+    "second_search": Setting(
+        "seeded",
+        "after a first search: seeded (its best path one of the second search's particles) or "
+        "fresh (the second search starts afresh and the cheaper plan of the two is kept)",
+        choices=("seeded", "fresh"),
+    ),
     "swarms": Setting(
         1, "independent swarms sharing the population, the best plan kept", low=1, integer=True
     ),

@@ -5,10 +5,12 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from .._xla import batched_like
 from ..problem.paths import spherical_search_box
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_int
 from .driver import recosted
+from .evosax_planner import cube_costs
 from .options import ITERATIONS, N_NODES, POPULATION, resolve
 from .refine import refine_plan, refine_strategy_names
 from .result import PlanResult
@@ -32,8 +34,12 @@ def spso_plus(
     and the azimuth windows +-w around the goal's bearing, where the straighter routes lie; the
     second takes the other T - T // 2 - 1 iterations at the usual windows (``angle_range``,
     ``azimuth_range``), the first's best path one of its particles, so the result is never
-    worse than it. Each search may split its population into ``swarms`` independent swarms and
-    keep the best. With ``refine_generations`` G > 0 the searches share T - G iterations as
+    worse than it; with ``second_search="fresh"`` the second search starts afresh (a
+    ``warm_start`` joining it too) and the cheaper of the two plans is kept. With
+    ``first_window_step`` s > 0 the first search's window is the narrowest of w, w + s,
+    w + 2 s, ... (up to the usual windows) where a uniform draw of P paths has a feasible one,
+    each draw P evaluations more. Each search may split its population into ``swarms``
+    independent swarms and keep the best. With ``refine_generations`` G > 0 the searches share T - G iterations as
     above, and G generations of an evosax strategy (``refine_strategy``, its spread
     ``refine_std``) then refine their best path in the usual box
     (:func:`~spso_jax.optimizers.refine.refine_plan`), P candidates each. The budget is SPSO's
@@ -54,7 +60,8 @@ def spso_plus(
       n_nodes, population, iterations, warm_start: as :func:`~spso_jax.spso`; a ``warm_start``
         joins the first search.
       settings: SPSO's settings (:func:`~spso_jax.spso`), ``first_window`` (radians, or None
-        for one search at the usual windows), ``swarms``, ``danger_margin`` (grid units) and
+        for one search at the usual windows), ``first_window_step`` (radians),
+        ``second_search``, ``swarms``, ``danger_margin`` (grid units) and
         the ``refine_*`` settings, as :data:`~spso_jax.optimizers.options.SETTINGS`
         ``["spso_plus"]`` defines them.
 
@@ -73,7 +80,9 @@ def spso_plus(
       ImportError: ``refine_generations`` > 0 without evosax installed.
     """
     settings = resolve("spso_plus", settings)
-    swarms, first_window = settings.pop("swarms"), settings.pop("first_window")
+    swarms = settings.pop("swarms")
+    stages = {part: settings.pop(part) for part in ("first_window", "first_window_step")}
+    stages["second_search"] = settings.pop("second_search")
     refinement = {
         part: settings.pop(f"refine_{part}") for part in ("generations", "strategy", "std")
     }
@@ -100,7 +109,13 @@ def spso_plus(
     sizes = dict(n_nodes=n_nodes, population=population, swarms=swarms)
     searched_scenario = _widened(scenario, margin)
     searched = _searches(
-        key, searched_scenario, sizes, iterations - generations, warm_start, settings, first_window
+        key,
+        searched_scenario,
+        sizes,
+        iterations - generations,
+        warm_start,
+        settings,
+        stages,
     )
     if generations:
         searched = _refined(key, searched_scenario, searched, sizes, settings, refinement)
@@ -139,8 +154,10 @@ def _refined(key, scenario, searched, sizes, settings, refinement) -> PlanResult
     )
 
 
-def _searches(key, scenario, sizes, iterations, warm_start, settings, first_window) -> PlanResult:
-    """One search of ``iterations``, or (``first_window``) the narrow one and the usual one."""
+def _searches(key, scenario, sizes, iterations, warm_start, settings, stages) -> PlanResult:
+    """One search of ``iterations``, or (``stages["first_window"]``) the narrow one and the
+    usual one, as ``stages`` (``first_window``, ``first_window_step``, ``second_search``) say."""
+    first_window, window_step = stages["first_window"], stages["first_window_step"]
     if first_window is None or iterations < 3:
         return _search(key, scenario, sizes, iterations, warm_start, settings)
     first_iterations = iterations // 2
@@ -154,11 +171,60 @@ def _searches(key, scenario, sizes, iterations, warm_start, settings, first_wind
         "max_init_draws": 1,
     }
     first_key, second_key = jax.random.split(key)
+    window_draws = jnp.int32(0)
+    if not (isinstance(window_step, (int, float)) and window_step == 0):
+        first_window, window_draws = _feasible_window(
+            jax.random.fold_in(key, 3), scenario, sizes, settings, first_window, window_step
+        )
+        narrow = {**narrow, "angle_range": first_window, "azimuth_range": first_window}
     first = _search(first_key, scenario, sizes, first_iterations, warm_start, narrow)
+    first = first._replace(evaluations=first.evaluations + window_draws * sizes["population"])
+    second_seed = first.best_points if stages["second_search"] == "seeded" else warm_start
     second = _search(
-        second_key, scenario, sizes, iterations - first_iterations - 1, first.best_points, settings
+        second_key, scenario, sizes, iterations - first_iterations - 1, second_seed, settings
     )
     return _joined(first, second)
+
+
+def _feasible_window(key, scenario, sizes, settings, first_window, window_step):
+    """The narrowest window ``first_window + d * window_step`` (d = 0, 1, ...) where a uniform
+    draw of P spherical paths has a feasible one, capped at the usual windows; and the draws made.
+
+    Returns:
+      ``(window, draws)``: the () half-width of both angle windows, radians, and the () int32
+      number of draws (each P evaluations).
+    """
+    usual = settings["angle_range"]
+    if settings["azimuth_range"] is not None:
+        usual = jnp.maximum(usual, settings["azimuth_range"])
+    usual = jnp.asarray(usual, scenario.start.dtype)
+    first = jnp.minimum(jnp.asarray(first_window, usual.dtype), usual)
+    shape = (sizes["population"], 3 * sizes["n_nodes"])
+
+    def feasible(window, draw_key):
+        box = spherical_search_box(
+            scenario,
+            sizes["n_nodes"],
+            angle_range=window,
+            azimuth_window=settings["azimuth_window"],
+            step_floor=settings["step_floor"],
+            azimuth_range=window,
+        )
+        units = jax.random.uniform(draw_key, shape, usual.dtype)
+        return jnp.any(jnp.isfinite(cube_costs(units, box, scenario, settings["cost_kernel"])[0]))
+
+    def unfinished(carry):
+        window, draws, found = carry
+        return ~found & ((draws == 0) | (window < usual))
+
+    def draw(carry):
+        window, draws, _ = carry
+        window = jnp.where(draws == 0, window, jnp.minimum(window + window_step, usual))
+        return window, draws + 1, feasible(window, jax.random.fold_in(key, draws))
+
+    start = batched_like((first, jnp.int32(0), jnp.bool_(False)), (key, scenario))
+    window, draws, _ = jax.lax.while_loop(unfinished, draw, start)
+    return window, draws
 
 
 def _search(key, scenario, sizes, iterations, warm_start, settings) -> PlanResult:
