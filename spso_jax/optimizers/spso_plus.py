@@ -39,9 +39,9 @@ def spso_plus(
     ``first_window_step`` s > 0 the first search's window is the narrowest of w, w + s,
     w + 2 s, ... (up to the usual windows) where a uniform draw of P paths has a feasible one,
     each draw P evaluations more. Each search may split its population into ``swarms``
-    independent swarms and keep the best. With ``refine_generations`` G > 0 the searches share T - G iterations as
-    above, and G generations of an evosax strategy (``refine_strategy``, its spread
-    ``refine_std``) then refine their best path in the usual box
+    independent swarms and keep the best. With ``refine_generations`` G > 0 the searches share
+    T - G iterations as above, and G generations of an evosax strategy (``refine_strategy``,
+    its spread ``refine_std``) then refine their best path in the usual box
     (:func:`~spso_jax.optimizers.refine.refine_plan`), P candidates each. The budget is SPSO's
     at the same P and T: P x (T + 1) evaluations, one more a swarm for the second search's warm
     start, and the second search's initial redraws (where the first found no feasible path)
