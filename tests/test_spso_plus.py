@@ -141,13 +141,21 @@ def test_the_first_window_widens_until_a_draw_is_feasible(scenario, blocked):
     settings = resolve("spso", {})
     sizes = dict(n_nodes=SMALL["n_nodes"], population=64)
     usual = settings["angle_range"]
-    open_window, open_draws = _feasible_window(
+    *open_windows, open_draws = _feasible_window(
         jax.random.key(1), scenario, sizes, settings, 0.05, 0.1
     )
-    assert float(open_window) == pytest.approx(0.05) and int(open_draws) == 1
-    window, draws = _feasible_window(jax.random.key(1), blocked, sizes, settings, 0.05, 0.1)
-    assert 2 <= int(draws) and 0.05 < float(window) <= usual
-    assert float(window) == pytest.approx(min(0.05 + 0.1 * (int(draws) - 1), usual), rel=1e-6)
+    np.testing.assert_allclose(open_windows, 0.05, rtol=1e-6)
+    assert int(open_draws) == 1
+    elevation, azimuth, draws = _feasible_window(
+        jax.random.key(1), blocked, sizes, settings, 0.05, 0.1
+    )
+    assert 2 <= int(draws) and 0.05 < float(azimuth) <= usual
+    assert float(azimuth) == pytest.approx(min(0.05 + 0.1 * (int(draws) - 1), usual), rel=1e-6)
+    assert float(elevation) == float(azimuth)
+    # a wider azimuth window (a fallback search's) widens on alone past the elevation's
+    wide = {**settings, "azimuth_range": 3.0}
+    elevation, azimuth, _ = _feasible_window(jax.random.key(1), blocked, sizes, wide, 0.05, 10.0)
+    assert float(elevation) == pytest.approx(usual) and float(azimuth) == pytest.approx(3.0)
     # the search's own draws there find a feasible path, where the narrow window finds none
     box = spherical_search_box(blocked, sizes["n_nodes"], angle_range=0.05)
     units = jax.random.uniform(jax.random.key(2), (256, 3 * sizes["n_nodes"]))
@@ -159,7 +167,7 @@ def test_a_widened_first_window_counts_its_draws(blocked):
     sizes = dict(n_nodes=SMALL["n_nodes"], population=SMALL["population"])
     key = jax.random.key(6)
     plus = OPTIMIZERS["spso_plus"](key, blocked, first_window=0.05, first_window_step=0.1, **SMALL)
-    _, draws = _feasible_window(
+    *_, draws = _feasible_window(
         jax.random.fold_in(key, 3), blocked, sizes, resolve("spso", {}), 0.05, 0.1
     )
     budget = SMALL["population"] * (SMALL["iterations"] + 1)

@@ -36,9 +36,9 @@ def spso_plus(
     ``azimuth_range``), the first's best path one of its particles, so the result is never
     worse than it; with ``second_search="fresh"`` the second search starts afresh (a
     ``warm_start`` joining it too) and the cheaper of the two plans is kept. With
-    ``first_window_step`` s > 0 the first search's window is the narrowest of w, w + s,
-    w + 2 s, ... (up to the usual windows) where a uniform draw of P paths has a feasible one,
-    each draw P evaluations more. Each search may split its population into ``swarms``
+    ``first_window_step`` s > 0 the first search's windows are the narrowest of w, w + s,
+    w + 2 s, ... (each capped at its usual window) where a uniform draw of P paths has a
+    feasible one, each draw P evaluations more. Each search may split its population into ``swarms``
     independent swarms and keep the best. With ``refine_generations`` G > 0 the searches share
     T - G iterations as above, and G generations of an evosax strategy (``refine_strategy``,
     its spread ``refine_std``) then refine their best path in the usual box
@@ -173,10 +173,10 @@ def _searches(key, scenario, sizes, iterations, warm_start, settings, stages) ->
     first_key, second_key = jax.random.split(key)
     window_draws = jnp.int32(0)
     if not (isinstance(window_step, (int, float)) and window_step == 0):
-        first_window, window_draws = _feasible_window(
+        elevation, azimuth, window_draws = _feasible_window(
             jax.random.fold_in(key, 3), scenario, sizes, settings, first_window, window_step
         )
-        narrow = {**narrow, "angle_range": first_window, "azimuth_range": first_window}
+        narrow = {**narrow, "angle_range": elevation, "azimuth_range": azimuth}
     first = _search(first_key, scenario, sizes, first_iterations, warm_start, narrow)
     first = first._replace(evaluations=first.evaluations + window_draws * sizes["population"])
     second_seed = first.best_points if stages["second_search"] == "seeded" else warm_start
@@ -188,43 +188,49 @@ def _searches(key, scenario, sizes, iterations, warm_start, settings, stages) ->
 
 def _feasible_window(key, scenario, sizes, settings, first_window, window_step):
     """The narrowest window ``first_window + d * window_step`` (d = 0, 1, ...) where a uniform
-    draw of P spherical paths has a feasible one, capped at the usual windows; and the draws made.
+    draw of P spherical paths has a feasible one, each angle's capped at its usual window; and
+    the draws made.
 
     Returns:
-      ``(window, draws)``: the () half-width of both angle windows, radians, and the () int32
-      number of draws (each P evaluations).
+      ``(elevation, azimuth, draws)``: the () half-widths of the elevation and azimuth windows,
+      radians, and the () int32 number of draws (each P evaluations).
     """
-    usual = settings["angle_range"]
-    if settings["azimuth_range"] is not None:
-        usual = jnp.maximum(usual, settings["azimuth_range"])
-    usual = jnp.asarray(usual, scenario.start.dtype)
-    first = jnp.minimum(jnp.asarray(first_window, usual.dtype), usual)
+    dtype = scenario.start.dtype
+    elevation = jnp.asarray(settings["angle_range"], dtype)
+    azimuth = settings["azimuth_range"]
+    azimuth = elevation if azimuth is None else jnp.asarray(azimuth, dtype)
+    widest = jnp.maximum(elevation, azimuth)
     shape = (sizes["population"], 3 * sizes["n_nodes"])
 
+    def windows(window):
+        return jnp.minimum(window, elevation), jnp.minimum(window, azimuth)
+
     def feasible(window, draw_key):
+        elevation_window, azimuth_window = windows(window)
         box = spherical_search_box(
             scenario,
             sizes["n_nodes"],
-            angle_range=window,
+            angle_range=elevation_window,
             azimuth_window=settings["azimuth_window"],
             step_floor=settings["step_floor"],
-            azimuth_range=window,
+            azimuth_range=azimuth_window,
         )
-        units = jax.random.uniform(draw_key, shape, usual.dtype)
+        units = jax.random.uniform(draw_key, shape, dtype)
         return jnp.any(jnp.isfinite(cube_costs(units, box, scenario, settings["cost_kernel"])[0]))
 
     def unfinished(carry):
         window, draws, found = carry
-        return ~found & ((draws == 0) | (window < usual))
+        return ~found & ((draws == 0) | (window < widest))
 
     def draw(carry):
         window, draws, _ = carry
-        window = jnp.where(draws == 0, window, jnp.minimum(window + window_step, usual))
+        window = jnp.where(draws == 0, window, jnp.minimum(window + window_step, widest))
         return window, draws + 1, feasible(window, jax.random.fold_in(key, draws))
 
+    first = jnp.minimum(jnp.asarray(first_window, dtype), widest)
     start = batched_like((first, jnp.int32(0), jnp.bool_(False)), (key, scenario))
     window, draws, _ = jax.lax.while_loop(unfinished, draw, start)
-    return window, draws
+    return (*windows(window), draws)
 
 
 def _search(key, scenario, sizes, iterations, warm_start, settings) -> PlanResult:
