@@ -85,6 +85,7 @@ def test_the_risk_is_refused_where_it_cannot_be_weighed(small_scenario):
         OPTIMIZERS["spso_plus"](jax.random.key(0), small_scenario, refine_generations=2, **risk)
 
 
+@pytest.mark.slow  # spso_plus's own programs (SPSO's test above covers the risk in the fast tier)
 def test_spso_plus_weighing_the_risk_returns_the_plans_cost(small_scenario):
     settings = dict(risk_nodes=3, threat_reach=50.0, **SMALL)
     plan = OPTIMIZERS["spso_plus"](jax.random.key(1), small_scenario, **settings)

@@ -116,6 +116,7 @@ def test_a_danger_margin_searches_a_wider_band_and_costs_the_true_one(scenario):
     assert float(plus.best_cost) <= float(searched.best_cost)
 
 
+@pytest.mark.slow  # two more plans (the fast tier covers the two searches above)
 def test_a_fresh_second_search_keeps_the_cheaper_of_two(scenario):
     seeded = OPTIMIZERS["spso_plus"](jax.random.key(4), scenario, **SMALL)
     fresh = OPTIMIZERS["spso_plus"](jax.random.key(4), scenario, second_search="fresh", **SMALL)
@@ -137,6 +138,7 @@ def blocked(small_scenario):
     )
 
 
+@pytest.mark.slow  # a drawing program of its own
 def test_the_first_window_widens_until_a_draw_is_feasible(scenario, blocked):
     settings = resolve("spso", {})
     sizes = dict(n_nodes=SMALL["n_nodes"], population=64)
