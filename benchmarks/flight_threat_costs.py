@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from spso_jax import OPTIMIZERS, christmas_terrain, paper_scenario, plan_dynamic
+from spso_jax.app.experiment import MOTION_SEED_OFFSET
 from spso_jax.flight.dynamic import flown_path_terms
 
 
@@ -46,7 +47,7 @@ def flights(scenario, optimizer: str, count: int, settings: dict | None = None):
             scenario,
             optimizer=OPTIMIZERS[optimizer],
             motion_radius=50.0,
-            motion_key=jax.random.key(100000 + run),
+            motion_key=jax.random.key(MOTION_SEED_OFFSET + run),
             n_waypoints=10,
             population=500,
             iterations=200,

@@ -21,6 +21,7 @@ import numpy as np
 from flight_threat_costs import parsed
 
 from spso_jax import OPTIMIZERS, christmas_terrain, move_threats, paper_scenario
+from spso_jax.app.experiment import MOTION_SEED_OFFSET
 from spso_jax.flight.dynamic import START_STREAM
 
 CASES = ("base", "safer", "shorter", "safest")
@@ -33,7 +34,7 @@ def first_plan_problems(scenario):
     """(30,) keys and stacked scenarios of the averaged flights' first plans."""
     layouts, keys = [], []
     for run in range(PLANS):
-        motion_key = jax.random.fold_in(jax.random.key(100000 + run), START_STREAM)
+        motion_key = jax.random.fold_in(jax.random.key(MOTION_SEED_OFFSET + run), START_STREAM)
         layouts.append(
             move_threats(motion_key, scenario, scenario.start, 50.0, segment_end=scenario.start)
         )

@@ -81,8 +81,9 @@ def spso_plus(
     """
     settings = resolve("spso_plus", settings)
     swarms = settings.pop("swarms")
-    stages = {part: settings.pop(part) for part in ("first_window", "first_window_step")}
-    stages["second_search"] = settings.pop("second_search")
+    stages = {
+        part: settings.pop(part) for part in ("first_window", "first_window_step", "second_search")
+    }
     refinement = {
         part: settings.pop(f"refine_{part}") for part in ("generations", "strategy", "std")
     }
@@ -109,13 +110,7 @@ def spso_plus(
     sizes = dict(n_nodes=n_nodes, population=population, swarms=swarms)
     searched_scenario = _widened(scenario, margin)
     searched = _searches(
-        key,
-        searched_scenario,
-        sizes,
-        iterations - generations,
-        warm_start,
-        settings,
-        stages,
+        key, searched_scenario, sizes, iterations - generations, warm_start, settings, stages
     )
     if generations:
         searched = _refined(key, searched_scenario, searched, sizes, settings, refinement)
