@@ -217,12 +217,15 @@ def _evosax_plan(key, scenario, params, settings, *, iterations, warm_start):
 
 def _strategies(settings: EvosaxSettings) -> tuple:
     """The evosax strategy objects of ``settings``, one per name (static: built again wherever
-    they are needed)."""
+    they are needed); xNES and DifferentialEvolution with the steps of
+    :mod:`~spso_jax.optimizers.evosax_steps`."""
     from evosax.algorithms import algorithms
+
+    from .evosax_steps import STEPS
 
     solution = jnp.zeros(settings.n_nodes * 3, jnp.result_type(float))
     return tuple(
-        algorithms[name](population_size=settings.population, solution=solution)
+        STEPS.get(name, algorithms[name])(population_size=settings.population, solution=solution)
         for name in settings.strategies
     )
 
