@@ -17,6 +17,7 @@ from spso_jax import (
     weighted_cost,
 )
 from spso_jax.problem import cost as cost_module
+from spso_jax.problem.cost import ranked_spherical_costs
 from spso_jax.problem.paths import sin_cos
 from spso_jax.suite.instances import NULL_THREAT
 
@@ -233,10 +234,11 @@ def test_many_paths_take_the_rows_layout_with_the_same_costs(christmas):
     np.testing.assert_allclose(np.asarray(many)[finite], few[finite], rtol=2e-6, atol=1e-4)
 
 
-def test_spherical_path_cost_is_the_decoded_paths_cost(christmas):
-    """spherical_path_cost fuses decode_spherical into path_cost: the same costs within float32
-    rounding, infinite exactly where the two calls are, over any batch shape; steps reaching
-    past the bounds are clamped the same way."""
+def test_spherical_costs_are_the_decoded_paths_costs(christmas):
+    """spherical_path_cost fuses decode_spherical into path_cost, ranked_spherical_costs into
+    ranked_path_cost: the same costs (and ranks) within float32 rounding, infinite exactly where
+    the two calls are, over any batch shape; steps reaching past the bounds are clamped the same
+    way."""
     scenario = paper_scenario(christmas)
     box = spherical_search_box(scenario, 6)
     span = box.upper - box.lower
@@ -254,8 +256,20 @@ def test_spherical_path_cost_is_the_decoded_paths_cost(christmas):
     assert finite.sum() > 20 and (~finite).sum() > 20  # feasible and infeasible paths both
     np.testing.assert_allclose(fused[finite], pair[finite], rtol=1e-5)
     assert not np.isnan(fused).any()
-    with pytest.raises(ValueError, match=r"omega must have shape \(\.\.\., N, 3\)"):
-        spherical_path_cost(jnp.zeros((5, 2)), scenario)
+    # ranked, decoded by axis (the evosax planners' kernel): ranked_path_cost's cost and rank
+    cost, rank = (np.asarray(a) for a in ranked_spherical_costs(omega, scenario))
+    pair_cost, pair_rank = (
+        np.asarray(a)
+        for a in cost_module.ranked_path_cost(decode_spherical(omega, scenario), scenario)
+    )
+    np.testing.assert_array_equal(np.isfinite(cost), finite)
+    np.testing.assert_array_equal(np.isfinite(pair_cost), finite)
+    np.testing.assert_allclose(cost[finite], pair[finite], rtol=1e-5)
+    assert np.isfinite(rank).all()
+    np.testing.assert_allclose(rank, pair_rank, rtol=1e-5)
+    for kernel in (spherical_path_cost, ranked_spherical_costs):
+        with pytest.raises(ValueError, match=r"omega must have shape \(\.\.\., N, 3\)"):
+            kernel(jnp.zeros((5, 2)), scenario)
 
 
 @pytest.mark.parametrize(

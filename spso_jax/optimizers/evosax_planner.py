@@ -10,7 +10,7 @@ import jax.numpy as jnp
 
 from ..problem.checks import validate_scenario
 from ..problem.compact_cost import compact_cost_terms, compact_ranked_costs
-from ..problem.cost import ranked_path_cost
+from ..problem.cost import ranked_spherical_costs
 from ..problem.paths import SearchBox, decode_spherical, spherical_search_box, steps_in_box
 from ..problem.scenario import Scenario
 from ..validation import check_choice, check_plan_sizes
@@ -264,8 +264,11 @@ def cube_costs(
     """(P, N x 3) candidates -> (P,) costs, +inf where infeasible, and (P,) what the strategy
     ranks: the cost, or the offset rank where it is infeasible; by the ``cost_kernel``'s ranked
     cost (``"unrolled"`` or ``"compact"``, static)."""
-    ranked = compact_ranked_costs if cost_kernel == "compact" else ranked_path_cost
-    cost, rank = ranked(decode_spherical(cube_steps(units, box), scenario), scenario)
+    steps = cube_steps(units, box)
+    if cost_kernel == "compact":
+        cost, rank = compact_ranked_costs(decode_spherical(steps, scenario), scenario)
+    else:
+        cost, rank = ranked_spherical_costs(steps, scenario)
     fitness = jnp.where(
         jnp.isfinite(cost), cost, INFEASIBLE_FITNESS + jnp.minimum(rank, INFEASIBLE_FITNESS)
     )

@@ -16,7 +16,7 @@ import numpy as np
 
 from .checks import moving_threats
 from .geometry import distance_sq_from_parts
-from .paths import horner, spherical_rows
+from .paths import decode_by_axis, horner, path_arrays, spherical_rows
 from .scenario import Scenario
 from .terrain import ground_height
 
@@ -519,11 +519,41 @@ def ranked_path_cost(points: jax.Array, scenario: Scenario) -> tuple[jax.Array, 
       (for finite weights) and equals ``cost`` where that is finite.
     """
     points = _checked_triples(points)
-    j1, j2, j3, j4, sunk = _terms_of_points(points, scenario, ranked=True)
-    collided = j2 >= collision_rank(scenario.threats.shape[0], points.shape[-2], scenario, j2.dtype)
+    terms = _terms_of_points(points, scenario, ranked=True)
+    return _cost_and_rank(terms, points.shape[-2], scenario)
+
+
+def _cost_and_rank(ranked_terms, m: int, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+    """``(cost, rank)`` from the five ranked terms of paths of ``m`` points."""
+    j1, j2, j3, j4, sunk = ranked_terms
+    collided = j2 >= collision_rank(scenario.threats.shape[0], m, scenario, j2.dtype)
     # a feasible path's terms are path_cost's, so its rank is its weighted sum, path_cost's
     rank = _weighted_rows([j1, j2, j3, j4], scenario.weights)
     return jnp.where(collided | (sunk > 0), jnp.inf, rank), rank
+
+
+def ranked_spherical_costs(omega: jax.Array, scenario: Scenario) -> tuple[jax.Array, jax.Array]:
+    """:func:`ranked_path_cost` of ``decode_spherical(omega, scenario)``, decoded by axis.
+
+    The steps are decoded as the swarms decode theirs under ``vmap``, into (N + 2, ...) arrays
+    per axis (:func:`~spso_jax.problem.paths.path_arrays`) that the kernel reads with the batch
+    on the fast axis. Decoded into (..., N + 2, 3) points, the assembly of the points splits on
+    CPU into a loop per point, each recomputing the decoder's chain before it. Equal to the two
+    calls within float32 rounding, infinite exactly where they are.
+
+    Args:
+      omega: (..., N, 3) spherical steps of N >= 1 free nodes, see
+        :func:`~spso_jax.decode_spherical`.
+      scenario: the problem; ``scenario.weights`` gives b.
+
+    Returns:
+      ``(cost, rank)``, each (...), as :func:`ranked_path_cost` returns them.
+    """
+    omega = _checked_triples(omega, "omega", "N", 1)
+    kinds = [jnp.moveaxis(omega[..., k], -1, 0) for k in range(3)]  # 3 x (N, ...)
+    x, y, z = path_arrays(decode_by_axis(kinds, scenario), scenario)
+    terms = terms_by_axis(x, y, z, scenario, ranked=True)
+    return _cost_and_rank(tuple(terms), omega.shape[-2] + 2, scenario)
 
 
 @jax.jit
