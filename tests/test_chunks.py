@@ -63,6 +63,7 @@ def test_flights_are_bitwise_the_same_whatever_the_chunk_size(scenario):
     assert np.unique(np.asarray(whole.flown_cost)).size == FLIGHTS  # five different flights
 
 
+@pytest.mark.slow  # a plan program per chunk size; the fast tier has the chunks' bounds and padding
 def test_plans_are_bitwise_the_same_whatever_the_chunk_size(scenario):
     keys, weights = _inputs(scenario, 7)[::3]
     whole = run_plans(keys, weights, scenario, chunk_size=7, **PLAN)
